@@ -14,9 +14,10 @@ import shlex
 import subprocess
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 from generator import export
-from generator.codegen.build import SHARED_FLAGS, default_opt, find_compiler
+from generator.codegen.build import SHARED_FLAGS, c_sources, default_opt, find_compiler
 
 TIMER = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -93,19 +94,22 @@ def _cc(args, what, timeout=None):
 
 
 def compile_units(sources, include, out_dir, harness_src, exe, opt=None, timeout=None):
-    """Compile the units (default_opt each, unless ``opt``; one after the
-    other) and the harness at -O2, link ``exe``; returns the wall time of
-    compiling the units (s).  ``timeout``: budget (s) for all the units, else
-    :class:`CompileTimeout`."""
+    """Compile the units (default_opt each, unless ``opt``; as many at once as
+    there are cores, as ``make -j`` would) and the harness at -O2, link
+    ``exe``; returns the wall time of compiling the units (s).  ``timeout``:
+    budget (s) for each unit, else :class:`CompileTimeout`."""
     cc = find_compiler()
-    objs = []
+    objs = [os.path.join(out_dir, os.path.basename(src) + ".o") for src in sources]
     t0 = time.perf_counter()
-    for src in sources:
-        obj = os.path.join(out_dir, os.path.basename(src) + ".o")
-        left = None if timeout is None else max(1.0, timeout - (time.perf_counter() - t0))
-        _cc(cc + list(SHARED_FLAGS) + [opt or default_opt(src), f"-I{include}", "-c", src, "-o", obj],
-            f"compiling {os.path.basename(src)}", left)
-        objs.append(obj)
+    # the largest first, so that the wall time is close to the longest unit
+    order = sorted(range(len(sources)), key=lambda k: -os.path.getsize(sources[k]))
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        jobs = [pool.submit(_cc, cc + list(SHARED_FLAGS) + [opt or default_opt(sources[k]),
+                                                              f"-I{include}", "-c", sources[k],
+                                                              "-o", objs[k]],
+                            f"compiling {os.path.basename(sources[k])}", timeout) for k in order]
+        for j in jobs:
+            j.result()
     t_units = time.perf_counter() - t0
     hobj = os.path.join(out_dir, "harness.o")
     _cc(cc + ["-std=c99", "-O2", f"-I{include}", "-c", harness_src, "-o", hobj], "compiling harness")
@@ -127,9 +131,11 @@ def run_harness(exe):
 def time_directory(d, variant, kick=0.05, timeout=None):
     """Compile the variant written in ``d`` with the harness and time it.
     On a compile timeout: ``{"timeout": budget}`` plus the sizes."""
-    srcs = [os.path.join(d, f"{variant}.c"), os.path.join(d, f"{variant}_casadi.c")]
-    res = {"size_api": os.path.getsize(srcs[0]), "size_casadi": os.path.getsize(srcs[1]),
-           "opt": default_opt(srcs[1]), "cc": shlex.join(find_compiler())}
+    srcs = [os.path.join(d, n) for n in c_sources(variant)]
+    res = {"size_api": os.path.getsize(srcs[0]),
+           "size_casadi": sum(os.path.getsize(s) for s in srcs[1:]),
+           "opt": "/".join(sorted({default_opt(s) for s in srcs[1:]})),
+           "cc": shlex.join(find_compiler())}
     hsrc = os.path.join(d, "bench_harness.c")
     with open(hsrc, "w") as fh:
         fh.write(HARNESS.replace("{v}", variant).replace("{V}", variant.upper())

@@ -1,10 +1,9 @@
-"""Model file to shared library for the largest catalogue model: derivation
-(M, f), code generation (rhs, jac, jvp, vjp, linearize, ... : every file of
-the variant, ``generator.export.variant_files``), compilation to a shared
-library (``generator.codegen.compile_library``: -O2, -O1 for a unit above
-256 KB), and the RHS per call of the result.  ``modi_deploying`` (the Modi
-et al. headline model, 54 states) is used as soon as it exists in models/;
-until then the variant of models.VARIANTS with the most states.
+"""Model file to shared library for the Modi headline model
+(``modi_deploying``, 54 states; not in the catalogue, so exported here):
+derivation (M, f), code generation (rhs, jac, jvp, vjp, linearize, ... :
+every file of the variant, ``generator.export.variant_files``), compilation
+(-O2, -O1 for a unit above 256 KB; the units in parallel), and the cost per
+call of rhs, jac, jvp and vjp.
 Usage: python bench/pipeline.py
 """
 import os
@@ -36,8 +35,9 @@ def pick():
 
 
 def run(budget=None):
-    """Derive, generate and compile (budget: ``BENCH_COMPILE_BUDGET`` s,
-    default 300; the two units one after the other), then time the result."""
+    """Derive, generate and compile (budget: ``BENCH_COMPILE_BUDGET`` s per
+    unit, default 300; the units in parallel, one per core), then time the
+    result."""
     import generator
     from generator import export
     budget = float(os.environ.get("BENCH_COMPILE_BUDGET", "300")) if budget is None else budget
@@ -74,7 +74,7 @@ def table(r):
            f"| build + derive M, f (model file to equations) | {r['derive_s']:.2f} | |",
            f"| generate C (rhs, jac, jvp, vjp, linearize, ...) | {r['emit_s']:.2f} | |",
            f"| model file to generated C | {r['derive_s'] + r['emit_s']:.2f} | < 10 s |",
-           f"| compile both units ({r['opt']} for the CasADi unit, one after the other) "
+           f"| compile the units ({r['opt']} for the CasADi units, {os.cpu_count()} at once, as make -j) "
            f"| {comp} | < 30 s |", ""]
     if "rhs" in r:
         out += ["| evaluation | per call (µs) | / rhs | target |", "|---|---|---|---|",

@@ -5,6 +5,8 @@ function is one of these (acados-style: model -> CasADi functions -> C).
 """
 import casadi as ca
 
+from .derivatives import pivot_scales
+
 
 def build(eq):
     """A dict name -> ``casadi.Function`` with named inputs and outputs."""
@@ -13,6 +15,9 @@ def build(eq):
     n_txup, n_txp = ["t", "x", "u", "p"], ["t", "x", "p"]
     F = {}
     F["ode"] = ca.Function("ode", txup, [eq.xdot, eq.pivots], n_txup, ["xdot", "pivots"])
+    # the scales the pivots are tested against, one per factored block
+    # (derivatives.pivot_scales; the generated C tests the same)
+    F["pivot_scale"] = ca.Function("pivot_scale", txp, [pivot_scales(eq)], n_txp, ["scale"])
     F["mass_matrix"] = ca.Function("mass_matrix", txp, [eq.M], n_txp, ["M"])
     F["forcing"] = ca.Function("forcing", txup, [eq.f], n_txup, ["f"])
     E = ca.vertcat(eq.T, eq.V, eq.T + eq.V, eq.jacobi)

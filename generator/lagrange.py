@@ -138,7 +138,9 @@ def derive(model, baumgarte=0.0):
     pv = ca.gradient(m.T, v)
     M = ca.hessian(m.T, v)[0]
     dLdq = ca.gradient(L, q)
-    dpdt = ca.mtimes(ca.jacobian(pv, q), qdot) + ca.jacobian(pv, t)
+    # d/dt (dT/dv) at fixed v by one forward sweep through (q, t): the same
+    # values as jacobian(pv, q) qdot + d pv/dt without forming d pv/dq.
+    dpdt = ca.jtimes(pv, ca.vertcat(q, t), ca.vertcat(qdot, 1))
 
     # Structural part: Lagrange rows take dL/dq_i, body-rate rows W^T dL/da - w x H.
     qi = {c.name: i for i, c in enumerate(m.coords)}

@@ -244,20 +244,22 @@ def symbolic(model, eq=None):
 
 def check_mass_matrix(model, F, t, x0, p, where="at the operating point"):
     """Raise :class:`SingularMassMatrixError` naming the speed whose LDL^T
-    pivot is not positive at x0."""
-    Mn = np.array(F["mass_matrix"](t, x0, p), float)
+    pivot is not positive at x0 (:class:`ConstraintError` naming the
+    constraint row of a failed pivot of A Mt^-1 A^T).  Each block of pivots is
+    tested against the diagonal of the matrix it factors
+    (:func:`generator.derivatives.pivot_scales`), exactly as the generated C."""
     piv = np.array(F["ode"](t, x0, np.zeros(len(model.input_names)), p)[1], float).ravel()
-    scale = max(1e-300, float(np.max(np.abs(np.diag(Mn))))) if Mn.size else 1.0
+    scales = [max(1e-300, float(s)) for s in np.array(F["pivot_scale"](t, x0, p), float).ravel()]
     nv = len(model.speeds)
     for k, d in enumerate(piv[:nv]):
-        if not (d > PIVOT_TOL * scale):
+        if not (d > PIVOT_TOL * scales[0]):
             raise SingularMassMatrixError(
                 f"mass matrix of {model.name} is singular or not positive definite {where}: "
                 f"LDL^T pivot {d:.3g} at speed {model.speeds[k].name!r} "
                 "(check the inertia parameters of that part)")
     rows = [(c.name, j, c.expr.numel()) for c in model.constraints for j in range(c.expr.numel())]
     for k, d in enumerate(piv[nv:]):
-        if not (d > PIVOT_TOL * scale):
+        if not (d > PIVOT_TOL * scales[-1]):
             name, j, n = rows[k] if k < len(rows) else ("?", 0, 1)
             which = f"{name!r}" + (f" (row {j + 1} of {n})" if n > 1 else "")
             raise ConstraintError(

@@ -23,13 +23,21 @@ VARIANTS = [
     ("samin_flap", {"frame": "principal3"}, "samin_flap_principal3"),
     ("samin_flap", {"frame": "tisserand"}, "samin_flap_tisserand"),
     ("samin_inplane", {"frame": "mean"}, "samin_inplane_mean"),
+    ("samin_inplane", {"frame": "principal"}, "samin_inplane_principal"),
+    ("samin_inplane", {"frame": "principal3"}, "samin_inplane_principal3"),
+    ("samin_inplane", {"frame": "tisserand"}, "samin_inplane_tisserand"),
     ("samin_slider", {"frame": "mean"}, "samin_slider_mean"),
+    ("samin_slider", {"frame": "principal"}, "samin_slider_principal"),
+    ("samin_slider", {"frame": "principal3"}, "samin_slider_principal3"),
+    ("samin_slider", {"frame": "tisserand"}, "samin_slider_tisserand"),
     ("dual_spin", {}, "dual_spin"),
     ("dual_spin", {"damper": "platform", "fuel": "rotor"}, "dual_spin_damperplatform_fuelrotor"),
     ("dual_spin", {"damper": "platform", "fuel": "rotor", "arrays": 2},
      "dual_spin_damperplatform_fuelrotor_arrays2"),
     ("rigid_libration", {}, "rigid_libration"),
-    # modi_deploying is not in the catalogue: its generated C is ~21 MB (over the
-    # 3 MB-per-variant budget) and needs ~4 GB to compile; generate it on demand with
-    # `python -m generator generate modi_deploying -o DIR`.
+    # modi_deploying is not in the catalogue: its generated C is 14 MB (over the
+    # 3 MB-per-variant budget; the jac unit alone is 8.9 MB) and takes about 3 min
+    # and 3 GB to compile; generate it on demand with
+    # `python -m generator generate modi_deploying -o DIR` (tests/test_modi_deploying.py
+    # generates, compiles and runs it).
 ]

@@ -22,7 +22,6 @@ import numpy as np
 import generator
 import models
 from generator import codegen, export
-from generator.codegen.build import LARGE_UNIT_BYTES
 from generator.model import Model
 
 STRICT = "-std=c99 -Wall -Wextra -Werror -pedantic"
@@ -80,13 +79,14 @@ def variant_dir(variant):
 
 
 def make_flags(directory, variant):
-    big = os.path.getsize(os.path.join(directory, f"{variant}_casadi.c")) > LARGE_UNIT_BYTES
-    return [f"CFLAGS={STRICT} -O2", f"CASADI_CFLAGS={STRICT} {'-O1' if big else '-O2'}"]
+    """Strict flags; the Makefile's LARGE_CFLAGS adds -O1 to the units over
+    LARGE_UNIT_BYTES (as generator.codegen.build.default_opt does)."""
+    return [f"CFLAGS={STRICT} -O2", f"CASADI_CFLAGS={STRICT} -O2"]
 
 
 def _build(variant):
     d = variant_dir(variant)
-    r = subprocess.run(["make", "-s", "-C", d] + make_flags(d, variant)
+    r = subprocess.run(["make", "-s", "-j2", "-C", d] + make_flags(d, variant)
                        + ["build/demo", "shared"], capture_output=True, text=True)
     return variant, r
 

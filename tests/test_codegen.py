@@ -14,6 +14,7 @@ import pytest
 
 import codegen_support as cs
 from generator import derivatives
+from generator.codegen.build import c_sources
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                 reason="needs gcc and make")
@@ -32,12 +33,14 @@ def variant(request, root):
 # ----- compilation -----------------------------------------------------------------
 
 def test_every_unit_compiles_with_strict_flags(variant):
-    """v.c, v_casadi.c and demo.c under -std=c99 -Wall -Wextra -Werror -pedantic
-    (-O2; a CasADi unit above 256 KB at -O1), through the generated Makefile."""
+    """v.c, the CasADi units v_casadi*.c and demo.c under -std=c99 -Wall
+    -Wextra -Werror -pedantic (-O2; a CasADi unit above 256 KB at -O1),
+    through the generated Makefile."""
     r = cs.build_result(variant)
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stderr.strip() == "", r.stderr    # not even a warning
-    for f in ("demo", f"lib{variant}.so", f"{variant}.o", f"{variant}_casadi.o", "demo.o"):
+    objs = [s[:-2] + ".o" for s in c_sources(variant)]
+    for f in ["demo", f"lib{variant}.so", "demo.o"] + objs:
         assert os.path.exists(os.path.join(cs.variant_dir(variant), "build", f))
 
 
@@ -61,13 +64,14 @@ def test_two_models_link_into_one_binary(root, tmp_path):
     for v in cs.VARIANTS:
         d = cs.variant_dir(v)
         main.append(f'#include "{v}.h"')
-        objs += [os.path.join(d, "build", f"{v}.o"), os.path.join(d, "build", f"{v}_casadi.o")]
+        mine = [os.path.join(d, "build", s[:-2] + ".o") for s in c_sources(v)]
+        objs += mine
         V = v.upper()
         body.append(f"  {{ double p[{V}_NP + 1], x[{V}_NX], u[{V}_NU + 1], xd[{V}_NX];\n"
                     f"    {v}_default_params(p); {v}_operating_point(p, x, u);\n"
                     f"    if ({v}_rhs(0.0, x, u, p, xd) != FLEXGEN_OK) return 1;\n"
                     f'    printf("{v} %g\\n", xd[0]); }}')
-        out = subprocess.run(["nm", "-g", "--defined-only", objs[-2], objs[-1]],
+        out = subprocess.run(["nm", "-g", "--defined-only"] + mine,
                              capture_output=True, text=True, check=True).stdout
         syms = [ln.split()[-1] for ln in out.splitlines() if re.match(r"^[0-9a-f]+ [A-Z] ", ln)]
         assert syms and all(s.startswith(v + "_") for s in syms), \
@@ -197,12 +201,19 @@ def _fd_study(f, z, dz, hs):
     return [(f(z + h * dz) - f(z - h * dz)) / (2 * h) for h in hs]
 
 
+def _richardson(fd):
+    """Richardson's extrapolation of consecutive decades of ``fd`` (steps h and
+    h/10): (100 D(h/10) - D(h)) / 99 cancels the h^2 term of the error."""
+    return [(100 * fd[k + 1] - fd[k]) / 99 for k in range(len(fd) - 1)]
+
+
 #: Step-size study: the central-difference error is ~ h^2 |f'''|/6 (truncation)
 #: + eps |f| / h (rounding), minimal near h ~ eps^(1/3) ~ 6e-6 with an error
 #: ~ eps^(2/3) ~ 4e-11 relative.  The test evaluates h = 1e-2 ... 1e-8, checks
-#: that the error falls like h^2 from 1e-2 to 1e-3 (the difference is
+#: that the error falls like h^2 over a decade of h (the difference is
 #: consistent with the derivative) and that the best step agrees with the C
-#: derivative to FD_TOL, a decade above the rounding floor of ~1e-10 for
+#: derivative (or Richardson's extrapolation of two steps) to FD_TOL, a decade
+#: above the rounding floor of ~1e-10 for
 #: states of size ~1 and parameters up to ~1e3.
 FD_STEPS = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
 FD_TOL = 1e-8
@@ -224,7 +235,19 @@ def test_derivatives_equal_central_differences(variant):
     fd = _fd_study(f, z, d, FD_STEPS)
     exact = J @ d
     errs = [_rel(a, exact) for a in fd]
-    assert errs[1] < errs[0] / 30 or errs[0] < FD_TOL, errs     # second order
+    # second order: some decade of h, starting a decade above the rounding
+    # floor (~1e-10), cuts the error > 30x (first order would give 10x; h =
+    # 1e-2 may be outside the asymptotic range on a strongly nonlinear
+    # variant, so not only the first decade)
+    assert errs[0] < FD_TOL or any(errs[k + 1] < errs[k] / 30 for k in range(len(errs) - 1)
+                                   if errs[k] > 1e-9), errs
+    # Richardson's extrapolation of consecutive decades, (100 D(h/10) - D(h)) / 99,
+    # cancels the h^2 term: it reaches FD_TOL on a variant whose third
+    # derivative is large at the random point (samin_slider_principal: the
+    # principal-axis frame near an inertia degeneracy, errors 1.15e5 h^2,
+    # so plain differences bottom out at ~1e-8 where rounding takes over)
+    fd += _richardson(fd)
+    errs += [_rel(a, exact) for a in fd[len(errs):]]
     assert min(errs) <= FD_TOL, errs
     # jvp along the same direction, vjp by the dot-product identity, linearize per column
     xd, jv = lib.jvp(t, x, u, p, d[:nx], d[nx:nx + nu], d[nx + nu:])
@@ -242,8 +265,8 @@ def test_derivatives_equal_central_differences(variant):
     for j in range(nx + nu):
         e = np.zeros(z.size)
         e[j] = zs[j]
-        errs_j = [float(np.max(np.abs(a - AB[:, j]))) / scale
-                  for a in _fd_study(f, z, e, FD_STEPS[2:5])]
+        fd_j = _fd_study(f, z, e, FD_STEPS[2:5])
+        errs_j = [float(np.max(np.abs(a - AB[:, j]))) / scale for a in fd_j + _richardson(fd_j)]
         assert min(errs_j) <= FD_TOL, (j, errs_j)
 
 

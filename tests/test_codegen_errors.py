@@ -14,7 +14,7 @@ import pytest
 import codegen_support as cs
 import generator
 from generator import codegen, export
-from generator.codegen.build import BAD_PARAM, MASS_NOT_PD, NONFINITE, OK
+from generator.codegen.build import BAD_PARAM, MASS_NOT_PD, NONFINITE, OK, c_headers, c_sources
 from generator.errors import (CompilerNotFoundError, DomainError, NonFiniteError,
                               SingularMassMatrixError, UnsupportedModelError)
 
@@ -160,8 +160,8 @@ def test_generation_is_byte_identical(tmp_path):
         a, b = outs[0] / v, outs[1] / v
         names = sorted(os.listdir(a))
         assert names == sorted(os.listdir(b))
-        assert {"Makefile", "README.md", "demo.c", f"{v}.c", f"{v}.h", f"{v}_casadi.c",
-                f"{v}_casadi.h", f"{v}.json"} <= set(names)
+        assert {"Makefile", "README.md", "demo.c", f"{v}.json", *c_sources(v),
+                *c_headers(v)} <= set(names)
         match, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
         assert not mismatch and not errors
         text = "".join((a / n).read_text() for n in names)

@@ -12,6 +12,7 @@ import pytest
 
 import generator
 from generator.codegen import fmu
+from generator.codegen.build import c_headers, c_sources
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.validation import validate_fmu  # noqa: E402
@@ -49,8 +50,8 @@ def test_fmu_is_valid(fmus, name):
         names = zf.namelist()
         xml = ET.fromstring(zf.read("modelDescription.xml"))
     assert f"binaries/linux64/{name}.so" in names
-    assert {f"sources/{name}.c", f"sources/{name}_casadi.c", "sources/fmu.c",
-            "sources/fmi2_flexgen.h"} <= set(names)
+    assert {f"sources/{n}" for n in c_sources(name) + c_headers(name)} | {
+        "sources/fmu.c", "sources/fmi2_flexgen.h"} <= set(names)
     assert xml.find("ModelExchange") is not None and xml.find("CoSimulation") is not None
     m = generator.load(name)
     sv = {v.get("name"): v for v in xml.iter("ScalarVariable")}

@@ -4,18 +4,20 @@
 #   make lib       static library build/libcantilever_plate.a
 #   make shared    shared library build/libcantilever_plate.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := cantilever_plate.h cantilever_plate_casadi.h
-OBJ := build/cantilever_plate.o build/cantilever_plate_casadi.o
-
+OBJ := build/cantilever_plate.o build/cantilever_plate_casadi.o build/cantilever_plate_casadi_jac.o build/cantilever_plate_casadi_jvp.o build/cantilever_plate_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libcantilever_plate.a
@@ -37,6 +39,18 @@ build/cantilever_plate.o: cantilever_plate.c $(HDR)
 build/cantilever_plate_casadi.o: cantilever_plate_casadi.c cantilever_plate_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ cantilever_plate_casadi.c
+
+build/cantilever_plate_casadi_jac.o: cantilever_plate_casadi_jac.c cantilever_plate_casadi.h
+	@mkdir -p build
+	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ cantilever_plate_casadi_jac.c
+
+build/cantilever_plate_casadi_jvp.o: cantilever_plate_casadi_jvp.c cantilever_plate_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ cantilever_plate_casadi_jvp.c
+
+build/cantilever_plate_casadi_vjp.o: cantilever_plate_casadi_vjp.c cantilever_plate_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ cantilever_plate_casadi_vjp.c
 
 lib: build/libcantilever_plate.a
 

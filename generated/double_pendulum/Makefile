@@ -4,18 +4,20 @@
 #   make lib       static library build/libdouble_pendulum.a
 #   make shared    shared library build/libdouble_pendulum.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := double_pendulum.h double_pendulum_casadi.h
-OBJ := build/double_pendulum.o build/double_pendulum_casadi.o
-
+OBJ := build/double_pendulum.o build/double_pendulum_casadi.o build/double_pendulum_casadi_jac.o build/double_pendulum_casadi_jvp.o build/double_pendulum_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libdouble_pendulum.a
@@ -37,6 +39,18 @@ build/double_pendulum.o: double_pendulum.c $(HDR)
 build/double_pendulum_casadi.o: double_pendulum_casadi.c double_pendulum_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ double_pendulum_casadi.c
+
+build/double_pendulum_casadi_jac.o: double_pendulum_casadi_jac.c double_pendulum_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ double_pendulum_casadi_jac.c
+
+build/double_pendulum_casadi_jvp.o: double_pendulum_casadi_jvp.c double_pendulum_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ double_pendulum_casadi_jvp.c
+
+build/double_pendulum_casadi_vjp.o: double_pendulum_casadi_vjp.c double_pendulum_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ double_pendulum_casadi_vjp.c
 
 lib: build/libdouble_pendulum.a
 

@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link double_pendulum.c and double_pendulum_casadi.c.
+ *     variable-length arrays, libm only.  Link double_pendulum.c and double_pendulum_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when DOUBLE_PENDULUM_NU is 0.
@@ -82,7 +82,7 @@ enum flexgen_status {
 #define DOUBLE_PENDULUM_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define DOUBLE_PENDULUM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define DOUBLE_PENDULUM_WORK_SIZE 142
+#define DOUBLE_PENDULUM_WORK_SIZE 133
 #define DOUBLE_PENDULUM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -4,18 +4,20 @@
 #   make lib       static library build/libdual_spin_damperplatform_fuelrotor.a
 #   make shared    shared library build/libdual_spin_damperplatform_fuelrotor.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := dual_spin_damperplatform_fuelrotor.h dual_spin_damperplatform_fuelrotor_casadi.h
-OBJ := build/dual_spin_damperplatform_fuelrotor.o build/dual_spin_damperplatform_fuelrotor_casadi.o
-
+OBJ := build/dual_spin_damperplatform_fuelrotor.o build/dual_spin_damperplatform_fuelrotor_casadi.o build/dual_spin_damperplatform_fuelrotor_casadi_jac.o build/dual_spin_damperplatform_fuelrotor_casadi_jvp.o build/dual_spin_damperplatform_fuelrotor_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libdual_spin_damperplatform_fuelrotor.a
@@ -37,6 +39,18 @@ build/dual_spin_damperplatform_fuelrotor.o: dual_spin_damperplatform_fuelrotor.c
 build/dual_spin_damperplatform_fuelrotor_casadi.o: dual_spin_damperplatform_fuelrotor_casadi.c dual_spin_damperplatform_fuelrotor_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_casadi.c
+
+build/dual_spin_damperplatform_fuelrotor_casadi_jac.o: dual_spin_damperplatform_fuelrotor_casadi_jac.c dual_spin_damperplatform_fuelrotor_casadi.h
+	@mkdir -p build
+	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_casadi_jac.c
+
+build/dual_spin_damperplatform_fuelrotor_casadi_jvp.o: dual_spin_damperplatform_fuelrotor_casadi_jvp.c dual_spin_damperplatform_fuelrotor_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_casadi_jvp.c
+
+build/dual_spin_damperplatform_fuelrotor_casadi_vjp.o: dual_spin_damperplatform_fuelrotor_casadi_vjp.c dual_spin_damperplatform_fuelrotor_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_casadi_vjp.c
 
 lib: build/libdual_spin_damperplatform_fuelrotor.a
 

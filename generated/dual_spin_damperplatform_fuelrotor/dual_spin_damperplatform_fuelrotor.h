@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link dual_spin_damperplatform_fuelrotor.c and dual_spin_damperplatform_fuelrotor_casadi.c.
+ *     variable-length arrays, libm only.  Link dual_spin_damperplatform_fuelrotor.c and dual_spin_damperplatform_fuelrotor_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_NU is 0.
@@ -115,7 +115,7 @@ enum flexgen_status {
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_WORK_SIZE 618
+#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_WORK_SIZE 534
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link dual_spin_damperplatform_fuelrotor_arrays2.c and dual_spin_damperplatform_fuelrotor_arrays2_casadi.c.
+ *     variable-length arrays, libm only.  Link dual_spin_damperplatform_fuelrotor_arrays2.c and dual_spin_damperplatform_fuelrotor_arrays2_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_NU is 0.
@@ -135,7 +135,7 @@ enum flexgen_status {
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_WORK_SIZE 1529
+#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_WORK_SIZE 1350
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_HAS_MOMENTUM 1
 
 /* Jacobian layout: compressed-column (sparse) */

@@ -72,43 +72,7 @@ int dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_work_bytes(casadi_
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_SZ_ARG 4
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_SZ_RES 1
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_SZ_IW 0
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_SZ_W 158
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_checkout(void);
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_release(int mem);
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_incref(void);
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_decref(void);
-casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_n_in(void);
-casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_n_out(void);
-casadi_real dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_default_in(casadi_int i);
-const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_name_in(casadi_int i);
-const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_name_out(casadi_int i);
-const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_sparsity_in(casadi_int i);
-const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_sparsity_out(casadi_int i);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_ARG 4
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_RES 5
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_IW 0
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_W 975
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_checkout(void);
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_release(int mem);
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_incref(void);
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_decref(void);
-casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_n_in(void);
-casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_n_out(void);
-casadi_real dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_default_in(casadi_int i);
-const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_name_in(casadi_int i);
-const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_name_out(casadi_int i);
-const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_sparsity_in(casadi_int i);
-const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_sparsity_out(casadi_int i);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_ARG 7
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_RES 4
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_IW 0
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_W 883
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_SZ_W 144
 int dual_spin_damperplatform_fuelrotor_arrays2_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int dual_spin_damperplatform_fuelrotor_arrays2_casadi_mass_matrix_checkout(void);
 void dual_spin_damperplatform_fuelrotor_arrays2_casadi_mass_matrix_release(int mem);
@@ -198,7 +162,97 @@ int dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_work_bytes(casadi_int 
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_SZ_ARG 4
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_SZ_RES 3
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_SZ_IW 0
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_SZ_W 216
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_SZ_W 215
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi__casadi_version(int* major, int* minor, int* patch);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi__casadi_int_size(void);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_checkout(void);
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_release(int mem);
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_incref(void);
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_decref(void);
+casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_n_in(void);
+casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_n_out(void);
+casadi_real dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_default_in(casadi_int i);
+const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_name_in(casadi_int i);
+const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_name_out(casadi_int i);
+const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_sparsity_in(casadi_int i);
+const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_sparsity_out(casadi_int i);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_ARG 4
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_RES 5
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_IW 0
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_SZ_W 796
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac__casadi_version(int* major, int* minor, int* patch);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac__casadi_int_size(void);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_checkout(void);
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_release(int mem);
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_incref(void);
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_decref(void);
+casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_n_in(void);
+casadi_int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_n_out(void);
+casadi_real dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_default_in(casadi_int i);
+const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_name_in(casadi_int i);
+const char* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_name_out(casadi_int i);
+const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_sparsity_in(casadi_int i);
+const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_sparsity_out(casadi_int i);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_ARG 7
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_RES 4
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_IW 0
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_SZ_W 753
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp__casadi_int_size(void);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
 int dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_checkout(void);
 void dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_release(int mem);
@@ -216,10 +270,10 @@ int dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_work_bytes(casadi_int 
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_SZ_ARG 5
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_SZ_RES 5
 #define dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_SZ_IW 0
-#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_SZ_W 882
-void dual_spin_damperplatform_fuelrotor_arrays2_casadi_casadi_version(int* major, int* minor, int* patch);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_casadi_int_size(void);
-int dual_spin_damperplatform_fuelrotor_arrays2_casadi_casadi_real_size(void);
+#define dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_SZ_W 743
+void dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp__casadi_int_size(void);
+int dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -4,18 +4,20 @@
 #   make lib       static library build/libgyrostat.a
 #   make shared    shared library build/libgyrostat.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := gyrostat.h gyrostat_casadi.h
-OBJ := build/gyrostat.o build/gyrostat_casadi.o
-
+OBJ := build/gyrostat.o build/gyrostat_casadi.o build/gyrostat_casadi_jac.o build/gyrostat_casadi_jvp.o build/gyrostat_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libgyrostat.a
@@ -37,6 +39,18 @@ build/gyrostat.o: gyrostat.c $(HDR)
 build/gyrostat_casadi.o: gyrostat_casadi.c gyrostat_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ gyrostat_casadi.c
+
+build/gyrostat_casadi_jac.o: gyrostat_casadi_jac.c gyrostat_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ gyrostat_casadi_jac.c
+
+build/gyrostat_casadi_jvp.o: gyrostat_casadi_jvp.c gyrostat_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ gyrostat_casadi_jvp.c
+
+build/gyrostat_casadi_vjp.o: gyrostat_casadi_vjp.c gyrostat_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ gyrostat_casadi_vjp.c
 
 lib: build/libgyrostat.a
 

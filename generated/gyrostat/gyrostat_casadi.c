@@ -23,7 +23,7 @@ extern "C" {
   #define _CASADI_NAMESPACE_CONCAT(NS, ID) NS ## ID
   #define CASADI_PREFIX(ID) CASADI_NAMESPACE_CONCAT(CODEGEN_PREFIX, ID)
 #else
-  #define CASADI_PREFIX(ID) gyrostat_casadi_ ## ID
+  #define CASADI_PREFIX(ID) gyrostat_casadi__ ## ID
 #endif
 
 #include <math.h>
@@ -39,15 +39,12 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
-#define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
-#define casadi_f8 CASADI_PREFIX(f8)
-#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
@@ -58,8 +55,6 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
@@ -83,24 +78,22 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 }
 
 /* Configuration this file was compiled with */
-void gyrostat_casadi_casadi_version(int* major, int* minor, int* patch) {
+void gyrostat_casadi__casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
   *minor = 8;
   *patch = 2;
 }
-int gyrostat_casadi_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int gyrostat_casadi_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+int gyrostat_casadi__casadi_int_size(void) { return (int) sizeof(casadi_int); }
+int gyrostat_casadi__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {10, 1, 1};
 static const casadi_int casadi_s2[3] = {1, 1, 1};
 static const casadi_int casadi_s3[3] = {8, 1, 1};
 static const casadi_int casadi_s4[3] = {4, 1, 1};
-static const casadi_int casadi_s5[3] = {8, 8, 1};
-static const casadi_int casadi_s6[3] = {8, 6, 1};
-static const casadi_int casadi_s7[3] = {4, 4, 1};
-static const casadi_int casadi_s8[3] = {3, 1, 1};
-static const casadi_int casadi_s9[3] = {0, 1, 1};
+static const casadi_int casadi_s5[3] = {4, 4, 1};
+static const casadi_int casadi_s6[3] = {3, 1, 1};
+static const casadi_int casadi_s7[3] = {0, 1, 1};
 
 /* gyrostat_casadi_conditions:(p[6])->(g[10]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -457,724 +450,8 @@ int gyrostat_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
   return 0;
 }
 
-/* gyrostat_casadi_jac:(t,x[8],u,p[6])->(dfdx[8x8],dfdu[8],dfdp[8x6],pivots[4],pivot_scale) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=0.;
-  if (res[0]!=0) res[0][0]=w[0];
-  if (res[0]!=0) res[0][1]=w[0];
-  if (res[0]!=0) res[0][2]=w[0];
-  if (res[0]!=0) res[0][3]=w[0];
-  if (res[0]!=0) res[0][4]=w[0];
-  if (res[0]!=0) res[0][5]=w[0];
-  if (res[0]!=0) res[0][6]=w[0];
-  if (res[0]!=0) res[0][7]=w[0];
-  w[1]=arg[1]? arg[1][5] : 0;
-  w[2]=arg[1]? arg[1][2] : 0;
-  w[3]=sin(w[2]);
-  w[4]=arg[1]? arg[1][1] : 0;
-  w[5]=cos(w[4]);
-  w[6]=(w[3]/w[5]);
-  w[7]=(w[6]/w[5]);
-  w[4]=sin(w[4]);
-  w[7]=(w[7]*w[4]);
-  w[7]=(w[1]*w[7]);
-  w[8]=arg[1]? arg[1][6] : 0;
-  w[2]=cos(w[2]);
-  w[9]=(w[2]/w[5]);
-  w[10]=(w[9]/w[5]);
-  w[10]=(w[10]*w[4]);
-  w[10]=(w[8]*w[10]);
-  w[7]=(w[7]+w[10]);
-  if (res[0]!=0) res[0][8]=w[7];
-  if (res[0]!=0) res[0][9]=w[0];
-  w[7]=(w[3]*w[4]);
-  w[7]=(w[7]/w[5]);
-  w[10]=(w[7]/w[5]);
-  w[10]=(w[10]*w[4]);
-  w[10]=(w[3]+w[10]);
-  w[10]=(w[1]*w[10]);
-  w[11]=(w[2]*w[4]);
-  w[11]=(w[11]/w[5]);
-  w[12]=(w[11]/w[5]);
-  w[12]=(w[12]*w[4]);
-  w[12]=(w[2]+w[12]);
-  w[12]=(w[8]*w[12]);
-  w[10]=(w[10]+w[12]);
-  if (res[0]!=0) res[0][10]=w[10];
-  if (res[0]!=0) res[0][11]=w[0];
-  if (res[0]!=0) res[0][12]=w[0];
-  if (res[0]!=0) res[0][13]=w[0];
-  if (res[0]!=0) res[0][14]=w[0];
-  if (res[0]!=0) res[0][15]=w[0];
-  w[10]=(w[1]*w[9]);
-  w[12]=(w[8]*w[6]);
-  w[10]=(w[10]-w[12]);
-  if (res[0]!=0) res[0][16]=w[10];
-  w[10]=(w[1]*w[3]);
-  w[12]=(w[8]*w[2]);
-  w[10]=(w[10]+w[12]);
-  w[10]=(-w[10]);
-  if (res[0]!=0) res[0][17]=w[10];
-  w[10]=(w[4]*w[2]);
-  w[10]=(w[10]/w[5]);
-  w[10]=(w[1]*w[10]);
-  w[4]=(w[4]*w[3]);
-  w[4]=(w[4]/w[5]);
-  w[4]=(w[8]*w[4]);
-  w[10]=(w[10]-w[4]);
-  if (res[0]!=0) res[0][18]=w[10];
-  if (res[0]!=0) res[0][19]=w[0];
-  if (res[0]!=0) res[0][20]=w[0];
-  if (res[0]!=0) res[0][21]=w[0];
-  if (res[0]!=0) res[0][22]=w[0];
-  if (res[0]!=0) res[0][23]=w[0];
-  if (res[0]!=0) res[0][24]=w[0];
-  if (res[0]!=0) res[0][25]=w[0];
-  if (res[0]!=0) res[0][26]=w[0];
-  if (res[0]!=0) res[0][27]=w[0];
-  if (res[0]!=0) res[0][28]=w[0];
-  if (res[0]!=0) res[0][29]=w[0];
-  if (res[0]!=0) res[0][30]=w[0];
-  if (res[0]!=0) res[0][31]=w[0];
-  if (res[0]!=0) res[0][32]=w[0];
-  if (res[0]!=0) res[0][33]=w[0];
-  w[10]=1.;
-  if (res[0]!=0) res[0][34]=w[10];
-  if (res[0]!=0) res[0][35]=w[0];
-  if (res[0]!=0) res[0][36]=w[0];
-  w[4]=arg[3]? arg[3][0] : 0;
-  w[5]=(w[8]*w[4]);
-  w[12]=arg[1]? arg[1][7] : 0;
-  w[12]=(w[8]+w[12]);
-  w[13]=(2.*w[12]);
-  w[14]=5.0000000000000000e-01;
-  w[15]=arg[3]? arg[3][3] : 0;
-  w[16]=(w[14]*w[15]);
-  w[13]=(w[13]*w[16]);
-  w[16]=(2.*w[8]);
-  w[17]=arg[3]? arg[3][2] : 0;
-  w[18]=(w[14]*w[17]);
-  w[16]=(w[16]*w[18]);
-  w[13]=(w[13]+w[16]);
-  w[5]=(w[5]-w[13]);
-  w[16]=arg[3]? arg[3][1] : 0;
-  w[5]=(w[5]/w[16]);
-  w[5]=(-w[5]);
-  if (res[0]!=0) res[0][37]=w[5];
-  w[5]=(2.*w[1]);
-  w[18]=(w[14]*w[16]);
-  w[5]=(w[5]*w[18]);
-  w[18]=(w[1]*w[4]);
-  w[18]=(w[5]-w[18]);
-  w[17]=(w[15]+w[17]);
-  w[19]=(w[18]/w[17]);
-  w[20]=(w[15]/w[17]);
-  w[18]=(w[20]*w[18]);
-  w[21]=casadi_sq(w[20]);
-  w[21]=(w[21]*w[17]);
-  w[21]=(w[15]-w[21]);
-  w[18]=(w[18]/w[21]);
-  w[22]=(w[20]*w[18]);
-  w[19]=(w[19]+w[22]);
-  w[19]=(-w[19]);
-  if (res[0]!=0) res[0][38]=w[19];
-  if (res[0]!=0) res[0][39]=w[18];
-  if (res[0]!=0) res[0][40]=w[6];
-  if (res[0]!=0) res[0][41]=w[2];
-  if (res[0]!=0) res[0][42]=w[7];
-  if (res[0]!=0) res[0][43]=w[0];
-  w[7]=(w[8]*w[16]);
-  w[7]=(w[13]-w[7]);
-  w[7]=(w[7]/w[4]);
-  w[7]=(-w[7]);
-  if (res[0]!=0) res[0][44]=w[7];
-  if (res[0]!=0) res[0][45]=w[0];
-  w[7]=arg[1]? arg[1][4] : 0;
-  w[2]=(w[7]*w[16]);
-  w[6]=(2.*w[7]);
-  w[14]=(w[14]*w[4]);
-  w[6]=(w[6]*w[14]);
-  w[2]=(w[2]-w[6]);
-  w[14]=(w[2]/w[17]);
-  w[2]=(w[20]*w[2]);
-  w[2]=(w[2]/w[21]);
-  w[18]=(w[20]*w[2]);
-  w[14]=(w[14]+w[18]);
-  w[14]=(-w[14]);
-  if (res[0]!=0) res[0][46]=w[14];
-  if (res[0]!=0) res[0][47]=w[2];
-  if (res[0]!=0) res[0][48]=w[9];
-  w[3]=(-w[3]);
-  if (res[0]!=0) res[0][49]=w[3];
-  if (res[0]!=0) res[0][50]=w[11];
-  if (res[0]!=0) res[0][51]=w[0];
-  w[11]=(w[1]*w[17]);
-  w[11]=(w[11]-w[5]);
-  w[11]=(w[11]/w[4]);
-  w[11]=(-w[11]);
-  if (res[0]!=0) res[0][52]=w[11];
-  w[11]=(w[7]*w[17]);
-  w[11]=(w[6]-w[11]);
-  w[11]=(w[11]/w[16]);
-  w[11]=(-w[11]);
-  if (res[0]!=0) res[0][53]=w[11];
-  if (res[0]!=0) res[0][54]=w[0];
-  if (res[0]!=0) res[0][55]=w[0];
-  if (res[0]!=0) res[0][56]=w[0];
-  if (res[0]!=0) res[0][57]=w[0];
-  if (res[0]!=0) res[0][58]=w[0];
-  if (res[0]!=0) res[0][59]=w[10];
-  w[10]=(w[1]*w[15]);
-  w[10]=(w[10]/w[4]);
-  w[10]=(-w[10]);
-  if (res[0]!=0) res[0][60]=w[10];
-  w[10]=(w[7]*w[15]);
-  w[10]=(w[10]/w[16]);
-  if (res[0]!=0) res[0][61]=w[10];
-  if (res[0]!=0) res[0][62]=w[0];
-  if (res[0]!=0) res[0][63]=w[0];
-  if (res[1]!=0) res[1][0]=w[0];
-  if (res[1]!=0) res[1][1]=w[0];
-  if (res[1]!=0) res[1][2]=w[0];
-  if (res[1]!=0) res[1][3]=w[0];
-  if (res[1]!=0) res[1][4]=w[0];
-  if (res[1]!=0) res[1][5]=w[0];
-  w[10]=(w[20]/w[21]);
-  w[10]=(-w[10]);
-  if (res[1]!=0) res[1][6]=w[10];
-  w[10]=(1./w[21]);
-  if (res[1]!=0) res[1][7]=w[10];
-  if (res[2]!=0) res[2][0]=w[0];
-  if (res[2]!=0) res[2][1]=w[0];
-  if (res[2]!=0) res[2][2]=w[0];
-  if (res[2]!=0) res[2][3]=w[0];
-  w[10]=(w[1]*w[13]);
-  w[11]=(w[8]*w[5]);
-  w[10]=(w[10]-w[11]);
-  w[10]=(w[10]/w[4]);
-  w[10]=(w[10]/w[4]);
-  if (res[2]!=0) res[2][4]=w[10];
-  w[10]=(w[8]*w[7]);
-  w[10]=(w[10]/w[16]);
-  w[10]=(-w[10]);
-  if (res[2]!=0) res[2][5]=w[10];
-  w[10]=(w[1]*w[7]);
-  w[11]=(w[10]/w[17]);
-  w[10]=(w[20]*w[10]);
-  w[10]=(w[10]/w[21]);
-  w[3]=(w[20]*w[10]);
-  w[11]=(w[11]+w[3]);
-  if (res[2]!=0) res[2][6]=w[11];
-  w[10]=(-w[10]);
-  if (res[2]!=0) res[2][7]=w[10];
-  if (res[2]!=0) res[2][8]=w[0];
-  if (res[2]!=0) res[2][9]=w[0];
-  if (res[2]!=0) res[2][10]=w[0];
-  if (res[2]!=0) res[2][11]=w[0];
-  w[10]=(w[8]*w[1]);
-  w[10]=(w[10]/w[4]);
-  if (res[2]!=0) res[2][12]=w[10];
-  w[10]=(w[8]*w[6]);
-  w[13]=(w[7]*w[13]);
-  w[10]=(w[10]-w[13]);
-  w[10]=(w[10]/w[16]);
-  w[10]=(w[10]/w[16]);
-  if (res[2]!=0) res[2][13]=w[10];
-  w[10]=(w[7]*w[1]);
-  w[13]=(w[10]/w[17]);
-  w[10]=(w[20]*w[10]);
-  w[10]=(w[10]/w[21]);
-  w[11]=(w[20]*w[10]);
-  w[13]=(w[13]+w[11]);
-  w[13]=(-w[13]);
-  if (res[2]!=0) res[2][14]=w[13];
-  if (res[2]!=0) res[2][15]=w[10];
-  if (res[2]!=0) res[2][16]=w[0];
-  if (res[2]!=0) res[2][17]=w[0];
-  if (res[2]!=0) res[2][18]=w[0];
-  if (res[2]!=0) res[2][19]=w[0];
-  w[10]=(w[1]*w[8]);
-  w[10]=(w[10]/w[4]);
-  w[10]=(-w[10]);
-  if (res[2]!=0) res[2][20]=w[10];
-  w[8]=(w[7]*w[8]);
-  w[8]=(w[8]/w[16]);
-  if (res[2]!=0) res[2][21]=w[8];
-  w[5]=(w[7]*w[5]);
-  w[6]=(w[1]*w[6]);
-  w[5]=(w[5]-w[6]);
-  w[6]=(w[5]/w[17]);
-  w[8]=arg[2]? arg[2][0] : 0;
-  w[5]=(w[20]*w[5]);
-  w[8]=(w[8]+w[5]);
-  w[8]=(w[8]/w[21]);
-  w[5]=(w[20]*w[8]);
-  w[6]=(w[6]+w[5]);
-  w[5]=(w[6]/w[17]);
-  w[10]=(w[20]*w[6]);
-  w[10]=(w[10]/w[21]);
-  w[13]=(w[20]*w[10]);
-  w[5]=(w[5]+w[13]);
-  if (res[2]!=0) res[2][22]=w[5];
-  w[10]=(-w[10]);
-  if (res[2]!=0) res[2][23]=w[10];
-  if (res[2]!=0) res[2][24]=w[0];
-  if (res[2]!=0) res[2][25]=w[0];
-  if (res[2]!=0) res[2][26]=w[0];
-  if (res[2]!=0) res[2][27]=w[0];
-  w[1]=(w[1]*w[12]);
-  w[1]=(w[1]/w[4]);
-  w[1]=(-w[1]);
-  if (res[2]!=0) res[2][28]=w[1];
-  w[7]=(w[7]*w[12]);
-  w[7]=(w[7]/w[16]);
-  if (res[2]!=0) res[2][29]=w[7];
-  w[8]=(w[8]-w[6]);
-  w[6]=(w[8]/w[17]);
-  w[7]=(w[20]*w[8]);
-  w[7]=(w[7]-w[8]);
-  w[7]=(w[7]/w[21]);
-  w[20]=(w[20]*w[7]);
-  w[6]=(w[6]+w[20]);
-  w[6]=(-w[6]);
-  if (res[2]!=0) res[2][30]=w[6];
-  if (res[2]!=0) res[2][31]=w[7];
-  if (res[2]!=0) res[2][32]=w[0];
-  if (res[2]!=0) res[2][33]=w[0];
-  if (res[2]!=0) res[2][34]=w[0];
-  if (res[2]!=0) res[2][35]=w[0];
-  if (res[2]!=0) res[2][36]=w[0];
-  if (res[2]!=0) res[2][37]=w[0];
-  if (res[2]!=0) res[2][38]=w[0];
-  if (res[2]!=0) res[2][39]=w[0];
-  if (res[2]!=0) res[2][40]=w[0];
-  if (res[2]!=0) res[2][41]=w[0];
-  if (res[2]!=0) res[2][42]=w[0];
-  if (res[2]!=0) res[2][43]=w[0];
-  if (res[2]!=0) res[2][44]=w[0];
-  if (res[2]!=0) res[2][45]=w[0];
-  if (res[2]!=0) res[2][46]=w[0];
-  if (res[2]!=0) res[2][47]=w[0];
-  if (res[3]!=0) res[3][0]=w[4];
-  if (res[3]!=0) res[3][1]=w[16];
-  if (res[3]!=0) res[3][2]=w[17];
-  if (res[3]!=0) res[3][3]=w[21];
-  w[4]=casadi_fabs(w[4]);
-  w[16]=casadi_fabs(w[16]);
-  w[4]=casadi_fmax(w[4],w[16]);
-  w[17]=casadi_fabs(w[17]);
-  w[4]=casadi_fmax(w[4],w[17]);
-  w[15]=casadi_fabs(w[15]);
-  w[4]=casadi_fmax(w[4],w[15]);
-  if (res[4]!=0) res[4][0]=w[4];
-  return 0;
-}
-
-int gyrostat_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f3(arg, res, iw, w, mem);
-}
-
-int gyrostat_casadi_jac_checkout(void) {
-  return 0;
-}
-
-void gyrostat_casadi_jac_release(int mem) {
-}
-
-void gyrostat_casadi_jac_incref(void) {
-}
-
-void gyrostat_casadi_jac_decref(void) {
-}
-
-casadi_int gyrostat_casadi_jac_n_in(void) { return 4;}
-
-casadi_int gyrostat_casadi_jac_n_out(void) { return 5;}
-
-casadi_real gyrostat_casadi_jac_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* gyrostat_casadi_jac_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "t";
-    case 1: return "x";
-    case 2: return "u";
-    case 3: return "p";
-    default: return 0;
-  }
-}
-
-const char* gyrostat_casadi_jac_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "dfdx";
-    case 1: return "dfdu";
-    case 2: return "dfdp";
-    case 3: return "pivots";
-    case 4: return "pivot_scale";
-    default: return 0;
-  }
-}
-
-const casadi_int* gyrostat_casadi_jac_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s3;
-    case 2: return casadi_s2;
-    case 3: return casadi_s0;
-    default: return 0;
-  }
-}
-
-const casadi_int* gyrostat_casadi_jac_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s5;
-    case 1: return casadi_s3;
-    case 2: return casadi_s6;
-    case 3: return casadi_s4;
-    case 4: return casadi_s2;
-    default: return 0;
-  }
-}
-
-int gyrostat_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 5;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 23;
-  return 0;
-}
-
-int gyrostat_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 23*sizeof(casadi_real);
-  return 0;
-}
-
-/* gyrostat_casadi_jvp:(t,x[8],u,p[6],dx[8],du,dp[6])->(xdot[8],dxdot[8],pivots[4],pivot_scale) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[1]? arg[1][2] : 0;
-  w[1]=sin(w[0]);
-  w[2]=arg[1]? arg[1][1] : 0;
-  w[3]=cos(w[2]);
-  w[4]=(w[1]/w[3]);
-  w[5]=arg[1]? arg[1][5] : 0;
-  w[6]=(w[4]*w[5]);
-  w[0]=cos(w[0]);
-  w[7]=(w[0]/w[3]);
-  w[8]=arg[1]? arg[1][6] : 0;
-  w[9]=(w[7]*w[8]);
-  w[6]=(w[6]+w[9]);
-  if (res[0]!=0) res[0][0]=w[6];
-  w[6]=(w[0]*w[5]);
-  w[9]=(w[1]*w[8]);
-  w[6]=(w[6]-w[9]);
-  if (res[0]!=0) res[0][1]=w[6];
-  w[6]=arg[1]? arg[1][4] : 0;
-  w[2]=sin(w[2]);
-  w[9]=(w[1]*w[2]);
-  w[9]=(w[9]/w[3]);
-  w[10]=(w[9]*w[5]);
-  w[10]=(w[6]+w[10]);
-  w[11]=(w[0]*w[2]);
-  w[11]=(w[11]/w[3]);
-  w[12]=(w[11]*w[8]);
-  w[10]=(w[10]+w[12]);
-  if (res[0]!=0) res[0][2]=w[10];
-  w[10]=arg[1]? arg[1][7] : 0;
-  if (res[0]!=0) res[0][3]=w[10];
-  w[10]=(w[8]+w[10]);
-  w[10]=(2.*w[10]);
-  w[12]=5.0000000000000000e-01;
-  w[13]=arg[3]? arg[3][3] : 0;
-  w[14]=(w[12]*w[13]);
-  w[15]=(w[10]*w[14]);
-  w[16]=(2.*w[8]);
-  w[17]=arg[3]? arg[3][2] : 0;
-  w[18]=(w[12]*w[17]);
-  w[19]=(w[16]*w[18]);
-  w[15]=(w[15]+w[19]);
-  w[19]=(w[5]*w[15]);
-  w[20]=(2.*w[5]);
-  w[21]=arg[3]? arg[3][1] : 0;
-  w[22]=(w[12]*w[21]);
-  w[23]=(w[20]*w[22]);
-  w[24]=(w[8]*w[23]);
-  w[19]=(w[19]-w[24]);
-  w[24]=arg[3]? arg[3][0] : 0;
-  w[19]=(w[19]/w[24]);
-  w[25]=(-w[19]);
-  if (res[0]!=0) res[0][4]=w[25];
-  w[25]=(2.*w[6]);
-  w[26]=(w[12]*w[24]);
-  w[27]=(w[25]*w[26]);
-  w[28]=(w[8]*w[27]);
-  w[29]=(w[6]*w[15]);
-  w[28]=(w[28]-w[29]);
-  w[28]=(w[28]/w[21]);
-  w[29]=(-w[28]);
-  if (res[0]!=0) res[0][5]=w[29];
-  w[29]=(w[6]*w[23]);
-  w[30]=(w[5]*w[27]);
-  w[29]=(w[29]-w[30]);
-  w[17]=(w[13]+w[17]);
-  w[30]=(w[29]/w[17]);
-  w[31]=(w[13]/w[17]);
-  w[32]=arg[2]? arg[2][0] : 0;
-  w[29]=(w[31]*w[29]);
-  w[32]=(w[32]+w[29]);
-  w[29]=casadi_sq(w[31]);
-  w[29]=(w[29]*w[17]);
-  w[29]=(w[13]-w[29]);
-  w[32]=(w[32]/w[29]);
-  w[33]=(w[31]*w[32]);
-  w[30]=(w[30]+w[33]);
-  w[33]=(-w[30]);
-  if (res[0]!=0) res[0][6]=w[33];
-  if (res[0]!=0) res[0][7]=w[32];
-  w[33]=arg[4]? arg[4][2] : 0;
-  w[34]=(w[0]*w[33]);
-  w[35]=(w[34]/w[3]);
-  w[36]=(w[4]/w[3]);
-  w[37]=arg[4]? arg[4][1] : 0;
-  w[38]=(w[2]*w[37]);
-  w[36]=(w[36]*w[38]);
-  w[35]=(w[35]+w[36]);
-  w[35]=(w[5]*w[35]);
-  w[36]=arg[4]? arg[4][5] : 0;
-  w[4]=(w[4]*w[36]);
-  w[35]=(w[35]+w[4]);
-  w[4]=(w[7]/w[3]);
-  w[4]=(w[4]*w[38]);
-  w[33]=(w[1]*w[33]);
-  w[39]=(w[33]/w[3]);
-  w[4]=(w[4]-w[39]);
-  w[4]=(w[8]*w[4]);
-  w[39]=arg[4]? arg[4][6] : 0;
-  w[7]=(w[7]*w[39]);
-  w[4]=(w[4]+w[7]);
-  w[35]=(w[35]+w[4]);
-  if (res[1]!=0) res[1][0]=w[35];
-  w[35]=(w[0]*w[36]);
-  w[4]=(w[5]*w[33]);
-  w[35]=(w[35]-w[4]);
-  w[4]=(w[8]*w[34]);
-  w[7]=(w[1]*w[39]);
-  w[4]=(w[4]+w[7]);
-  w[35]=(w[35]-w[4]);
-  if (res[1]!=0) res[1][1]=w[35];
-  w[35]=arg[4]? arg[4][4] : 0;
-  w[34]=(w[2]*w[34]);
-  w[37]=(w[3]*w[37]);
-  w[1]=(w[1]*w[37]);
-  w[34]=(w[34]+w[1]);
-  w[34]=(w[34]/w[3]);
-  w[1]=(w[9]/w[3]);
-  w[1]=(w[1]*w[38]);
-  w[34]=(w[34]+w[1]);
-  w[34]=(w[5]*w[34]);
-  w[9]=(w[9]*w[36]);
-  w[34]=(w[34]+w[9]);
-  w[34]=(w[35]+w[34]);
-  w[0]=(w[0]*w[37]);
-  w[2]=(w[2]*w[33]);
-  w[0]=(w[0]-w[2]);
-  w[0]=(w[0]/w[3]);
-  w[3]=(w[11]/w[3]);
-  w[3]=(w[3]*w[38]);
-  w[0]=(w[0]+w[3]);
-  w[0]=(w[8]*w[0]);
-  w[11]=(w[11]*w[39]);
-  w[0]=(w[0]+w[11]);
-  w[34]=(w[34]+w[0]);
-  if (res[1]!=0) res[1][2]=w[34];
-  w[34]=arg[4]? arg[4][7] : 0;
-  if (res[1]!=0) res[1][3]=w[34];
-  w[0]=(w[15]*w[36]);
-  w[34]=(w[39]+w[34]);
-  w[34]=(2.*w[34]);
-  w[14]=(w[14]*w[34]);
-  w[34]=arg[6]? arg[6][3] : 0;
-  w[11]=(w[12]*w[34]);
-  w[10]=(w[10]*w[11]);
-  w[14]=(w[14]+w[10]);
-  w[10]=(2.*w[39]);
-  w[18]=(w[18]*w[10]);
-  w[10]=arg[6]? arg[6][2] : 0;
-  w[11]=(w[12]*w[10]);
-  w[16]=(w[16]*w[11]);
-  w[18]=(w[18]+w[16]);
-  w[14]=(w[14]+w[18]);
-  w[18]=(w[5]*w[14]);
-  w[0]=(w[0]+w[18]);
-  w[18]=(w[23]*w[39]);
-  w[16]=(2.*w[36]);
-  w[22]=(w[22]*w[16]);
-  w[16]=arg[6]? arg[6][1] : 0;
-  w[11]=(w[12]*w[16]);
-  w[20]=(w[20]*w[11]);
-  w[22]=(w[22]+w[20]);
-  w[20]=(w[8]*w[22]);
-  w[18]=(w[18]+w[20]);
-  w[0]=(w[0]-w[18]);
-  w[18]=arg[6]? arg[6][0] : 0;
-  w[19]=(w[19]*w[18]);
-  w[0]=(w[0]-w[19]);
-  w[0]=(w[0]/w[24]);
-  w[0]=(-w[0]);
-  if (res[1]!=0) res[1][4]=w[0];
-  w[39]=(w[27]*w[39]);
-  w[0]=(2.*w[35]);
-  w[26]=(w[26]*w[0]);
-  w[12]=(w[12]*w[18]);
-  w[25]=(w[25]*w[12]);
-  w[26]=(w[26]+w[25]);
-  w[8]=(w[8]*w[26]);
-  w[39]=(w[39]+w[8]);
-  w[15]=(w[15]*w[35]);
-  w[14]=(w[6]*w[14]);
-  w[15]=(w[15]+w[14]);
-  w[39]=(w[39]-w[15]);
-  w[28]=(w[28]*w[16]);
-  w[39]=(w[39]-w[28]);
-  w[39]=(w[39]/w[21]);
-  w[39]=(-w[39]);
-  if (res[1]!=0) res[1][5]=w[39];
-  w[32]=(w[32]*w[34]);
-  w[10]=(w[34]+w[10]);
-  w[10]=(w[30]*w[10]);
-  w[10]=(w[32]-w[10]);
-  w[23]=(w[23]*w[35]);
-  w[6]=(w[6]*w[22]);
-  w[23]=(w[23]+w[6]);
-  w[27]=(w[27]*w[36]);
-  w[5]=(w[5]*w[26]);
-  w[27]=(w[27]+w[5]);
-  w[23]=(w[23]-w[27]);
-  w[10]=(w[10]+w[23]);
-  w[23]=(w[10]/w[17]);
-  w[10]=(w[31]*w[10]);
-  w[30]=(w[30]*w[34]);
-  w[32]=(w[32]-w[30]);
-  w[30]=arg[5]? arg[5][0] : 0;
-  w[32]=(w[32]-w[30]);
-  w[10]=(w[10]-w[32]);
-  w[10]=(w[10]/w[29]);
-  w[31]=(w[31]*w[10]);
-  w[23]=(w[23]+w[31]);
-  w[23]=(-w[23]);
-  if (res[1]!=0) res[1][6]=w[23];
-  if (res[1]!=0) res[1][7]=w[10];
-  if (res[2]!=0) res[2][0]=w[24];
-  if (res[2]!=0) res[2][1]=w[21];
-  if (res[2]!=0) res[2][2]=w[17];
-  if (res[2]!=0) res[2][3]=w[29];
-  w[24]=casadi_fabs(w[24]);
-  w[21]=casadi_fabs(w[21]);
-  w[24]=casadi_fmax(w[24],w[21]);
-  w[17]=casadi_fabs(w[17]);
-  w[24]=casadi_fmax(w[24],w[17]);
-  w[13]=casadi_fabs(w[13]);
-  w[24]=casadi_fmax(w[24],w[13]);
-  if (res[3]!=0) res[3][0]=w[24];
-  return 0;
-}
-
-int gyrostat_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f4(arg, res, iw, w, mem);
-}
-
-int gyrostat_casadi_jvp_checkout(void) {
-  return 0;
-}
-
-void gyrostat_casadi_jvp_release(int mem) {
-}
-
-void gyrostat_casadi_jvp_incref(void) {
-}
-
-void gyrostat_casadi_jvp_decref(void) {
-}
-
-casadi_int gyrostat_casadi_jvp_n_in(void) { return 7;}
-
-casadi_int gyrostat_casadi_jvp_n_out(void) { return 4;}
-
-casadi_real gyrostat_casadi_jvp_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* gyrostat_casadi_jvp_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "t";
-    case 1: return "x";
-    case 2: return "u";
-    case 3: return "p";
-    case 4: return "dx";
-    case 5: return "du";
-    case 6: return "dp";
-    default: return 0;
-  }
-}
-
-const char* gyrostat_casadi_jvp_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "xdot";
-    case 1: return "dxdot";
-    case 2: return "pivots";
-    case 3: return "pivot_scale";
-    default: return 0;
-  }
-}
-
-const casadi_int* gyrostat_casadi_jvp_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s3;
-    case 2: return casadi_s2;
-    case 3: return casadi_s0;
-    case 4: return casadi_s3;
-    case 5: return casadi_s2;
-    case 6: return casadi_s0;
-    default: return 0;
-  }
-}
-
-const casadi_int* gyrostat_casadi_jvp_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s3;
-    case 2: return casadi_s4;
-    case 3: return casadi_s2;
-    default: return 0;
-  }
-}
-
-int gyrostat_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 7;
-  if (sz_res) *sz_res = 4;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 40;
-  return 0;
-}
-
-int gyrostat_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 7*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 4*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 40*sizeof(casadi_real);
-  return 0;
-}
-
 /* gyrostat_casadi_mass_matrix:(t,x[8],p[6])->(M[4x4],pivots[4],pivot_scale) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][0] : 0;
   if (res[0]!=0) res[0][0]=w[0];
   w[1]=0.;
@@ -1217,7 +494,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int gyrostat_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f3(arg, res, iw, w, mem);
 }
 
 int gyrostat_casadi_mass_matrix_checkout(void) {
@@ -1272,7 +549,7 @@ const casadi_int* gyrostat_casadi_mass_matrix_sparsity_in(casadi_int i) {
 
 const casadi_int* gyrostat_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s7;
+    case 0: return casadi_s5;
     case 1: return casadi_s4;
     case 2: return casadi_s2;
     default: return 0;
@@ -1296,7 +573,7 @@ int gyrostat_casadi_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 }
 
 /* gyrostat_casadi_momentum:(t,x[8],p[6])->(h_inertial[3]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][1] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][0] : 0;
@@ -1369,7 +646,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int gyrostat_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 int gyrostat_casadi_momentum_checkout(void) {
@@ -1422,7 +699,7 @@ const casadi_int* gyrostat_casadi_momentum_sparsity_in(casadi_int i) {
 
 const casadi_int* gyrostat_casadi_momentum_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s8;
+    case 0: return casadi_s6;
     default: return 0;
   }
 }
@@ -1444,7 +721,7 @@ int gyrostat_casadi_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 }
 
 /* gyrostat_casadi_operating_point:(p[6])->(x0[8],u0) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
   if (res[0]!=0) res[0][1]=w[0];
@@ -1461,7 +738,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int gyrostat_casadi_operating_point(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 int gyrostat_casadi_operating_point_checkout(void) {
@@ -1534,12 +811,12 @@ int gyrostat_casadi_operating_point_work_bytes(casadi_int *sz_arg, casadi_int* s
 }
 
 /* gyrostat_casadi_outputs:(t,x[8],u,p[6])->(y[0]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   return 0;
 }
 
 int gyrostat_casadi_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 int gyrostat_casadi_outputs_checkout(void) {
@@ -1594,7 +871,7 @@ const casadi_int* gyrostat_casadi_outputs_sparsity_in(casadi_int i) {
 
 const casadi_int* gyrostat_casadi_outputs_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s9;
+    case 0: return casadi_s7;
     default: return 0;
   }
 }
@@ -1616,7 +893,7 @@ int gyrostat_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 }
 
 /* gyrostat_casadi_rhs:(t,x[8],u,p[6])->(xdot[8],pivots[4],pivot_scale) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
   w[2]=arg[1]? arg[1][1] : 0;
@@ -1712,7 +989,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 int gyrostat_casadi_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 int gyrostat_casadi_rhs_checkout(void) {
@@ -1789,305 +1066,6 @@ int gyrostat_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 11*sizeof(casadi_real);
-  return 0;
-}
-
-/* gyrostat_casadi_vjp:(t,x[8],u,p[6],xdot_bar[8])->(x_bar[8],u_bar,p_bar[6],pivots[4],pivot_scale) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=0.;
-  if (res[0]!=0) res[0][0]=w[0];
-  w[1]=arg[1]? arg[1][1] : 0;
-  w[2]=cos(w[1]);
-  w[3]=arg[1]? arg[1][2] : 0;
-  w[4]=cos(w[3]);
-  w[5]=arg[1]? arg[1][6] : 0;
-  w[6]=arg[4]? arg[4][2] : 0;
-  w[7]=(w[5]*w[6]);
-  w[8]=(w[7]/w[2]);
-  w[9]=(w[4]*w[8]);
-  w[3]=sin(w[3]);
-  w[10]=arg[1]? arg[1][5] : 0;
-  w[11]=(w[10]*w[6]);
-  w[12]=(w[11]/w[2]);
-  w[13]=(w[3]*w[12]);
-  w[9]=(w[9]+w[13]);
-  w[9]=(w[2]*w[9]);
-  w[1]=sin(w[1]);
-  w[13]=(w[4]*w[1]);
-  w[13]=(w[13]/w[2]);
-  w[14]=(w[13]/w[2]);
-  w[14]=(w[14]*w[7]);
-  w[7]=(w[3]*w[1]);
-  w[7]=(w[7]/w[2]);
-  w[15]=(w[7]/w[2]);
-  w[15]=(w[15]*w[11]);
-  w[14]=(w[14]+w[15]);
-  w[15]=(w[4]/w[2]);
-  w[11]=(w[15]/w[2]);
-  w[16]=arg[4]? arg[4][0] : 0;
-  w[17]=(w[5]*w[16]);
-  w[11]=(w[11]*w[17]);
-  w[14]=(w[14]+w[11]);
-  w[11]=(w[3]/w[2]);
-  w[18]=(w[11]/w[2]);
-  w[19]=(w[10]*w[16]);
-  w[18]=(w[18]*w[19]);
-  w[14]=(w[14]+w[18]);
-  w[14]=(w[1]*w[14]);
-  w[9]=(w[9]+w[14]);
-  if (res[0]!=0) res[0][1]=w[9];
-  w[12]=(w[1]*w[12]);
-  w[9]=arg[4]? arg[4][1] : 0;
-  w[14]=(w[5]*w[9]);
-  w[12]=(w[12]-w[14]);
-  w[19]=(w[19]/w[2]);
-  w[12]=(w[12]+w[19]);
-  w[12]=(w[4]*w[12]);
-  w[1]=(w[1]*w[8]);
-  w[8]=(w[10]*w[9]);
-  w[1]=(w[1]+w[8]);
-  w[17]=(w[17]/w[2]);
-  w[1]=(w[1]+w[17]);
-  w[1]=(w[3]*w[1]);
-  w[12]=(w[12]-w[1]);
-  if (res[0]!=0) res[0][2]=w[12];
-  if (res[0]!=0) res[0][3]=w[0];
-  w[12]=(2.*w[10]);
-  w[1]=5.0000000000000000e-01;
-  w[17]=arg[3]? arg[3][1] : 0;
-  w[2]=(w[1]*w[17]);
-  w[8]=(w[12]*w[2]);
-  w[19]=arg[4]? arg[4][6] : 0;
-  w[14]=arg[3]? arg[3][3] : 0;
-  w[18]=arg[3]? arg[3][2] : 0;
-  w[20]=(w[14]+w[18]);
-  w[21]=(w[19]/w[20]);
-  w[22]=(w[14]/w[20]);
-  w[23]=arg[4]? arg[4][7] : 0;
-  w[19]=(w[22]*w[19]);
-  w[23]=(w[23]-w[19]);
-  w[19]=casadi_sq(w[22]);
-  w[19]=(w[19]*w[20]);
-  w[19]=(w[14]-w[19]);
-  w[23]=(w[23]/w[19]);
-  w[24]=(w[22]*w[23]);
-  w[21]=(w[21]-w[24]);
-  w[24]=(w[8]*w[21]);
-  w[25]=arg[1]? arg[1][7] : 0;
-  w[25]=(w[5]+w[25]);
-  w[25]=(2.*w[25]);
-  w[26]=(w[1]*w[14]);
-  w[27]=(w[25]*w[26]);
-  w[28]=(2.*w[5]);
-  w[18]=(w[1]*w[18]);
-  w[29]=(w[28]*w[18]);
-  w[27]=(w[27]+w[29]);
-  w[29]=arg[4]? arg[4][5] : 0;
-  w[29]=(w[29]/w[17]);
-  w[30]=(w[27]*w[29]);
-  w[24]=(w[24]-w[30]);
-  w[30]=arg[3]? arg[3][0] : 0;
-  w[31]=(w[1]*w[30]);
-  w[32]=(w[5]*w[29]);
-  w[33]=(w[10]*w[21]);
-  w[32]=(w[32]-w[33]);
-  w[33]=(w[31]*w[32]);
-  w[33]=(2.*w[33]);
-  w[24]=(w[24]+w[33]);
-  w[24]=(w[6]-w[24]);
-  if (res[0]!=0) res[0][4]=w[24];
-  w[7]=(w[7]*w[6]);
-  w[4]=(w[4]*w[9]);
-  w[7]=(w[7]+w[4]);
-  w[11]=(w[11]*w[16]);
-  w[7]=(w[7]+w[11]);
-  w[11]=arg[1]? arg[1][4] : 0;
-  w[4]=(w[11]*w[21]);
-  w[24]=arg[4]? arg[4][4] : 0;
-  w[24]=(w[24]/w[30]);
-  w[33]=(w[5]*w[24]);
-  w[4]=(w[4]-w[33]);
-  w[2]=(w[2]*w[4]);
-  w[2]=(2.*w[2]);
-  w[33]=(2.*w[11]);
-  w[31]=(w[33]*w[31]);
-  w[34]=(w[31]*w[21]);
-  w[2]=(w[2]-w[34]);
-  w[34]=(w[27]*w[24]);
-  w[2]=(w[2]+w[34]);
-  w[7]=(w[7]-w[2]);
-  if (res[0]!=0) res[0][5]=w[7];
-  w[13]=(w[13]*w[6]);
-  w[3]=(w[3]*w[9]);
-  w[13]=(w[13]-w[3]);
-  w[15]=(w[15]*w[16]);
-  w[13]=(w[13]+w[15]);
-  w[15]=(w[31]*w[29]);
-  w[16]=(w[8]*w[24]);
-  w[15]=(w[15]-w[16]);
-  w[16]=(w[10]*w[24]);
-  w[3]=(w[11]*w[29]);
-  w[16]=(w[16]-w[3]);
-  w[18]=(w[18]*w[16]);
-  w[18]=(2.*w[18]);
-  w[15]=(w[15]+w[18]);
-  w[26]=(w[26]*w[16]);
-  w[26]=(2.*w[26]);
-  w[15]=(w[15]+w[26]);
-  w[13]=(w[13]-w[15]);
-  if (res[0]!=0) res[0][6]=w[13];
-  w[13]=arg[4]? arg[4][3] : 0;
-  w[13]=(w[13]-w[26]);
-  if (res[0]!=0) res[0][7]=w[13];
-  if (res[1]!=0) res[1][0]=w[23];
-  w[33]=(w[33]*w[32]);
-  w[33]=(w[1]*w[33]);
-  w[32]=(w[10]*w[27]);
-  w[13]=(w[5]*w[8]);
-  w[32]=(w[32]-w[13]);
-  w[32]=(w[32]/w[30]);
-  w[32]=(w[32]*w[24]);
-  w[33]=(w[33]-w[32]);
-  w[33]=(-w[33]);
-  if (res[2]!=0) res[2][0]=w[33];
-  w[12]=(w[12]*w[4]);
-  w[12]=(w[1]*w[12]);
-  w[5]=(w[5]*w[31]);
-  w[27]=(w[11]*w[27]);
-  w[5]=(w[5]-w[27]);
-  w[5]=(w[5]/w[17]);
-  w[5]=(w[5]*w[29]);
-  w[12]=(w[12]-w[5]);
-  w[12]=(-w[12]);
-  if (res[2]!=0) res[2][1]=w[12];
-  w[28]=(w[28]*w[16]);
-  w[28]=(w[1]*w[28]);
-  w[11]=(w[11]*w[8]);
-  w[10]=(w[10]*w[31]);
-  w[11]=(w[11]-w[10]);
-  w[10]=(w[11]/w[20]);
-  w[31]=arg[2]? arg[2][0] : 0;
-  w[11]=(w[22]*w[11]);
-  w[31]=(w[31]+w[11]);
-  w[31]=(w[31]/w[19]);
-  w[22]=(w[22]*w[31]);
-  w[10]=(w[10]+w[22]);
-  w[22]=(w[10]*w[21]);
-  w[28]=(w[28]-w[22]);
-  w[28]=(-w[28]);
-  if (res[2]!=0) res[2][2]=w[28];
-  w[28]=(w[31]*w[23]);
-  w[10]=(w[10]*w[23]);
-  w[28]=(w[28]-w[10]);
-  w[31]=(w[31]*w[21]);
-  w[28]=(w[28]+w[31]);
-  w[28]=(w[28]-w[22]);
-  w[25]=(w[25]*w[16]);
-  w[1]=(w[1]*w[25]);
-  w[28]=(w[28]+w[1]);
-  w[28]=(-w[28]);
-  if (res[2]!=0) res[2][3]=w[28];
-  if (res[2]!=0) res[2][4]=w[0];
-  if (res[2]!=0) res[2][5]=w[0];
-  if (res[3]!=0) res[3][0]=w[30];
-  if (res[3]!=0) res[3][1]=w[17];
-  if (res[3]!=0) res[3][2]=w[20];
-  if (res[3]!=0) res[3][3]=w[19];
-  w[30]=casadi_fabs(w[30]);
-  w[17]=casadi_fabs(w[17]);
-  w[30]=casadi_fmax(w[30],w[17]);
-  w[20]=casadi_fabs(w[20]);
-  w[30]=casadi_fmax(w[30],w[20]);
-  w[14]=casadi_fabs(w[14]);
-  w[30]=casadi_fmax(w[30],w[14]);
-  if (res[4]!=0) res[4][0]=w[30];
-  return 0;
-}
-
-int gyrostat_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
-}
-
-int gyrostat_casadi_vjp_checkout(void) {
-  return 0;
-}
-
-void gyrostat_casadi_vjp_release(int mem) {
-}
-
-void gyrostat_casadi_vjp_incref(void) {
-}
-
-void gyrostat_casadi_vjp_decref(void) {
-}
-
-casadi_int gyrostat_casadi_vjp_n_in(void) { return 5;}
-
-casadi_int gyrostat_casadi_vjp_n_out(void) { return 5;}
-
-casadi_real gyrostat_casadi_vjp_default_in(casadi_int i) {
-  switch (i) {
-    default: return 0;
-  }
-}
-
-const char* gyrostat_casadi_vjp_name_in(casadi_int i) {
-  switch (i) {
-    case 0: return "t";
-    case 1: return "x";
-    case 2: return "u";
-    case 3: return "p";
-    case 4: return "xdot_bar";
-    default: return 0;
-  }
-}
-
-const char* gyrostat_casadi_vjp_name_out(casadi_int i) {
-  switch (i) {
-    case 0: return "x_bar";
-    case 1: return "u_bar";
-    case 2: return "p_bar";
-    case 3: return "pivots";
-    case 4: return "pivot_scale";
-    default: return 0;
-  }
-}
-
-const casadi_int* gyrostat_casadi_vjp_sparsity_in(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s3;
-    case 2: return casadi_s2;
-    case 3: return casadi_s0;
-    case 4: return casadi_s3;
-    default: return 0;
-  }
-}
-
-const casadi_int* gyrostat_casadi_vjp_sparsity_out(casadi_int i) {
-  switch (i) {
-    case 0: return casadi_s3;
-    case 1: return casadi_s2;
-    case 2: return casadi_s0;
-    case 3: return casadi_s4;
-    case 4: return casadi_s2;
-    default: return 0;
-  }
-}
-
-int gyrostat_casadi_vjp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 5;
-  if (sz_res) *sz_res = 5;
-  if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 35;
-  return 0;
-}
-
-int gyrostat_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
-  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 35*sizeof(casadi_real);
   return 0;
 }
 

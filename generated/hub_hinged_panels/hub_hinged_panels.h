@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link hub_hinged_panels.c and hub_hinged_panels_casadi.c.
+ *     variable-length arrays, libm only.  Link hub_hinged_panels.c and hub_hinged_panels_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when HUB_HINGED_PANELS_NU is 0.
@@ -142,7 +142,7 @@ enum flexgen_status {
 #define HUB_HINGED_PANELS_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define HUB_HINGED_PANELS_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define HUB_HINGED_PANELS_WORK_SIZE 817
+#define HUB_HINGED_PANELS_WORK_SIZE 756
 #define HUB_HINGED_PANELS_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

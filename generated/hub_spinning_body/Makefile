@@ -4,18 +4,20 @@
 #   make lib       static library build/libhub_spinning_body.a
 #   make shared    shared library build/libhub_spinning_body.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := hub_spinning_body.h hub_spinning_body_casadi.h
-OBJ := build/hub_spinning_body.o build/hub_spinning_body_casadi.o
-
+OBJ := build/hub_spinning_body.o build/hub_spinning_body_casadi.o build/hub_spinning_body_casadi_jac.o build/hub_spinning_body_casadi_jvp.o build/hub_spinning_body_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libhub_spinning_body.a
@@ -37,6 +39,18 @@ build/hub_spinning_body.o: hub_spinning_body.c $(HDR)
 build/hub_spinning_body_casadi.o: hub_spinning_body_casadi.c hub_spinning_body_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hub_spinning_body_casadi.c
+
+build/hub_spinning_body_casadi_jac.o: hub_spinning_body_casadi_jac.c hub_spinning_body_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hub_spinning_body_casadi_jac.c
+
+build/hub_spinning_body_casadi_jvp.o: hub_spinning_body_casadi_jvp.c hub_spinning_body_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hub_spinning_body_casadi_jvp.c
+
+build/hub_spinning_body_casadi_vjp.o: hub_spinning_body_casadi_vjp.c hub_spinning_body_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hub_spinning_body_casadi_vjp.c
 
 lib: build/libhub_spinning_body.a
 

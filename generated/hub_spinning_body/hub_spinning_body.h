@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link hub_spinning_body.c and hub_spinning_body_casadi.c.
+ *     variable-length arrays, libm only.  Link hub_spinning_body.c and hub_spinning_body_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when HUB_SPINNING_BODY_NU is 0.
@@ -136,7 +136,7 @@ enum flexgen_status {
 #define HUB_SPINNING_BODY_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define HUB_SPINNING_BODY_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define HUB_SPINNING_BODY_WORK_SIZE 503
+#define HUB_SPINNING_BODY_WORK_SIZE 498
 #define HUB_SPINNING_BODY_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -72,43 +72,7 @@ int hub_spinning_body_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* 
 #define hub_spinning_body_casadi_forcing_SZ_ARG 4
 #define hub_spinning_body_casadi_forcing_SZ_RES 1
 #define hub_spinning_body_casadi_forcing_SZ_IW 0
-#define hub_spinning_body_casadi_forcing_SZ_W 83
-int hub_spinning_body_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hub_spinning_body_casadi_jac_checkout(void);
-void hub_spinning_body_casadi_jac_release(int mem);
-void hub_spinning_body_casadi_jac_incref(void);
-void hub_spinning_body_casadi_jac_decref(void);
-casadi_int hub_spinning_body_casadi_jac_n_in(void);
-casadi_int hub_spinning_body_casadi_jac_n_out(void);
-casadi_real hub_spinning_body_casadi_jac_default_in(casadi_int i);
-const char* hub_spinning_body_casadi_jac_name_in(casadi_int i);
-const char* hub_spinning_body_casadi_jac_name_out(casadi_int i);
-const casadi_int* hub_spinning_body_casadi_jac_sparsity_in(casadi_int i);
-const casadi_int* hub_spinning_body_casadi_jac_sparsity_out(casadi_int i);
-int hub_spinning_body_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hub_spinning_body_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hub_spinning_body_casadi_jac_SZ_ARG 4
-#define hub_spinning_body_casadi_jac_SZ_RES 5
-#define hub_spinning_body_casadi_jac_SZ_IW 0
-#define hub_spinning_body_casadi_jac_SZ_W 438
-int hub_spinning_body_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hub_spinning_body_casadi_jvp_checkout(void);
-void hub_spinning_body_casadi_jvp_release(int mem);
-void hub_spinning_body_casadi_jvp_incref(void);
-void hub_spinning_body_casadi_jvp_decref(void);
-casadi_int hub_spinning_body_casadi_jvp_n_in(void);
-casadi_int hub_spinning_body_casadi_jvp_n_out(void);
-casadi_real hub_spinning_body_casadi_jvp_default_in(casadi_int i);
-const char* hub_spinning_body_casadi_jvp_name_in(casadi_int i);
-const char* hub_spinning_body_casadi_jvp_name_out(casadi_int i);
-const casadi_int* hub_spinning_body_casadi_jvp_sparsity_in(casadi_int i);
-const casadi_int* hub_spinning_body_casadi_jvp_sparsity_out(casadi_int i);
-int hub_spinning_body_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hub_spinning_body_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hub_spinning_body_casadi_jvp_SZ_ARG 7
-#define hub_spinning_body_casadi_jvp_SZ_RES 4
-#define hub_spinning_body_casadi_jvp_SZ_IW 0
-#define hub_spinning_body_casadi_jvp_SZ_W 353
+#define hub_spinning_body_casadi_forcing_SZ_W 85
 int hub_spinning_body_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hub_spinning_body_casadi_mass_matrix_checkout(void);
 void hub_spinning_body_casadi_mass_matrix_release(int mem);
@@ -198,7 +162,97 @@ int hub_spinning_body_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define hub_spinning_body_casadi_rhs_SZ_ARG 4
 #define hub_spinning_body_casadi_rhs_SZ_RES 3
 #define hub_spinning_body_casadi_rhs_SZ_IW 0
-#define hub_spinning_body_casadi_rhs_SZ_W 101
+#define hub_spinning_body_casadi_rhs_SZ_W 103
+void hub_spinning_body_casadi__casadi_version(int* major, int* minor, int* patch);
+int hub_spinning_body_casadi__casadi_int_size(void);
+int hub_spinning_body_casadi__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int hub_spinning_body_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hub_spinning_body_casadi_jac_checkout(void);
+void hub_spinning_body_casadi_jac_release(int mem);
+void hub_spinning_body_casadi_jac_incref(void);
+void hub_spinning_body_casadi_jac_decref(void);
+casadi_int hub_spinning_body_casadi_jac_n_in(void);
+casadi_int hub_spinning_body_casadi_jac_n_out(void);
+casadi_real hub_spinning_body_casadi_jac_default_in(casadi_int i);
+const char* hub_spinning_body_casadi_jac_name_in(casadi_int i);
+const char* hub_spinning_body_casadi_jac_name_out(casadi_int i);
+const casadi_int* hub_spinning_body_casadi_jac_sparsity_in(casadi_int i);
+const casadi_int* hub_spinning_body_casadi_jac_sparsity_out(casadi_int i);
+int hub_spinning_body_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hub_spinning_body_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hub_spinning_body_casadi_jac_SZ_ARG 4
+#define hub_spinning_body_casadi_jac_SZ_RES 5
+#define hub_spinning_body_casadi_jac_SZ_IW 0
+#define hub_spinning_body_casadi_jac_SZ_W 455
+void hub_spinning_body_casadi_jac__casadi_version(int* major, int* minor, int* patch);
+int hub_spinning_body_casadi_jac__casadi_int_size(void);
+int hub_spinning_body_casadi_jac__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int hub_spinning_body_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hub_spinning_body_casadi_jvp_checkout(void);
+void hub_spinning_body_casadi_jvp_release(int mem);
+void hub_spinning_body_casadi_jvp_incref(void);
+void hub_spinning_body_casadi_jvp_decref(void);
+casadi_int hub_spinning_body_casadi_jvp_n_in(void);
+casadi_int hub_spinning_body_casadi_jvp_n_out(void);
+casadi_real hub_spinning_body_casadi_jvp_default_in(casadi_int i);
+const char* hub_spinning_body_casadi_jvp_name_in(casadi_int i);
+const char* hub_spinning_body_casadi_jvp_name_out(casadi_int i);
+const casadi_int* hub_spinning_body_casadi_jvp_sparsity_in(casadi_int i);
+const casadi_int* hub_spinning_body_casadi_jvp_sparsity_out(casadi_int i);
+int hub_spinning_body_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hub_spinning_body_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hub_spinning_body_casadi_jvp_SZ_ARG 7
+#define hub_spinning_body_casadi_jvp_SZ_RES 4
+#define hub_spinning_body_casadi_jvp_SZ_IW 0
+#define hub_spinning_body_casadi_jvp_SZ_W 349
+void hub_spinning_body_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
+int hub_spinning_body_casadi_jvp__casadi_int_size(void);
+int hub_spinning_body_casadi_jvp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
 int hub_spinning_body_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hub_spinning_body_casadi_vjp_checkout(void);
 void hub_spinning_body_casadi_vjp_release(int mem);
@@ -216,10 +270,10 @@ int hub_spinning_body_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define hub_spinning_body_casadi_vjp_SZ_ARG 5
 #define hub_spinning_body_casadi_vjp_SZ_RES 5
 #define hub_spinning_body_casadi_vjp_SZ_IW 0
-#define hub_spinning_body_casadi_vjp_SZ_W 498
-void hub_spinning_body_casadi_casadi_version(int* major, int* minor, int* patch);
-int hub_spinning_body_casadi_casadi_int_size(void);
-int hub_spinning_body_casadi_casadi_real_size(void);
+#define hub_spinning_body_casadi_vjp_SZ_W 493
+void hub_spinning_body_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
+int hub_spinning_body_casadi_vjp__casadi_int_size(void);
+int hub_spinning_body_casadi_vjp__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

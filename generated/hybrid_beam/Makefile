@@ -4,18 +4,20 @@
 #   make lib       static library build/libhybrid_beam.a
 #   make shared    shared library build/libhybrid_beam.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := hybrid_beam.h hybrid_beam_casadi.h
-OBJ := build/hybrid_beam.o build/hybrid_beam_casadi.o
-
+OBJ := build/hybrid_beam.o build/hybrid_beam_casadi.o build/hybrid_beam_casadi_jac.o build/hybrid_beam_casadi_jvp.o build/hybrid_beam_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libhybrid_beam.a
@@ -37,6 +39,18 @@ build/hybrid_beam.o: hybrid_beam.c $(HDR)
 build/hybrid_beam_casadi.o: hybrid_beam_casadi.c hybrid_beam_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hybrid_beam_casadi.c
+
+build/hybrid_beam_casadi_jac.o: hybrid_beam_casadi_jac.c hybrid_beam_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hybrid_beam_casadi_jac.c
+
+build/hybrid_beam_casadi_jvp.o: hybrid_beam_casadi_jvp.c hybrid_beam_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hybrid_beam_casadi_jvp.c
+
+build/hybrid_beam_casadi_vjp.o: hybrid_beam_casadi_vjp.c hybrid_beam_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ hybrid_beam_casadi_vjp.c
 
 lib: build/libhybrid_beam.a
 

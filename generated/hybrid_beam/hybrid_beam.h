@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link hybrid_beam.c and hybrid_beam_casadi.c.
+ *     variable-length arrays, libm only.  Link hybrid_beam.c and hybrid_beam_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when HYBRID_BEAM_NU is 0.
@@ -87,7 +87,7 @@ enum flexgen_status {
 #define HYBRID_BEAM_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define HYBRID_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define HYBRID_BEAM_WORK_SIZE 296
+#define HYBRID_BEAM_WORK_SIZE 312
 #define HYBRID_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

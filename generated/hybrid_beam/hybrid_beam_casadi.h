@@ -54,43 +54,7 @@ int hybrid_beam_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
 #define hybrid_beam_casadi_forcing_SZ_ARG 4
 #define hybrid_beam_casadi_forcing_SZ_RES 1
 #define hybrid_beam_casadi_forcing_SZ_IW 0
-#define hybrid_beam_casadi_forcing_SZ_W 165
-int hybrid_beam_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hybrid_beam_casadi_jac_checkout(void);
-void hybrid_beam_casadi_jac_release(int mem);
-void hybrid_beam_casadi_jac_incref(void);
-void hybrid_beam_casadi_jac_decref(void);
-casadi_int hybrid_beam_casadi_jac_n_in(void);
-casadi_int hybrid_beam_casadi_jac_n_out(void);
-casadi_real hybrid_beam_casadi_jac_default_in(casadi_int i);
-const char* hybrid_beam_casadi_jac_name_in(casadi_int i);
-const char* hybrid_beam_casadi_jac_name_out(casadi_int i);
-const casadi_int* hybrid_beam_casadi_jac_sparsity_in(casadi_int i);
-const casadi_int* hybrid_beam_casadi_jac_sparsity_out(casadi_int i);
-int hybrid_beam_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hybrid_beam_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hybrid_beam_casadi_jac_SZ_ARG 4
-#define hybrid_beam_casadi_jac_SZ_RES 5
-#define hybrid_beam_casadi_jac_SZ_IW 0
-#define hybrid_beam_casadi_jac_SZ_W 249
-int hybrid_beam_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int hybrid_beam_casadi_jvp_checkout(void);
-void hybrid_beam_casadi_jvp_release(int mem);
-void hybrid_beam_casadi_jvp_incref(void);
-void hybrid_beam_casadi_jvp_decref(void);
-casadi_int hybrid_beam_casadi_jvp_n_in(void);
-casadi_int hybrid_beam_casadi_jvp_n_out(void);
-casadi_real hybrid_beam_casadi_jvp_default_in(casadi_int i);
-const char* hybrid_beam_casadi_jvp_name_in(casadi_int i);
-const char* hybrid_beam_casadi_jvp_name_out(casadi_int i);
-const casadi_int* hybrid_beam_casadi_jvp_sparsity_in(casadi_int i);
-const casadi_int* hybrid_beam_casadi_jvp_sparsity_out(casadi_int i);
-int hybrid_beam_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int hybrid_beam_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define hybrid_beam_casadi_jvp_SZ_ARG 7
-#define hybrid_beam_casadi_jvp_SZ_RES 4
-#define hybrid_beam_casadi_jvp_SZ_IW 0
-#define hybrid_beam_casadi_jvp_SZ_W 290
+#define hybrid_beam_casadi_forcing_SZ_W 153
 int hybrid_beam_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hybrid_beam_casadi_mass_matrix_checkout(void);
 void hybrid_beam_casadi_mass_matrix_release(int mem);
@@ -180,7 +144,97 @@ int hybrid_beam_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
 #define hybrid_beam_casadi_rhs_SZ_ARG 4
 #define hybrid_beam_casadi_rhs_SZ_RES 3
 #define hybrid_beam_casadi_rhs_SZ_IW 0
-#define hybrid_beam_casadi_rhs_SZ_W 173
+#define hybrid_beam_casadi_rhs_SZ_W 157
+void hybrid_beam_casadi__casadi_version(int* major, int* minor, int* patch);
+int hybrid_beam_casadi__casadi_int_size(void);
+int hybrid_beam_casadi__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int hybrid_beam_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hybrid_beam_casadi_jac_checkout(void);
+void hybrid_beam_casadi_jac_release(int mem);
+void hybrid_beam_casadi_jac_incref(void);
+void hybrid_beam_casadi_jac_decref(void);
+casadi_int hybrid_beam_casadi_jac_n_in(void);
+casadi_int hybrid_beam_casadi_jac_n_out(void);
+casadi_real hybrid_beam_casadi_jac_default_in(casadi_int i);
+const char* hybrid_beam_casadi_jac_name_in(casadi_int i);
+const char* hybrid_beam_casadi_jac_name_out(casadi_int i);
+const casadi_int* hybrid_beam_casadi_jac_sparsity_in(casadi_int i);
+const casadi_int* hybrid_beam_casadi_jac_sparsity_out(casadi_int i);
+int hybrid_beam_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hybrid_beam_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hybrid_beam_casadi_jac_SZ_ARG 4
+#define hybrid_beam_casadi_jac_SZ_RES 5
+#define hybrid_beam_casadi_jac_SZ_IW 0
+#define hybrid_beam_casadi_jac_SZ_W 248
+void hybrid_beam_casadi_jac__casadi_version(int* major, int* minor, int* patch);
+int hybrid_beam_casadi_jac__casadi_int_size(void);
+int hybrid_beam_casadi_jac__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int hybrid_beam_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int hybrid_beam_casadi_jvp_checkout(void);
+void hybrid_beam_casadi_jvp_release(int mem);
+void hybrid_beam_casadi_jvp_incref(void);
+void hybrid_beam_casadi_jvp_decref(void);
+casadi_int hybrid_beam_casadi_jvp_n_in(void);
+casadi_int hybrid_beam_casadi_jvp_n_out(void);
+casadi_real hybrid_beam_casadi_jvp_default_in(casadi_int i);
+const char* hybrid_beam_casadi_jvp_name_in(casadi_int i);
+const char* hybrid_beam_casadi_jvp_name_out(casadi_int i);
+const casadi_int* hybrid_beam_casadi_jvp_sparsity_in(casadi_int i);
+const casadi_int* hybrid_beam_casadi_jvp_sparsity_out(casadi_int i);
+int hybrid_beam_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int hybrid_beam_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define hybrid_beam_casadi_jvp_SZ_ARG 7
+#define hybrid_beam_casadi_jvp_SZ_RES 4
+#define hybrid_beam_casadi_jvp_SZ_IW 0
+#define hybrid_beam_casadi_jvp_SZ_W 299
+void hybrid_beam_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
+int hybrid_beam_casadi_jvp__casadi_int_size(void);
+int hybrid_beam_casadi_jvp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
 int hybrid_beam_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int hybrid_beam_casadi_vjp_checkout(void);
 void hybrid_beam_casadi_vjp_release(int mem);
@@ -198,10 +252,10 @@ int hybrid_beam_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
 #define hybrid_beam_casadi_vjp_SZ_ARG 5
 #define hybrid_beam_casadi_vjp_SZ_RES 5
 #define hybrid_beam_casadi_vjp_SZ_IW 0
-#define hybrid_beam_casadi_vjp_SZ_W 289
-void hybrid_beam_casadi_casadi_version(int* major, int* minor, int* patch);
-int hybrid_beam_casadi_casadi_int_size(void);
-int hybrid_beam_casadi_casadi_real_size(void);
+#define hybrid_beam_casadi_vjp_SZ_W 306
+void hybrid_beam_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
+int hybrid_beam_casadi_vjp__casadi_int_size(void);
+int hybrid_beam_casadi_vjp__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -4,18 +4,20 @@
 #   make lib       static library build/librigid_body.a
 #   make shared    shared library build/librigid_body.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := rigid_body.h rigid_body_casadi.h
-OBJ := build/rigid_body.o build/rigid_body_casadi.o
-
+OBJ := build/rigid_body.o build/rigid_body_casadi.o build/rigid_body_casadi_jac.o build/rigid_body_casadi_jvp.o build/rigid_body_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/librigid_body.a
@@ -37,6 +39,18 @@ build/rigid_body.o: rigid_body.c $(HDR)
 build/rigid_body_casadi.o: rigid_body_casadi.c rigid_body_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_body_casadi.c
+
+build/rigid_body_casadi_jac.o: rigid_body_casadi_jac.c rigid_body_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_body_casadi_jac.c
+
+build/rigid_body_casadi_jvp.o: rigid_body_casadi_jvp.c rigid_body_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_body_casadi_jvp.c
+
+build/rigid_body_casadi_vjp.o: rigid_body_casadi_vjp.c rigid_body_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_body_casadi_vjp.c
 
 lib: build/librigid_body.a
 

@@ -4,18 +4,20 @@
 #   make lib       static library build/librigid_libration.a
 #   make shared    shared library build/librigid_libration.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := rigid_libration.h rigid_libration_casadi.h
-OBJ := build/rigid_libration.o build/rigid_libration_casadi.o
-
+OBJ := build/rigid_libration.o build/rigid_libration_casadi.o build/rigid_libration_casadi_jac.o build/rigid_libration_casadi_jvp.o build/rigid_libration_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/librigid_libration.a
@@ -37,6 +39,18 @@ build/rigid_libration.o: rigid_libration.c $(HDR)
 build/rigid_libration_casadi.o: rigid_libration_casadi.c rigid_libration_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_libration_casadi.c
+
+build/rigid_libration_casadi_jac.o: rigid_libration_casadi_jac.c rigid_libration_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_libration_casadi_jac.c
+
+build/rigid_libration_casadi_jvp.o: rigid_libration_casadi_jvp.c rigid_libration_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_libration_casadi_jvp.c
+
+build/rigid_libration_casadi_vjp.o: rigid_libration_casadi_vjp.c rigid_libration_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ rigid_libration_casadi_vjp.c
 
 lib: build/librigid_libration.a
 

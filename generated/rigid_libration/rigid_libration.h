@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link rigid_libration.c and rigid_libration_casadi.c.
+ *     variable-length arrays, libm only.  Link rigid_libration.c and rigid_libration_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when RIGID_LIBRATION_NU is 0.
@@ -91,7 +91,7 @@ enum flexgen_status {
 #define RIGID_LIBRATION_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define RIGID_LIBRATION_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define RIGID_LIBRATION_WORK_SIZE 365
+#define RIGID_LIBRATION_WORK_SIZE 318
 #define RIGID_LIBRATION_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

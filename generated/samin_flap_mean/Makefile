@@ -4,18 +4,20 @@
 #   make lib       static library build/libsamin_flap_mean.a
 #   make shared    shared library build/libsamin_flap_mean.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := samin_flap_mean.h samin_flap_mean_casadi.h
-OBJ := build/samin_flap_mean.o build/samin_flap_mean_casadi.o
-
+OBJ := build/samin_flap_mean.o build/samin_flap_mean_casadi.o build/samin_flap_mean_casadi_jac.o build/samin_flap_mean_casadi_jvp.o build/samin_flap_mean_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libsamin_flap_mean.a
@@ -37,6 +39,18 @@ build/samin_flap_mean.o: samin_flap_mean.c $(HDR)
 build/samin_flap_mean_casadi.o: samin_flap_mean_casadi.c samin_flap_mean_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ samin_flap_mean_casadi.c
+
+build/samin_flap_mean_casadi_jac.o: samin_flap_mean_casadi_jac.c samin_flap_mean_casadi.h
+	@mkdir -p build
+	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ samin_flap_mean_casadi_jac.c
+
+build/samin_flap_mean_casadi_jvp.o: samin_flap_mean_casadi_jvp.c samin_flap_mean_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ samin_flap_mean_casadi_jvp.c
+
+build/samin_flap_mean_casadi_vjp.o: samin_flap_mean_casadi_vjp.c samin_flap_mean_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ samin_flap_mean_casadi_vjp.c
 
 lib: build/libsamin_flap_mean.a
 

@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link samin_inplane_mean.c and samin_inplane_mean_casadi.c.
+ *     variable-length arrays, libm only.  Link samin_inplane_mean.c and samin_inplane_mean_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when SAMIN_INPLANE_MEAN_NU is 0.
@@ -113,7 +113,7 @@ enum flexgen_status {
 #define SAMIN_INPLANE_MEAN_NZ 3  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define SAMIN_INPLANE_MEAN_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define SAMIN_INPLANE_MEAN_WORK_SIZE 835
+#define SAMIN_INPLANE_MEAN_WORK_SIZE 655
 #define SAMIN_INPLANE_MEAN_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

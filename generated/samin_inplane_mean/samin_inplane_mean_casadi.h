@@ -72,7 +72,7 @@ int samin_inplane_mean_casadi_dae_residual_work_bytes(casadi_int *sz_arg, casadi
 #define samin_inplane_mean_casadi_dae_residual_SZ_ARG 6
 #define samin_inplane_mean_casadi_dae_residual_SZ_RES 1
 #define samin_inplane_mean_casadi_dae_residual_SZ_IW 0
-#define samin_inplane_mean_casadi_dae_residual_SZ_W 131
+#define samin_inplane_mean_casadi_dae_residual_SZ_W 117
 int samin_inplane_mean_casadi_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_inplane_mean_casadi_energy_checkout(void);
 void samin_inplane_mean_casadi_energy_release(int mem);
@@ -108,43 +108,7 @@ int samin_inplane_mean_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int*
 #define samin_inplane_mean_casadi_forcing_SZ_ARG 4
 #define samin_inplane_mean_casadi_forcing_SZ_RES 1
 #define samin_inplane_mean_casadi_forcing_SZ_IW 0
-#define samin_inplane_mean_casadi_forcing_SZ_W 94
-int samin_inplane_mean_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int samin_inplane_mean_casadi_jac_checkout(void);
-void samin_inplane_mean_casadi_jac_release(int mem);
-void samin_inplane_mean_casadi_jac_incref(void);
-void samin_inplane_mean_casadi_jac_decref(void);
-casadi_int samin_inplane_mean_casadi_jac_n_in(void);
-casadi_int samin_inplane_mean_casadi_jac_n_out(void);
-casadi_real samin_inplane_mean_casadi_jac_default_in(casadi_int i);
-const char* samin_inplane_mean_casadi_jac_name_in(casadi_int i);
-const char* samin_inplane_mean_casadi_jac_name_out(casadi_int i);
-const casadi_int* samin_inplane_mean_casadi_jac_sparsity_in(casadi_int i);
-const casadi_int* samin_inplane_mean_casadi_jac_sparsity_out(casadi_int i);
-int samin_inplane_mean_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int samin_inplane_mean_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define samin_inplane_mean_casadi_jac_SZ_ARG 4
-#define samin_inplane_mean_casadi_jac_SZ_RES 5
-#define samin_inplane_mean_casadi_jac_SZ_IW 0
-#define samin_inplane_mean_casadi_jac_SZ_W 691
-int samin_inplane_mean_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int samin_inplane_mean_casadi_jvp_checkout(void);
-void samin_inplane_mean_casadi_jvp_release(int mem);
-void samin_inplane_mean_casadi_jvp_incref(void);
-void samin_inplane_mean_casadi_jvp_decref(void);
-casadi_int samin_inplane_mean_casadi_jvp_n_in(void);
-casadi_int samin_inplane_mean_casadi_jvp_n_out(void);
-casadi_real samin_inplane_mean_casadi_jvp_default_in(casadi_int i);
-const char* samin_inplane_mean_casadi_jvp_name_in(casadi_int i);
-const char* samin_inplane_mean_casadi_jvp_name_out(casadi_int i);
-const casadi_int* samin_inplane_mean_casadi_jvp_sparsity_in(casadi_int i);
-const casadi_int* samin_inplane_mean_casadi_jvp_sparsity_out(casadi_int i);
-int samin_inplane_mean_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int samin_inplane_mean_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define samin_inplane_mean_casadi_jvp_SZ_ARG 7
-#define samin_inplane_mean_casadi_jvp_SZ_RES 4
-#define samin_inplane_mean_casadi_jvp_SZ_IW 0
-#define samin_inplane_mean_casadi_jvp_SZ_W 603
+#define samin_inplane_mean_casadi_forcing_SZ_W 80
 int samin_inplane_mean_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_inplane_mean_casadi_mass_matrix_checkout(void);
 void samin_inplane_mean_casadi_mass_matrix_release(int mem);
@@ -234,7 +198,97 @@ int samin_inplane_mean_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define samin_inplane_mean_casadi_rhs_SZ_ARG 4
 #define samin_inplane_mean_casadi_rhs_SZ_RES 4
 #define samin_inplane_mean_casadi_rhs_SZ_IW 0
-#define samin_inplane_mean_casadi_rhs_SZ_W 147
+#define samin_inplane_mean_casadi_rhs_SZ_W 132
+void samin_inplane_mean_casadi__casadi_version(int* major, int* minor, int* patch);
+int samin_inplane_mean_casadi__casadi_int_size(void);
+int samin_inplane_mean_casadi__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int samin_inplane_mean_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int samin_inplane_mean_casadi_jac_checkout(void);
+void samin_inplane_mean_casadi_jac_release(int mem);
+void samin_inplane_mean_casadi_jac_incref(void);
+void samin_inplane_mean_casadi_jac_decref(void);
+casadi_int samin_inplane_mean_casadi_jac_n_in(void);
+casadi_int samin_inplane_mean_casadi_jac_n_out(void);
+casadi_real samin_inplane_mean_casadi_jac_default_in(casadi_int i);
+const char* samin_inplane_mean_casadi_jac_name_in(casadi_int i);
+const char* samin_inplane_mean_casadi_jac_name_out(casadi_int i);
+const casadi_int* samin_inplane_mean_casadi_jac_sparsity_in(casadi_int i);
+const casadi_int* samin_inplane_mean_casadi_jac_sparsity_out(casadi_int i);
+int samin_inplane_mean_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int samin_inplane_mean_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define samin_inplane_mean_casadi_jac_SZ_ARG 4
+#define samin_inplane_mean_casadi_jac_SZ_RES 5
+#define samin_inplane_mean_casadi_jac_SZ_IW 0
+#define samin_inplane_mean_casadi_jac_SZ_W 522
+void samin_inplane_mean_casadi_jac__casadi_version(int* major, int* minor, int* patch);
+int samin_inplane_mean_casadi_jac__casadi_int_size(void);
+int samin_inplane_mean_casadi_jac__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int samin_inplane_mean_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int samin_inplane_mean_casadi_jvp_checkout(void);
+void samin_inplane_mean_casadi_jvp_release(int mem);
+void samin_inplane_mean_casadi_jvp_incref(void);
+void samin_inplane_mean_casadi_jvp_decref(void);
+casadi_int samin_inplane_mean_casadi_jvp_n_in(void);
+casadi_int samin_inplane_mean_casadi_jvp_n_out(void);
+casadi_real samin_inplane_mean_casadi_jvp_default_in(casadi_int i);
+const char* samin_inplane_mean_casadi_jvp_name_in(casadi_int i);
+const char* samin_inplane_mean_casadi_jvp_name_out(casadi_int i);
+const casadi_int* samin_inplane_mean_casadi_jvp_sparsity_in(casadi_int i);
+const casadi_int* samin_inplane_mean_casadi_jvp_sparsity_out(casadi_int i);
+int samin_inplane_mean_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int samin_inplane_mean_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define samin_inplane_mean_casadi_jvp_SZ_ARG 7
+#define samin_inplane_mean_casadi_jvp_SZ_RES 4
+#define samin_inplane_mean_casadi_jvp_SZ_IW 0
+#define samin_inplane_mean_casadi_jvp_SZ_W 466
+void samin_inplane_mean_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
+int samin_inplane_mean_casadi_jvp__casadi_int_size(void);
+int samin_inplane_mean_casadi_jvp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
 int samin_inplane_mean_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_inplane_mean_casadi_vjp_checkout(void);
 void samin_inplane_mean_casadi_vjp_release(int mem);
@@ -252,10 +306,10 @@ int samin_inplane_mean_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define samin_inplane_mean_casadi_vjp_SZ_ARG 5
 #define samin_inplane_mean_casadi_vjp_SZ_RES 5
 #define samin_inplane_mean_casadi_vjp_SZ_IW 0
-#define samin_inplane_mean_casadi_vjp_SZ_W 822
-void samin_inplane_mean_casadi_casadi_version(int* major, int* minor, int* patch);
-int samin_inplane_mean_casadi_casadi_int_size(void);
-int samin_inplane_mean_casadi_casadi_real_size(void);
+#define samin_inplane_mean_casadi_vjp_SZ_W 642
+void samin_inplane_mean_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
+int samin_inplane_mean_casadi_vjp__casadi_int_size(void);
+int samin_inplane_mean_casadi_vjp__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

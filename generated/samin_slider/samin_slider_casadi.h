@@ -72,43 +72,7 @@ int samin_slider_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define samin_slider_casadi_forcing_SZ_ARG 4
 #define samin_slider_casadi_forcing_SZ_RES 1
 #define samin_slider_casadi_forcing_SZ_IW 0
-#define samin_slider_casadi_forcing_SZ_W 23
-int samin_slider_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int samin_slider_casadi_jac_checkout(void);
-void samin_slider_casadi_jac_release(int mem);
-void samin_slider_casadi_jac_incref(void);
-void samin_slider_casadi_jac_decref(void);
-casadi_int samin_slider_casadi_jac_n_in(void);
-casadi_int samin_slider_casadi_jac_n_out(void);
-casadi_real samin_slider_casadi_jac_default_in(casadi_int i);
-const char* samin_slider_casadi_jac_name_in(casadi_int i);
-const char* samin_slider_casadi_jac_name_out(casadi_int i);
-const casadi_int* samin_slider_casadi_jac_sparsity_in(casadi_int i);
-const casadi_int* samin_slider_casadi_jac_sparsity_out(casadi_int i);
-int samin_slider_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int samin_slider_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define samin_slider_casadi_jac_SZ_ARG 4
-#define samin_slider_casadi_jac_SZ_RES 5
-#define samin_slider_casadi_jac_SZ_IW 0
-#define samin_slider_casadi_jac_SZ_W 90
-int samin_slider_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int samin_slider_casadi_jvp_checkout(void);
-void samin_slider_casadi_jvp_release(int mem);
-void samin_slider_casadi_jvp_incref(void);
-void samin_slider_casadi_jvp_decref(void);
-casadi_int samin_slider_casadi_jvp_n_in(void);
-casadi_int samin_slider_casadi_jvp_n_out(void);
-casadi_real samin_slider_casadi_jvp_default_in(casadi_int i);
-const char* samin_slider_casadi_jvp_name_in(casadi_int i);
-const char* samin_slider_casadi_jvp_name_out(casadi_int i);
-const casadi_int* samin_slider_casadi_jvp_sparsity_in(casadi_int i);
-const casadi_int* samin_slider_casadi_jvp_sparsity_out(casadi_int i);
-int samin_slider_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int samin_slider_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define samin_slider_casadi_jvp_SZ_ARG 7
-#define samin_slider_casadi_jvp_SZ_RES 4
-#define samin_slider_casadi_jvp_SZ_IW 0
-#define samin_slider_casadi_jvp_SZ_W 99
+#define samin_slider_casadi_forcing_SZ_W 22
 int samin_slider_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_casadi_mass_matrix_checkout(void);
 void samin_slider_casadi_mass_matrix_release(int mem);
@@ -198,7 +162,97 @@ int samin_slider_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define samin_slider_casadi_rhs_SZ_ARG 4
 #define samin_slider_casadi_rhs_SZ_RES 3
 #define samin_slider_casadi_rhs_SZ_IW 0
-#define samin_slider_casadi_rhs_SZ_W 30
+#define samin_slider_casadi_rhs_SZ_W 29
+void samin_slider_casadi__casadi_version(int* major, int* minor, int* patch);
+int samin_slider_casadi__casadi_int_size(void);
+int samin_slider_casadi__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int samin_slider_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int samin_slider_casadi_jac_checkout(void);
+void samin_slider_casadi_jac_release(int mem);
+void samin_slider_casadi_jac_incref(void);
+void samin_slider_casadi_jac_decref(void);
+casadi_int samin_slider_casadi_jac_n_in(void);
+casadi_int samin_slider_casadi_jac_n_out(void);
+casadi_real samin_slider_casadi_jac_default_in(casadi_int i);
+const char* samin_slider_casadi_jac_name_in(casadi_int i);
+const char* samin_slider_casadi_jac_name_out(casadi_int i);
+const casadi_int* samin_slider_casadi_jac_sparsity_in(casadi_int i);
+const casadi_int* samin_slider_casadi_jac_sparsity_out(casadi_int i);
+int samin_slider_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int samin_slider_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define samin_slider_casadi_jac_SZ_ARG 4
+#define samin_slider_casadi_jac_SZ_RES 5
+#define samin_slider_casadi_jac_SZ_IW 0
+#define samin_slider_casadi_jac_SZ_W 86
+void samin_slider_casadi_jac__casadi_version(int* major, int* minor, int* patch);
+int samin_slider_casadi_jac__casadi_int_size(void);
+int samin_slider_casadi_jac__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int samin_slider_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int samin_slider_casadi_jvp_checkout(void);
+void samin_slider_casadi_jvp_release(int mem);
+void samin_slider_casadi_jvp_incref(void);
+void samin_slider_casadi_jvp_decref(void);
+casadi_int samin_slider_casadi_jvp_n_in(void);
+casadi_int samin_slider_casadi_jvp_n_out(void);
+casadi_real samin_slider_casadi_jvp_default_in(casadi_int i);
+const char* samin_slider_casadi_jvp_name_in(casadi_int i);
+const char* samin_slider_casadi_jvp_name_out(casadi_int i);
+const casadi_int* samin_slider_casadi_jvp_sparsity_in(casadi_int i);
+const casadi_int* samin_slider_casadi_jvp_sparsity_out(casadi_int i);
+int samin_slider_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int samin_slider_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define samin_slider_casadi_jvp_SZ_ARG 7
+#define samin_slider_casadi_jvp_SZ_RES 4
+#define samin_slider_casadi_jvp_SZ_IW 0
+#define samin_slider_casadi_jvp_SZ_W 96
+void samin_slider_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
+int samin_slider_casadi_jvp__casadi_int_size(void);
+int samin_slider_casadi_jvp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
 int samin_slider_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_casadi_vjp_checkout(void);
 void samin_slider_casadi_vjp_release(int mem);
@@ -216,10 +270,10 @@ int samin_slider_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define samin_slider_casadi_vjp_SZ_ARG 5
 #define samin_slider_casadi_vjp_SZ_RES 5
 #define samin_slider_casadi_vjp_SZ_IW 0
-#define samin_slider_casadi_vjp_SZ_W 119
-void samin_slider_casadi_casadi_version(int* major, int* minor, int* patch);
-int samin_slider_casadi_casadi_int_size(void);
-int samin_slider_casadi_casadi_real_size(void);
+#define samin_slider_casadi_vjp_SZ_W 121
+void samin_slider_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
+int samin_slider_casadi_vjp__casadi_int_size(void);
+int samin_slider_casadi_vjp__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

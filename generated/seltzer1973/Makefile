@@ -4,18 +4,20 @@
 #   make lib       static library build/libseltzer1973.a
 #   make shared    shared library build/libseltzer1973.so
 #   make clean
-# CASADI_CFLAGS compiles the (long, straight-line) CasADi unit; e.g. -O1
-# builds a large model much faster than -O2.
+#
+# CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
+# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
 CASADI_CFLAGS ?= $(CFLAGS)
+LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
 
 HDR := seltzer1973.h seltzer1973_casadi.h
-OBJ := build/seltzer1973.o build/seltzer1973_casadi.o
-
+OBJ := build/seltzer1973.o build/seltzer1973_casadi.o build/seltzer1973_casadi_jac.o build/seltzer1973_casadi_jvp.o build/seltzer1973_casadi_vjp.o
 .PHONY: all demo lib shared clean
 
 all: build/demo build/libseltzer1973.a
@@ -37,6 +39,18 @@ build/seltzer1973.o: seltzer1973.c $(HDR)
 build/seltzer1973_casadi.o: seltzer1973_casadi.c seltzer1973_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ seltzer1973_casadi.c
+
+build/seltzer1973_casadi_jac.o: seltzer1973_casadi_jac.c seltzer1973_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ seltzer1973_casadi_jac.c
+
+build/seltzer1973_casadi_jvp.o: seltzer1973_casadi_jvp.c seltzer1973_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ seltzer1973_casadi_jvp.c
+
+build/seltzer1973_casadi_vjp.o: seltzer1973_casadi_vjp.c seltzer1973_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ seltzer1973_casadi_vjp.c
 
 lib: build/libseltzer1973.a
 

@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link seltzer1973.c and seltzer1973_casadi.c.
+ *     variable-length arrays, libm only.  Link seltzer1973.c and seltzer1973_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when SELTZER1973_NU is 0.
@@ -126,7 +126,7 @@ enum flexgen_status {
 #define SELTZER1973_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define SELTZER1973_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define SELTZER1973_WORK_SIZE 342
+#define SELTZER1973_WORK_SIZE 293
 #define SELTZER1973_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

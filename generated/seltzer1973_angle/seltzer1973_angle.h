@@ -8,7 +8,7 @@
  *
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
- *     variable-length arrays, libm only.  Link seltzer1973_angle.c and seltzer1973_angle_casadi.c.
+ *     variable-length arrays, libm only.  Link seltzer1973_angle.c and seltzer1973_angle_casadi*.c.
  *   - Arrays are column-major; a vector is a plain array of doubles.
  *   - Every output pointer may be NULL, meaning "not needed".  x and p must
  *     not be NULL; u may be NULL only when SELTZER1973_ANGLE_NU is 0.
@@ -126,7 +126,7 @@ enum flexgen_status {
 #define SELTZER1973_ANGLE_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define SELTZER1973_ANGLE_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define SELTZER1973_ANGLE_WORK_SIZE 650
+#define SELTZER1973_ANGLE_WORK_SIZE 394
 #define SELTZER1973_ANGLE_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

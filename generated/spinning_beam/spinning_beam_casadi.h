@@ -55,42 +55,6 @@ int spinning_beam_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define spinning_beam_casadi_forcing_SZ_RES 1
 #define spinning_beam_casadi_forcing_SZ_IW 0
 #define spinning_beam_casadi_forcing_SZ_W 57
-int spinning_beam_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int spinning_beam_casadi_jac_checkout(void);
-void spinning_beam_casadi_jac_release(int mem);
-void spinning_beam_casadi_jac_incref(void);
-void spinning_beam_casadi_jac_decref(void);
-casadi_int spinning_beam_casadi_jac_n_in(void);
-casadi_int spinning_beam_casadi_jac_n_out(void);
-casadi_real spinning_beam_casadi_jac_default_in(casadi_int i);
-const char* spinning_beam_casadi_jac_name_in(casadi_int i);
-const char* spinning_beam_casadi_jac_name_out(casadi_int i);
-const casadi_int* spinning_beam_casadi_jac_sparsity_in(casadi_int i);
-const casadi_int* spinning_beam_casadi_jac_sparsity_out(casadi_int i);
-int spinning_beam_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int spinning_beam_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define spinning_beam_casadi_jac_SZ_ARG 4
-#define spinning_beam_casadi_jac_SZ_RES 5
-#define spinning_beam_casadi_jac_SZ_IW 0
-#define spinning_beam_casadi_jac_SZ_W 165
-int spinning_beam_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int spinning_beam_casadi_jvp_checkout(void);
-void spinning_beam_casadi_jvp_release(int mem);
-void spinning_beam_casadi_jvp_incref(void);
-void spinning_beam_casadi_jvp_decref(void);
-casadi_int spinning_beam_casadi_jvp_n_in(void);
-casadi_int spinning_beam_casadi_jvp_n_out(void);
-casadi_real spinning_beam_casadi_jvp_default_in(casadi_int i);
-const char* spinning_beam_casadi_jvp_name_in(casadi_int i);
-const char* spinning_beam_casadi_jvp_name_out(casadi_int i);
-const casadi_int* spinning_beam_casadi_jvp_sparsity_in(casadi_int i);
-const casadi_int* spinning_beam_casadi_jvp_sparsity_out(casadi_int i);
-int spinning_beam_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int spinning_beam_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define spinning_beam_casadi_jvp_SZ_ARG 7
-#define spinning_beam_casadi_jvp_SZ_RES 4
-#define spinning_beam_casadi_jvp_SZ_IW 0
-#define spinning_beam_casadi_jvp_SZ_W 163
 int spinning_beam_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_mass_matrix_checkout(void);
 void spinning_beam_casadi_mass_matrix_release(int mem);
@@ -181,6 +145,96 @@ int spinning_beam_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 #define spinning_beam_casadi_rhs_SZ_RES 3
 #define spinning_beam_casadi_rhs_SZ_IW 0
 #define spinning_beam_casadi_rhs_SZ_W 68
+void spinning_beam_casadi__casadi_version(int* major, int* minor, int* patch);
+int spinning_beam_casadi__casadi_int_size(void);
+int spinning_beam_casadi__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int spinning_beam_casadi_jac(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int spinning_beam_casadi_jac_checkout(void);
+void spinning_beam_casadi_jac_release(int mem);
+void spinning_beam_casadi_jac_incref(void);
+void spinning_beam_casadi_jac_decref(void);
+casadi_int spinning_beam_casadi_jac_n_in(void);
+casadi_int spinning_beam_casadi_jac_n_out(void);
+casadi_real spinning_beam_casadi_jac_default_in(casadi_int i);
+const char* spinning_beam_casadi_jac_name_in(casadi_int i);
+const char* spinning_beam_casadi_jac_name_out(casadi_int i);
+const casadi_int* spinning_beam_casadi_jac_sparsity_in(casadi_int i);
+const casadi_int* spinning_beam_casadi_jac_sparsity_out(casadi_int i);
+int spinning_beam_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int spinning_beam_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define spinning_beam_casadi_jac_SZ_ARG 4
+#define spinning_beam_casadi_jac_SZ_RES 5
+#define spinning_beam_casadi_jac_SZ_IW 0
+#define spinning_beam_casadi_jac_SZ_W 165
+void spinning_beam_casadi_jac__casadi_version(int* major, int* minor, int* patch);
+int spinning_beam_casadi_jac__casadi_int_size(void);
+int spinning_beam_casadi_jac__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int spinning_beam_casadi_jvp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int spinning_beam_casadi_jvp_checkout(void);
+void spinning_beam_casadi_jvp_release(int mem);
+void spinning_beam_casadi_jvp_incref(void);
+void spinning_beam_casadi_jvp_decref(void);
+casadi_int spinning_beam_casadi_jvp_n_in(void);
+casadi_int spinning_beam_casadi_jvp_n_out(void);
+casadi_real spinning_beam_casadi_jvp_default_in(casadi_int i);
+const char* spinning_beam_casadi_jvp_name_in(casadi_int i);
+const char* spinning_beam_casadi_jvp_name_out(casadi_int i);
+const casadi_int* spinning_beam_casadi_jvp_sparsity_in(casadi_int i);
+const casadi_int* spinning_beam_casadi_jvp_sparsity_out(casadi_int i);
+int spinning_beam_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int spinning_beam_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define spinning_beam_casadi_jvp_SZ_ARG 7
+#define spinning_beam_casadi_jvp_SZ_RES 4
+#define spinning_beam_casadi_jvp_SZ_IW 0
+#define spinning_beam_casadi_jvp_SZ_W 163
+void spinning_beam_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
+int spinning_beam_casadi_jvp__casadi_int_size(void);
+int spinning_beam_casadi_jvp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
 int spinning_beam_casadi_vjp(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_vjp_checkout(void);
 void spinning_beam_casadi_vjp_release(int mem);
@@ -199,9 +253,9 @@ int spinning_beam_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 #define spinning_beam_casadi_vjp_SZ_RES 5
 #define spinning_beam_casadi_vjp_SZ_IW 0
 #define spinning_beam_casadi_vjp_SZ_W 171
-void spinning_beam_casadi_casadi_version(int* major, int* minor, int* patch);
-int spinning_beam_casadi_casadi_int_size(void);
-int spinning_beam_casadi_casadi_real_size(void);
+void spinning_beam_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
+int spinning_beam_casadi_vjp__casadi_int_size(void);
+int spinning_beam_casadi_vjp__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

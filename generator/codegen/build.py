@@ -30,6 +30,22 @@ SHARED_FLAGS = ("-std=c99", "-fPIC", "-Wall", "-Wextra", "-pedantic")
 #: -O2: gcc's -O2 is superlinear on CasADi's long straight-line functions
 #: (about 30 s for the 0.9 MB unit of seltzer1973_angle, 14 s at -O1).
 LARGE_UNIT_BYTES = 256 * 1024
+#: CasADi functions emitted into their own translation unit
+#: ``<variant>_casadi_<key>.c`` (the derivatives: the longest straight-line
+#: code), so that they compile in parallel and can take their own -O level;
+#: every other function goes into ``<variant>_casadi.c``.
+DERIVATIVE_UNITS = ("jac", "jvp", "vjp")
+
+
+def c_sources(v):
+    """The C files of variant ``v`` to compile, public API unit first."""
+    return [f"{v}.c", f"{v}_casadi.c"] + [f"{v}_casadi_{k}.c" for k in DERIVATIVE_UNITS]
+
+
+def c_headers(v):
+    return [f"{v}.h", f"{v}_casadi.h"]
+
+
 OK, MASS_NOT_PD, NONFINITE, BAD_PARAM = 0, 1, 2, 3
 STATUS_NAMES = {OK: "FLEXGEN_OK", MASS_NOT_PD: "FLEXGEN_MASS_NOT_PD",
                 NONFINITE: "FLEXGEN_NONFINITE", BAD_PARAM: "FLEXGEN_BAD_PARAM"}
@@ -383,7 +399,8 @@ def load(directory, build_dir=None, cc=None, flags=SHARED_FLAGS, opt=None, extra
         if library not in _LOADED:
             _LOADED[library] = Library(library, meta)
         return _LOADED[library]
-    names = [f"{v}.c", f"{v}_casadi.c", f"{v}.h", f"{v}_casadi.h"]
+    sources = c_sources(v)
+    names = sources + c_headers(v)
     h = hashlib.sha256()
     cmd = find_compiler(cc)
     h.update(json.dumps([cmd, list(flags), list(extra), opt]).encode())
@@ -398,7 +415,7 @@ def load(directory, build_dir=None, cc=None, flags=SHARED_FLAGS, opt=None, extra
     if so in _LOADED:
         return _LOADED[so]
     if not os.path.exists(so):
-        compile_library([os.path.join(directory, n) for n in names[:2]], so, cc=shlex.join(cmd),
+        compile_library([os.path.join(directory, n) for n in sources], so, cc=shlex.join(cmd),
                         flags=flags, include_dirs=[directory], opt=opt, extra=extra)
     lib = Library(so, meta)
     _LOADED[so] = lib

@@ -1,5 +1,5 @@
-"""C emission: CasADi Functions -> ``<variant>_casadi.c/.h`` (CasADi's
-CodeGenerator) plus the public API ``<variant>.c/.h``, README, Makefile and
+"""C emission: CasADi Functions -> ``<variant>_casadi*.c`` and
+``<variant>_casadi.h`` (CasADi's CodeGenerator) plus the public API ``<variant>.c/.h``, README, Makefile and
 demo rendered from the jinja2 templates in ``templates/``.
 
 The physics (:mod:`generator.lagrange`) and the derivatives
@@ -19,6 +19,7 @@ import numpy as np
 from .. import __version__, derivatives, functions
 from ..errors import ModelDefinitionError
 from ..linearize import PIVOT_TOL, operating_point_expr
+from .build import DERIVATIVE_UNITS, LARGE_UNIT_BYTES, c_headers, c_sources
 from ..metadata import constraint_row_names
 
 TEMPLATES = os.path.join(os.path.dirname(__file__), "templates")
@@ -414,34 +415,51 @@ def _after_banner(text):
     return text.index("\n", k) + 1 if k >= 0 else 0
 
 
-def casadi_sources(info):
-    """``(c_text, h_text)``: CasADi's CodeGenerator output for the variant.
+def _codegen(name, funs):
+    """CasADi's CodeGenerator output ``(c, h)`` for ``funs`` under ``name``.
 
     Options: ``with_header`` (declarations for the public unit),
     ``with_export`` off (no DLL decoration: the public API is the interface),
-    ``prefix`` so that CasADi's internal helpers are ``<variant>_casadi_*``
-    (every function is also named ``<variant>_casadi_<what>``), ``avoid_stack``
-    so that all intermediate values live in the caller's ``work`` and
-    ``casadi_int`` = int.
+    ``prefix`` ``name_`` for CasADi's internal helpers (distinct per unit, so
+    the units link together), ``avoid_stack`` so that all intermediate values
+    live in the caller's ``work`` and ``casadi_int`` = int.
     """
-    base = f"{info.v}_casadi"
-    cg = ca.CodeGenerator(base, {"with_header": True, "with_export": False, "prefix": base,
+    cg = ca.CodeGenerator(name, {"with_header": True, "with_export": False, "prefix": name + "_",
                                  "casadi_int": "int", "avoid_stack": True, "verbose": False})
-    for key in sorted(info.funs):
-        cg.add(info.funs[key])
+    for f in funs:
+        cg.add(f)
     with tempfile.TemporaryDirectory(prefix="flexgen-cg-") as d:
         cg.generate(d + os.sep)
-        with open(os.path.join(d, base + ".c"), encoding="utf-8") as fh:
+        with open(os.path.join(d, name + ".c"), encoding="utf-8") as fh:
             c = fh.read()
-        with open(os.path.join(d, base + ".h"), encoding="utf-8") as fh:
+        with open(os.path.join(d, name + ".h"), encoding="utf-8") as fh:
             h = fh.read()
     k = _after_banner(c)
     tail = c.rfind("#ifdef __cplusplus")
-    c = c[:k] + _PRAGMA_ON + c[k:tail] + _PRAGMA_OFF + c[tail:]
+    return c[:k] + _PRAGMA_ON + c[k:tail] + _PRAGMA_OFF + c[tail:], h
+
+
+def casadi_sources(info):
+    """File name -> text of CasADi's part of the variant: the units
+    ``<v>_casadi.c`` and ``<v>_casadi_<key>.c`` (:data:`DERIVATIVE_UNITS`) and
+    one header ``<v>_casadi.h`` declaring every function.  Every function is
+    named ``<v>_casadi_<what>``."""
+    v = info.v
+    base = f"{v}_casadi"
+    units = {base: [info.funs[k] for k in sorted(info.funs) if k not in DERIVATIVE_UNITS]}
+    for key in DERIVATIVE_UNITS:
+        units[f"{base}_{key}"] = [info.funs[key]]
+    out, decls = {}, []
+    for name, funs in units.items():
+        c, h = _codegen(name, funs)
+        out[name + ".c"] = c
+        decls.append(h if name == base else h[_after_banner(h):])
     guard = f"{info.V}_CASADI_H"
+    h = "".join(decls)
     k = _after_banner(h)
-    h = h[:k] + f"#ifndef {guard}\n#define {guard}\n" + h[k:] + f"#endif /* {guard} */\n"
-    return c, h
+    out[base + ".h"] = h[:k] + f"#ifndef {guard}\n#define {guard}\n" + h[k:] + \
+        f"#endif /* {guard} */\n"
+    return out
 
 
 # ----- templates ------------------------------------------------------------------
@@ -487,17 +505,23 @@ def render(info, meta):
     env = environment()
     ctx = dict(i=info, m=info.model, meta=meta, sig=_signature)
     v = info.v
-    c, h = casadi_sources(info)
-    files = {
+    cs = casadi_sources(info)
+    ctx["units"] = [(n[:-2], _unit_flags(cs[n])) for n in c_sources(v)[1:]]
+    files = dict(cs)
+    files.update({
         f"{v}.h": env.get_template("model.h.j2").render(**ctx),
         f"{v}.c": env.get_template("model.c.j2").render(**ctx),
-        f"{v}_casadi.c": c,
-        f"{v}_casadi.h": h,
         "README.md": env.get_template("README.md.j2").render(**ctx),
         "Makefile": env.get_template("Makefile.j2").render(**ctx),
         "demo.c": env.get_template("demo.c.j2").render(**ctx),
-    }
+    })
     return files
+
+
+def _unit_flags(text):
+    """The Makefile variable that compiles a CasADi unit of this size (the
+    same rule as :func:`generator.codegen.build.default_opt`)."""
+    return "LARGE_CFLAGS" if len(text.encode()) > LARGE_UNIT_BYTES else "CASADI_CFLAGS"
 
 
 def c_api_metadata(info):
@@ -506,7 +530,7 @@ def c_api_metadata(info):
         "prefix": info.v,
         "language": "C99",
         "license": LICENSE,
-        "files": [f"{info.v}.h", f"{info.v}.c", f"{info.v}_casadi.h", f"{info.v}_casadi.c"],
+        "files": c_headers(info.v) + c_sources(info.v),
         "work_size": info.work_size,
         "stack_limit_doubles": STACK_LIMIT_DOUBLES,
         "plain_forms": [f.name for f in info.fns if f.plain],

@@ -121,9 +121,8 @@ def fmu_files(model, variant=None, params=None, cs_max_step=CS_MAX_STEP, jacobia
     env = emit.environment()
     env.filters["xattr"] = lambda s: quoteattr(str(s))
     ctx = describe_fmu(model, info, p, x0, u0, cs_max_step)
-    sources = [f"{variant}.c", f"{variant}_casadi.c", "fmu.c"]
-    src = {f"sources/{n}": api[n] for n in (f"{variant}.c", f"{variant}.h", f"{variant}_casadi.c",
-                                             f"{variant}_casadi.h")}
+    sources = fmu_sources(variant)
+    src = {f"sources/{n}": api[n] for n in emit.c_sources(variant) + emit.c_headers(variant)}
     with open(os.path.join(emit.TEMPLATES, "fmi2_flexgen.h"), encoding="utf-8") as fh:
         src["sources/fmi2_flexgen.h"] = fh.read()
 
@@ -140,6 +139,12 @@ def fmu_files(model, variant=None, params=None, cs_max_step=CS_MAX_STEP, jacobia
     guid = "{" + str(uuid.uuid5(_NS, h.hexdigest())) + "}"
     files = {k: v_.encode("utf-8") for k, v_ in render_all(guid).items()}
     return files, variant
+
+
+def fmu_sources(variant):
+    """The C files compiled into the FMU's binary (and listed in its
+    modelDescription.xml): the variant's units and the FMI 2 wrapper."""
+    return emit.c_sources(variant) + ["fmu.c"]
 
 
 def _zip(files):
@@ -187,8 +192,7 @@ def build_fmu(model, path, params=None, variant=None, cc=None, cs_max_step=CS_MA
                 with open(os.path.join(d, os.path.basename(name)), "wb") as fh:
                     fh.write(data)
         so = os.path.join(d, variant + ext)
-        _build.compile_library([os.path.join(d, n) for n in (f"{variant}.c", f"{variant}_casadi.c",
-                                                              "fmu.c")],
+        _build.compile_library([os.path.join(d, n) for n in fmu_sources(variant)],
                                so, cc=shlex.join(cmd), include_dirs=[d], extra=extra)
         with open(so, "rb") as fh:
             files[f"binaries/{plat}/{variant}{ext}"] = fh.read()
