@@ -19,18 +19,22 @@ import pytest
 import codegen_support as cs
 from generator import codegen, export
 from generator.codegen.build import MASS_NOT_PD, NONFINITE, OK
-from generator.errors import UnsupportedModelError
+from generator.errors import ConstraintError, SingularMassMatrixError, UnsupportedModelError
+from generator.linearize import check_mass_matrix
 from generator.model import Model
 from generator.simulate import consistent_state
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                 reason="needs gcc and make")
 
-FRAMES = {"samin_flap": "attached", "samin_flap_mean": "mean",
-          "samin_flap_principal": "principal", "samin_flap_principal3": "principal3",
-          "samin_flap_tisserand": "tisserand", "samin_flap_mean_angle": "mean (angle form)"}
+#: every Samin model (flap, in-plane, slider) in every frame (models.VARIANTS)
+FRAMES = {f"samin_{kind}{suffix}": frame for kind in ("flap", "inplane", "slider")
+          for suffix, frame in (("", "attached"), ("_mean", "mean"), ("_principal", "principal"),
+                                ("_principal3", "principal3"), ("_tisserand", "tisserand"))}
+FRAMES["samin_flap_mean_angle"] = "mean (angle form)"
 SAMIN = list(FRAMES)
-CONSTRAINED = [v for v in SAMIN if v != "samin_flap"] + ["cart_pendulum"]
+ATTACHED = [v for v, frame in FRAMES.items() if frame == "attached"]
+CONSTRAINED = [v for v in SAMIN if v not in ATTACHED] + ["cart_pendulum"]
 ALL = SAMIN + ["cart_pendulum"]
 
 
@@ -146,7 +150,11 @@ def _terms(variant, t, x, u, p, xdot, z):
     A, r = _num(ca.Function("Ar", [eq.t, eq.x, eq.u, eq.p], [eq.A, eq.r]), t, x, u, p)
     vd = xdot[nq:]
     dyn = np.abs(M) @ np.abs(vd) + np.abs(f) + np.abs(A.T) @ np.abs(z)
-    con = np.abs(A) @ np.abs(vd) + np.abs(r.ravel())
+    # the solve's error in each component of vd is ~ eps max|vd| (a backward
+    # error of the whole system), so a constrained acceleration that is
+    # exactly zero (samin_slider_mean: the radial sliders do not enter the
+    # Buckens rows, A v' = 0 with r = 0) still carries max|vd|-sized rounding
+    con = np.abs(A) @ np.full(vd.shape, np.max(np.abs(vd))) + np.abs(r.ravel())
     return np.max(np.abs(xdot[:nq])), np.max(dyn), np.max(con) if lib.nz else 0.0
 
 
@@ -417,6 +425,14 @@ def test_pivot_thresholds_of_constrained_models(tmp_path):
         assert lib.multipliers(0.0, x, None, [1.0, f * delta_star], check=False)[0] == want
         # mass_matrix tests only the NV pivots of Mt
         assert lib.mass_matrix(0.0, x, [1.0, f * delta_star], check=False)[0] == OK
+    # the Python-side check (linearize, simulate) applies the same per-block test
+    F = m.functions()
+    for k, star, err in ((0, eps_star, SingularMassMatrixError), (1, delta_star, ConstraintError)):
+        lo, hi = np.ones(2), np.ones(2)
+        lo[k], hi[k] = 0.9 * star, 1.1 * star
+        with pytest.raises(err):
+            check_mass_matrix(m, F, 0.0, x, lo)
+        check_mass_matrix(m, F, 0.0, x, hi)
 
 
 # ----- integration: RK4 of the C rhs against CVODES, constraint drift ----------------------
@@ -428,7 +444,9 @@ T_END, DT, H = 4.0, 0.5, 0.01
 #: and the velocity-level rows vanish too (a linear solve).
 START = {"arm1_beta": 0.2, "arm2_beta": -0.1, "arm1_beta_dot": 0.3, "arm2_beta_dot": -0.2,
          "frame_w1": 0.05, "frame_w2": -0.03, "frame_th1_dot": 0.05, "frame_th2_dot": -0.03,
-         "hub_rel_th1": 0.02, "hub_rel_th2": -0.01, "hub_rel_th3": 0.03}
+         "hub_rel_th1": 0.02, "hub_rel_th2": -0.01, "hub_rel_th3": 0.03,
+         "slider1_beta": 0.05, "slider2_beta": -0.02, "slider1_beta_dot": 0.03,
+         "slider2_beta_dot": -0.02}
 
 
 def _start(variant):
@@ -439,6 +457,15 @@ def _start(variant):
         if k in lib.state_names:
             x[lib.state_names.index(k)] = val
     return consistent_state(m, x, p), p
+
+
+#: Rows that RK4 keeps to rounding: the mean frame's are linear first
+#: integrals; the sliders move along the hub's principal axis 1, so the
+#: products of inertia and the internal momentum r x v stay zero in hub axes
+#: (the principal and Tisserand frames are the hub's); in-plane arms keep
+#: axis 3 principal (principal3).  Every other frame drifts at RK4's rate.
+NO_DRIFT = {v for v, frame in FRAMES.items() if frame.startswith("mean")} | {
+    v for v in FRAMES if v.startswith("samin_slider_")} | {"samin_inplane_principal3"}
 
 
 def _demo(variant, x0, h, every):
@@ -474,8 +501,10 @@ def test_rk4_of_the_c_rhs_keeps_the_constraints_and_matches_cvodes(root, variant
     I theta' + Z^T beta = 0 is linear in q, its rate linear in v: linear
     first integrals, which every Runge-Kutta method keeps exactly, so there
     |c| stays at rounding (1e-12 of its terms) even at 2h; for the nonlinear
-    principal / tisserand rows the drift is RK4's and falls ~16x from 2h to h.
-    Measured: state error 4.2e-8 .. 4.8e-8 at h (est. within 1 %, 15.8x at 2h);
+    principal / tisserand rows the drift is RK4's and falls ~16x from 2h to h
+    (except the NO_DRIFT frames, whose rows stay satisfied identically).
+    Measured: state error 4.2e-8 .. 4.8e-8 at h for the flap and in-plane
+    arms, 1.3e-6 for the sliders' stiffer spring (est. within 1 %, 15.8x at 2h);
     |c| 9e-15 .. 3e-14 for the mean frame (linear bound 1.1e-6), 1.5e-8
     (principal, principal3) and 3.7e-9 (tisserand), 16x more at 2h, each
     <= 0.16 of its bound.
@@ -496,21 +525,28 @@ def test_rk4_of_the_c_rhs_keeps_the_constraints_and_matches_cvodes(root, variant
     assert rel[H] <= 2 * est + 1e-9, (rel, est)
     assert rel[H] >= 0.5 * est or rel[H] <= 1e-9, (rel, est)
     assert rel[2 * H] >= 8 * rel[H] or rel[H] <= 1e-9, rel
-    assert rel[H] <= 1e-6, rel
+    # in RK4's asymptotic range: a priori T w (h w)^4 / 120 of the amplitude,
+    # ~1e-6 for the sliders' spring mode (w ~ 9 rad/s, measured 1.3e-6)
+    assert rel[H] <= 5e-6, rel
     if not lib.nz:
         return
     Cx = _num(ca.Function("cx", [eq.t, eq.x, eq.p], [ca.jacobian(eq.cpos, eq.x)]), 0.0, x0, p)[0]
     cmax, floor = {}, 0.0
     for h, (t, X, err) in runs.items():
         C = np.array([lib.constraints(tk, xk, p) for tk, xk in zip(t, X)])
-        floor = max(floor, 1e-12 * np.max([np.abs(Cx) @ np.abs(xk) for xk in X]))  # terms of c
+        # rounding of the terms of c (each ~ |dc/dx| max|x|: a term may
+        # multiply a state that is zero here), plus the residual c(x0) that
+        # consistent_state left
+        floor = max(floor, 1e-12 * np.max([np.abs(Cx) @ np.full(lib.nx, np.max(np.abs(xk))) for xk in X])
+                    + float(np.max(np.abs(lib.constraints(0.0, x0, p)))))
         bound = 2 * e[h] @ np.abs(Cx).T + floor
         assert np.all(np.abs(C) <= bound), (h, np.max(np.abs(C) / bound))
         cmax[h] = float(np.max(np.abs(C)))
         shown = float(re.search(r"= (\S+)$", err.strip()).group(1))      # the demo's monitor
         assert abs(shown - cmax[h]) <= 1e-2 * cmax[h] + 1e-300
-    if FRAMES[variant].startswith("mean"):
+    if variant in NO_DRIFT:
         assert cmax[2 * H] <= floor and cmax[H] <= floor, cmax
     else:
-        assert cmax[H] > floor, cmax          # the nonlinear rows do drift, at RK4's rate
-        assert cmax[2 * H] >= 8 * cmax[H], cmax
+        # the nonlinear rows do drift, at RK4's rate (rounding would not
+        # fall 8x when h is halved)
+        assert cmax[2 * H] >= 8 * cmax[H] > 0, cmax
