@@ -521,3 +521,80 @@ def test_bad_options():
         add_beam(m, "b", ca.DM.zeros(3), L=L, rhoA=1.0, EI_v=1.0, EI_w=1.0, tip_inertia=(1, 1, 1))
     with pytest.raises(DomainError, match="profile"):
         deploy.profile("linear", m.t, 1.0, 2.0, 3.0)
+
+
+#: The generated C against CasADi's virtual machine evaluating the same SX
+#: graph: the operations are the same, so only rounding differs (relative to
+#: max|f| or max|J| at that point).
+TOL_C_VS_CASADI = 1e-12
+#: Jacobi-integral drift over the 100 s at full length after the deployment,
+#: relative to max|T| + max|V|: BDF at the CLI's rtol 1e-11 (measured 5.8e-13;
+#: the bound leaves a factor ~17 for other machines' rounding and step choices).
+TOL_JACOBI_AFTER_DEPLOYMENT = 1e-11
+
+
+@pytest.mark.slow
+def test_headline_c_generates_compiles_and_simulates_a_full_deployment(tmp_path):
+    """The issue's done-when, end to end, for the headline variant (six
+    beams, 54 states).  ``generate modi_deploying`` from the CLI writes it; its
+    own Makefile (``make -j2 shared``: strict flags, -Werror, the large
+    derivative units at -O1) compiles it without a diagnostic; the CLI's
+    ``simulate`` runs the full deployment (L 2 -> 20 m over 600 s by the
+    s-curve, then 100 s at full length, from a 0.02 rad roll).  Along that
+    trajectory:
+
+    * the compiled C rhs equals CasADi's at every output time, and the C
+      Jacobians at the start, mid-deployment and end (TOL_C_VS_CASADI), so the
+      C is right wherever the deployment takes the state, stiff start
+      (L^-2 frequencies) included;
+    * once the length is constant (t >= t_deploy, circular orbit) the Jacobi
+      integral p.v - L, computed independently of the equations of motion
+      from the energies, stays constant (TOL_JACOBI_AFTER_DEPLOYMENT);
+    * the physics shows: the pitch lags as the inertia grows (alpha < 0) and
+      the tips deflect."""
+    import codegen_support as cs
+    from generator import codegen
+    subprocess.run([sys.executable, "-m", "generator", "--quiet", "generate", "modi_deploying",
+                    "-o", str(tmp_path)], check=True)
+    d = tmp_path / "modi_deploying"
+    # the simulation runs while gcc compiles (the jac unit is the long pole of
+    # make -j2, so a core is free for most of the build)
+    run = [sys.executable, "-m", "generator", "--quiet", "simulate", "modi_deploying",
+           "--init", "body_gamma=0.02", "--t-end", "700", "--dt", "25", "--csv"]
+    sim = subprocess.Popen(run, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    r = subprocess.run(["make", "-s", "-j2", "-C", str(d), "shared"] + cs.make_flags(str(d), "modi_deploying"),
+                       capture_output=True, text=True)
+    out, err = sim.communicate()
+    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr[-3000:]
+    assert sim.returncode == 0, err[-3000:]
+    lib = codegen.load(str(d), library=str(d / "build" / "libmodi_deploying.so"))
+    m = model()
+    F = m.functions()
+    p = np.array(m.param_vector(), float)
+    x0, u0 = lib.operating_point(p)
+
+    rows = out.splitlines()
+    head = rows[0].split(",")
+    data = np.array([[float(v) for v in ln.split(",")] for ln in rows[1:]])
+    t_out, X = data[:, 0], data[:, [head.index(n) for n in m.state_names]]
+    assert t_out[-1] == 700.0 and X[0, m.state_names.index("body_gamma")] == 0.02
+    assert np.allclose(np.delete(X[0], m.state_names.index("body_gamma")),
+                       np.delete(x0, m.state_names.index("body_gamma")), rtol=0, atol=1e-15)
+
+    for t, x in zip(t_out, X):
+        ref = np.array(F["ode"](t, x, [], p)[0]).ravel()
+        assert np.max(np.abs(lib.rhs(t, x, u0, p) - ref)) <= TOL_C_VS_CASADI * np.max(np.abs(ref)), t
+    for k in (0, len(t_out) // 2, -1):
+        Jref = np.array(F["jac"](t_out[k], X[k], [], p)[0])
+        Jc = lib.jac(t_out[k], X[k], u0, p)[0]
+        assert np.max(np.abs(Jc - Jref)) <= TOL_C_VS_CASADI * np.max(np.abs(Jref)), t_out[k]
+
+    E = np.array([np.array(F["energy"](t, x, p)).ravel() for t, x in zip(t_out, X)])
+    T, V, J = E[:, 0], E[:, 1], E[:, 3]
+    after = t_out >= m.resolve_params()["t_deploy"]
+    drift = np.ptp(J[after]) / (np.max(np.abs(T)) + np.max(np.abs(V)))
+    assert drift < TOL_JACOBI_AFTER_DEPLOYMENT, drift
+    assert np.ptp(J) > 1e3 * np.ptp(J[after])           # the deployment itself does work
+
+    alpha = X[:, m.state_names.index("body_alpha")]
+    assert alpha[-1] < 0 and np.max(np.abs(X[:, 3:m.equations().q.numel()])) > 1e-6
