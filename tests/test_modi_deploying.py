@@ -598,3 +598,37 @@ def test_headline_c_generates_compiles_and_simulates_a_full_deployment(tmp_path)
 
     alpha = X[:, m.state_names.index("body_alpha")]
     assert alpha[-1] < 0 and np.max(np.abs(X[:, 3:m.equations().q.numel()])) > 1e-6
+
+
+@pytest.mark.slow
+def test_two_plates_two_beams_generates_and_compiles(tmp_path):
+    """The issue's second configuration (two plates, two beams: 3 + 2*2*2 +
+    2*2*2 = 19 DOF) from the CLI: ``generate modi_deploying --option
+    n_plates=2 --option n_beams=2`` writes a complete variant (11 MB of C);
+    its Makefile compiles every unit under the strict flags without a
+    diagnostic (-O0 here: the optimised build of the same templates is the
+    headline test's; this one is about the configuration); the C rhs and
+    Jacobians equal CasADi's (TOL_C_VS_CASADI) at a mid-deployment state."""
+    import codegen_support as cs
+    from generator import codegen
+    subprocess.run([sys.executable, "-m", "generator", "--quiet", "generate", "modi_deploying",
+                    "--option", "n_plates=2", "--option", "n_beams=2", "-o", str(tmp_path)], check=True)
+    v = "modi_deploying_n_beams2_n_plates2"
+    d = tmp_path / v
+    flags = [f"CFLAGS={cs.STRICT} -O0", f"CASADI_CFLAGS={cs.STRICT} -O0", f"LARGE_CFLAGS={cs.STRICT} -O0"]
+    r = subprocess.run(["make", "-s", "-j2", "-C", str(d), "shared"] + flags, capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr[-3000:]
+    lib = codegen.load(str(d), library=str(d / "build" / f"lib{v}.so"))
+    m = model(n_plates=2, n_beams=2)
+    assert lib.nx == m.equations().x.numel() == 38 and lib.state_names == m.state_names
+    F = m.functions()
+    p = np.array(m.param_vector(), float)
+    x0, u0 = lib.operating_point(p)
+    x = x0 + 0.01 * np.sin(np.arange(lib.nx))
+    ref = np.array(F["ode"](300.0, x, [], p)[0]).ravel()
+    assert np.max(np.abs(lib.rhs(300.0, x, u0, p) - ref)) <= TOL_C_VS_CASADI * np.max(np.abs(ref))
+    for Jc, Jref in zip(lib.jac(300.0, x, u0, p), F["jac"](300.0, x, [], p)):
+        Jref = np.array(ca.densify(Jref), float)
+        assert Jc.shape == Jref.shape
+        if Jref.size:                                   # dfdu is empty: no inputs
+            assert np.max(np.abs(Jc - Jref)) <= TOL_C_VS_CASADI * np.max(np.abs(Jref))
