@@ -533,6 +533,24 @@ TOL_C_VS_CASADI = 1e-12
 TOL_JACOBI_AFTER_DEPLOYMENT = 1e-11
 
 
+def _cli_generate(tmp_path, variant, *options):
+    """``python -m generator generate modi_deploying [--option ...]`` into
+    tmp_path; returns the variant's folder."""
+    opts = [a for o in options for a in ("--option", o)]
+    subprocess.run([sys.executable, "-m", "generator", "--quiet", "generate", "modi_deploying", *opts,
+                    "-o", str(tmp_path)], check=True)
+    return tmp_path / variant
+
+
+def _make_shared(d, flags):
+    """The variant's own Makefile, ``make -j2 shared`` with ``flags``: it must
+    succeed without a single diagnostic; returns the loaded library."""
+    from generator import codegen
+    r = subprocess.run(["make", "-s", "-j2", "-C", str(d), "shared"] + flags, capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr[-3000:]
+    return codegen.load(str(d), library=str(d / "build" / f"lib{d.name}.so"))
+
+
 @pytest.mark.slow
 def test_headline_c_generates_compiles_and_simulates_a_full_deployment(tmp_path):
     """The issue's done-when, end to end, for the headline variant (six
@@ -553,21 +571,17 @@ def test_headline_c_generates_compiles_and_simulates_a_full_deployment(tmp_path)
     * the physics shows: the pitch lags as the inertia grows (alpha < 0) and
       the tips deflect."""
     import codegen_support as cs
-    from generator import codegen
-    subprocess.run([sys.executable, "-m", "generator", "--quiet", "generate", "modi_deploying",
-                    "-o", str(tmp_path)], check=True)
-    d = tmp_path / "modi_deploying"
+    d = _cli_generate(tmp_path, "modi_deploying")
     # the simulation runs while gcc compiles (the jac unit is the long pole of
     # make -j2, so a core is free for most of the build)
     run = [sys.executable, "-m", "generator", "--quiet", "simulate", "modi_deploying",
            "--init", "body_gamma=0.02", "--t-end", "700", "--dt", "25", "--csv"]
     sim = subprocess.Popen(run, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    r = subprocess.run(["make", "-s", "-j2", "-C", str(d), "shared"] + cs.make_flags(str(d), "modi_deploying"),
-                       capture_output=True, text=True)
-    out, err = sim.communicate()
-    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr[-3000:]
+    try:
+        lib = _make_shared(d, cs.make_flags(str(d), "modi_deploying"))
+    finally:
+        out, err = sim.communicate()
     assert sim.returncode == 0, err[-3000:]
-    lib = codegen.load(str(d), library=str(d / "build" / "libmodi_deploying.so"))
     m = model()
     F = m.functions()
     p = np.array(m.param_vector(), float)
@@ -610,15 +624,8 @@ def test_two_plates_two_beams_generates_and_compiles(tmp_path):
     headline test's; this one is about the configuration); the C rhs and
     Jacobians equal CasADi's (TOL_C_VS_CASADI) at a mid-deployment state."""
     import codegen_support as cs
-    from generator import codegen
-    subprocess.run([sys.executable, "-m", "generator", "--quiet", "generate", "modi_deploying",
-                    "--option", "n_plates=2", "--option", "n_beams=2", "-o", str(tmp_path)], check=True)
-    v = "modi_deploying_n_beams2_n_plates2"
-    d = tmp_path / v
-    flags = [f"CFLAGS={cs.STRICT} -O0", f"CASADI_CFLAGS={cs.STRICT} -O0", f"LARGE_CFLAGS={cs.STRICT} -O0"]
-    r = subprocess.run(["make", "-s", "-j2", "-C", str(d), "shared"] + flags, capture_output=True, text=True)
-    assert r.returncode == 0 and r.stderr.strip() == "", r.stderr[-3000:]
-    lib = codegen.load(str(d), library=str(d / "build" / f"lib{v}.so"))
+    d = _cli_generate(tmp_path, "modi_deploying_n_beams2_n_plates2", "n_plates=2", "n_beams=2")
+    lib = _make_shared(d, [f"{k}={cs.STRICT} -O0" for k in ("CFLAGS", "CASADI_CFLAGS", "LARGE_CFLAGS")])
     m = model(n_plates=2, n_beams=2)
     assert lib.nx == m.equations().x.numel() == 38 and lib.state_names == m.state_names
     F = m.functions()

@@ -67,9 +67,15 @@ def find_compiler(cc=None):
         "'apt-get install gcc') or set CC to its command; the C sources were written")
 
 
+def is_large_unit(nbytes):
+    """Whether a CasADi unit of ``nbytes`` is compiled at -O1 (the generated
+    Makefile's LARGE_CFLAGS) rather than -O2."""
+    return nbytes > LARGE_UNIT_BYTES
+
+
 def default_opt(source):
     """-O2, or -O1 for a unit larger than :data:`LARGE_UNIT_BYTES`."""
-    return "-O1" if os.path.getsize(source) > LARGE_UNIT_BYTES else "-O2"
+    return "-O1" if is_large_unit(os.path.getsize(source)) else "-O2"
 
 
 def _run_all(cmds, jobs=None):

@@ -19,7 +19,7 @@ import numpy as np
 from .. import __version__, derivatives, functions
 from ..errors import ModelDefinitionError
 from ..linearize import PIVOT_TOL, operating_point_expr
-from .build import DERIVATIVE_UNITS, LARGE_UNIT_BYTES, c_headers, c_sources
+from .build import DERIVATIVE_UNITS, c_headers, c_sources, is_large_unit
 from ..metadata import constraint_row_names
 
 TEMPLATES = os.path.join(os.path.dirname(__file__), "templates")
@@ -521,7 +521,7 @@ def render(info, meta):
 def _unit_flags(text):
     """The Makefile variable that compiles a CasADi unit of this size (the
     same rule as :func:`generator.codegen.build.default_opt`)."""
-    return "LARGE_CFLAGS" if len(text.encode()) > LARGE_UNIT_BYTES else "CASADI_CFLAGS"
+    return "LARGE_CFLAGS" if is_large_unit(len(text.encode())) else "CASADI_CFLAGS"
 
 
 def c_api_metadata(info):
