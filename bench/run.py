@@ -2,9 +2,11 @@
 
 Environment: BENCH_SYMPY_BUDGET (s per SymPy derivation, default 150),
 BENCH_SYMPY_C_BUDGET (s per SymPy derive + C + compile, default 150),
-BENCH_SKIP (comma-separated: derivation, pipeline, evaluation, scaling),
-BENCH_COMPILE_BUDGET (s, pipeline compile, default 300), BENCH_VARIANT_BUDGET (s per
-catalogue variant compile, default 120).
+BENCH_SKIP (comma-separated: derivation, pipeline, fe, evaluation, scaling, montecarlo),
+BENCH_COMPILE_BUDGET (s, pipeline compile, default 300), BENCH_FE_COMPILE_BUDGET (s, fe_spacecraft
+compile, default 1500), BENCH_VARIANT_BUDGET (s per
+catalogue variant compile, default 120), BENCH_MC_RUNS / BENCH_MC_RUNS1 (runs of the two- and
+one-worker modi campaigns of bench/montecarlo.py, default 100 / 30).
 """
 import os
 import platform
@@ -48,6 +50,7 @@ def machine():
 def main():
     import derivation
     import evaluation
+    import fe
     import pipeline
     import scaling
     skip = set(filter(None, os.environ.get("BENCH_SKIP", "").split(",")))
@@ -63,6 +66,9 @@ def main():
     if "pipeline" not in skip:
         print("## Model file to shared library (largest catalogue model)\n")
         print(pipeline.table(pipeline.run()) + "\n", flush=True)
+    if "fe" not in skip:
+        print("## FE bodies: fe_spacecraft from model file to shared library\n")
+        print(fe.table(fe.run()) + "\n", flush=True)
     if "evaluation" not in skip:
         print("## Evaluation cost per catalogue variant (generated C in a C loop; CasADi VM)\n")
         print(evaluation.table(evaluation.catalogue_rows()) + "\n", flush=True)
@@ -72,6 +78,13 @@ def main():
         print(scaling.table(rows, cbudget) + "\n")
         path = scaling.plot(rows, deriv)
         print(f"Plot: {os.path.relpath(path, os.path.dirname(HERE))}\n")
+    if "montecarlo" not in skip:
+        import montecarlo
+        print("## Dispersion campaigns: compiled plant, Dask throughput (modi_deploying)\n")
+        s = montecarlo.single()
+        c2 = montecarlo.campaign(int(os.environ.get("BENCH_MC_RUNS", "100")), 2)
+        c1 = montecarlo.campaign(int(os.environ.get("BENCH_MC_RUNS1", "30")), 1)
+        print(montecarlo.table(s, c2, c1) + "\n", flush=True)
     print(f"(total benchmark time {time.perf_counter() - t0:.0f} s)")
 
 

@@ -33,9 +33,9 @@ def main():
         ax[0].plot(t, np.degrees(tr.state(name)), label=lab)
     ax[0].set_ylabel("libration [deg]")
     ax[0].legend(loc="lower left")
-    for name, lab in (("beam1_tip_v", "beam +y (local vertical), in orbit plane"),
-                      ("beam3_tip_w", "beam +z (local horizontal), in orbit plane"),
-                      ("beam3_tip_v", "beam +z, out of plane")):
+    for name, lab in (("beam1_tip_y", "beam +y (local vertical), in orbit plane"),
+                      ("beam3_tip_z", "beam +z (local horizontal), in orbit plane"),
+                      ("beam3_tip_y", "beam +z, out of plane")):
         ax[1].plot(t, 1e3 * y[name], label=lab)
     ax[1].set_ylabel("tip deflection [mm]")
     ax[1].legend(loc="lower right", fontsize=8)

@@ -17,9 +17,12 @@ from .analysis.vehicle import Model
 from .analysis.eigen import Linearization
 from .analysis.simulate import Trajectory
 from .app.catalogue import load, model_names
+from .app.montecarlo import montecarlo      # dispersion campaigns (dask is imported when one runs)
 from .core.declarations import Option
 from .core.version import __version__
-from .core.errors import (CompileError, CompilerNotFoundError, ConstraintError, DomainError, FlexgenError,
+from .core.budget import time_budget
+from .core.errors import (BudgetExceededError, CompileError, CompilerNotFoundError, ConstraintError,
+                          DomainError, FlexgenError,
                           ModelDefinitionError, NonFiniteError, OperatingPointError, SimulationError,
                           SingularMassMatrixError, UnknownNameError, UnsupportedModelError, ValueTypeError)
 # kinematics
@@ -45,21 +48,36 @@ from .components.arrays import (Appendage, DualSpinArrays, add_axial_preload, ad
                                 dual_spin_array_data, pair_inertia, rod_moments)
 from .components.frusa import frusa_equivalent_beam
 from .components.mode_data import ModeData, load_mode_data
+from .components.fe_body import FEBody, FEDamping, add_fe_body
+from .components.fe_data import FEData, read_fe_native, write_fe_native
+from .components.fe_readers import read_fe_abaqus, read_fe_dmig, read_fe_matrix_market
+from .components.fe_build import fe_assemble, fe_beam, fe_point_mass
+from .components.fe_plate import fe_plate
 from .components.deploy import (PROFILES, Assembly, Deployment, Profile, deployment_profile, rigid_element,
                                 stowed_mass)
 from .components.orbit import (INDEPENDENT, KeplerOrbit, Libration, OrbitCoordinates, add_libration,
                                eccentric_from_mean, gravity_gradient, gravity_gradient_inertia,
                                to_true_anomaly, true_from_eccentric)
 from .components.frames import FRAMES, add_frame_constraint, mean_frame_angles
+# the public components check their arguments before registering anything
+from .components.checks import checked as _checked
+(add_rigid_body, add_point_mass, add_beam, add_plate, add_rotor, add_pendulum_damper, add_fuel,
+ add_modal_appendage, add_beam_arrays, add_dual_spin_arrays, add_axial_preload, add_membrane_tension,
+ add_barycentric_correction, add_libration, add_frame_constraint) = (
+    _checked(f) for f in (add_rigid_body, add_point_mass, add_beam, add_plate, add_rotor, add_pendulum_damper,
+                          add_fuel, add_modal_appendage, add_beam_arrays, add_dual_spin_arrays,
+                          add_axial_preload, add_membrane_tension, add_barycentric_correction, add_libration,
+                          add_frame_constraint))
 # declarations read by analyses
 from .analysis.nutation import NutationSpec
 from .analysis.dualspin import C2Parity, gyrostat_nutation
 
 __all__ = [
     # model, records, catalogue
-    "Model", "Option", "Linearization", "Trajectory", "load", "model_names", "__version__",
+    "Model", "Option", "Linearization", "Trajectory", "load", "model_names", "__version__", "montecarlo",
     # errors
     "FlexgenError", "UnknownNameError", "ValueTypeError", "DomainError", "ModelDefinitionError",
+    "BudgetExceededError", "time_budget",
     "OperatingPointError", "SingularMassMatrixError", "ConstraintError", "SimulationError",
     "NonFiniteError", "UnsupportedModelError", "CompilerNotFoundError", "CompileError",
     # kinematics
@@ -81,6 +99,9 @@ __all__ = [
     "add_modal_appendage", "Appendage", "ModeData", "load_mode_data", "add_axial_preload",
     "add_membrane_tension", "add_beam_arrays", "add_dual_spin_arrays", "DualSpinArrays",
     "dual_spin_array_data", "frusa_equivalent_beam", "pair_inertia", "rod_moments",
+    # flexible bodies from finite-element data
+    "add_fe_body", "FEBody", "FEDamping", "FEData", "read_fe_native", "write_fe_native", "read_fe_matrix_market",
+    "read_fe_abaqus", "read_fe_dmig", "fe_beam", "fe_plate", "fe_assemble", "fe_point_mass",
     # deployment
     "Deployment", "Profile", "PROFILES", "deployment_profile", "stowed_mass", "Assembly", "rigid_element",
     # orbit and gravity gradient

@@ -88,7 +88,7 @@ OPTIONS = {
     "damper": Option("none", "pendulum nutation damper on the platform", choices=("none", "platform")),
     "fuel": Option("none", "fuel in a spherical cavity of the rotor", choices=("none", "rotor")),
     "arrays": Option(0, "number of flexible solar arrays on the array mount", choices=(0, 2)),
-    "array_modes": Option(4, "fixed-base modes kept per array (lowest first)", minimum=1),
+    "array_modes": Option(4, "fixed-base modes kept per array (lowest first)", minimum=1, maximum=50),
     "array_data": Option("frusa", "arrays: 'frusa' (the report's array, fixed-base modes of the built-in "
                          "Ritz model), 'beam' (add_beam cantilevers, array_modes functions per "
                          "direction) or the path of a JSON/CSV mode-data file (generator.components.arrays)"),

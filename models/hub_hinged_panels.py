@@ -46,7 +46,7 @@ from generator import (basilisk_hub, body_rate, centre_of_mass, dcm_from_euler, 
 DESCRIPTION = ("free rigid hub + N rigid panels on torsional-spring/damper hinges "
                "(Basilisk hingedRigidBodyStateEffector), translation eliminated")
 OPTIONS = {
-    "panels": Option(2, "number of hinged panels", minimum=1),
+    "panels": Option(2, "number of hinged panels", minimum=1, maximum=96),
     "attitude": Option("quaternion", "hub attitude coordinates: quaternion or a rotation "
                        "sequence (321, 312)", choices=("quaternion", "321", "312")),
 }

@@ -34,9 +34,10 @@ from generator import Domain, DomainError, FreeFree, gram, Model, Option, ritz_d
 
 DESCRIPTION = "LST hybrid structure: free-free beam with rigid bodies, Ritz modes, plane motion"
 OPTIONS = {
-    "bodies": Option(2, "number of rigid bodies on the beam", minimum=0),
-    "ritz_functions": Option(12, "free-free beam functions in the Ritz step (2 rigid included)", minimum=3),
-    "modes": Option(4, "elastic system modes kept", minimum=0),
+    "bodies": Option(2, "number of rigid bodies on the beam", minimum=0, maximum=50),
+    "ritz_functions": Option(12, "free-free beam functions in the Ritz step (2 rigid included)", minimum=3,
+                             maximum=100),
+    "modes": Option(4, "elastic system modes kept", minimum=0, maximum=98),
 }
 _DEFAULT_BODIES = [(2000.0, 1500.0, 1.0), (3000.0, 2500.0, 11.0)]
 

@@ -52,11 +52,12 @@ from generator import (add_beam, add_libration, add_plate, Assembly, Deployment,
 DESCRIPTION = "central body deploying beam and plate appendages in a Kepler orbit (Modi et al. 1983)"
 ONOFF = ("on", "off")
 OPTIONS = {
-    "n_beams": Option(6, "beam-type appendages (along +y, -y, +z, -z, +x, -x)", minimum=0),
-    "n_plates": Option(0, "plate-type appendages (along +z, -z, +x, -x)", minimum=0),
-    "beam_modes": Option(2, "clamped-free functions per bending direction (0: rigid rods)", minimum=0),
-    "plate_modes_length": Option(2, "clamped-free functions along a plate's length", minimum=1),
-    "plate_modes_width": Option(2, "free-free functions across a plate's width", minimum=1),
+    "n_beams": Option(6, "beam-type appendages (along +y, -y, +z, -z, +x, -x)", minimum=0, maximum=6),
+    "n_plates": Option(0, "plate-type appendages (along +z, -z, +x, -x)", minimum=0, maximum=4),
+    "beam_modes": Option(2, "clamped-free functions per bending direction (0: rigid rods)", minimum=0,
+                         maximum=8),
+    "plate_modes_length": Option(2, "clamped-free functions along a plate's length", minimum=1, maximum=6),
+    "plate_modes_width": Option(2, "free-free functions across a plate's width", minimum=1, maximum=6),
     "profile": Option("s_curve", "deployment profile L(t)",
                       choices=("constant_rate", "exponential", "s_curve", "input")),
     "cm_shift": Option("on", "shifting centre of mass (eq. (5))", choices=ONOFF),

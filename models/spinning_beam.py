@@ -16,7 +16,7 @@ from generator import add_beam, Frame, Model, Option, Section
 
 DESCRIPTION = "cantilever beam on a hub spinning at a prescribed rate (flap and chord bending)"
 OPTIONS = {
-    "modes": Option(4, "assumed modes per bending direction", minimum=1),
+    "modes": Option(4, "assumed modes per bending direction", minimum=1, maximum=50),
     "stiffening": Option("on", "centrifugal stiffening through foreshortening", choices=("on", "off")),
     "shape": Option("clamped_free", "assumed-mode family", choices=("clamped_free", "polynomial")),
 }

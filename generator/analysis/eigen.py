@@ -14,7 +14,8 @@ import math
 import casadi as ca
 import numpy as np
 
-from ..core.errors import FlexgenError, UnknownNameError
+from ..core.declarations import finite_number
+from ..core.errors import FlexgenError, NonFiniteError, UnknownNameError
 from ..core.linearize import (_fun, _varies, check_constraints, check_mass_matrix, check_steady,
                               is_time_varying, operating_point_expr, second_order, tangent_basis)
 
@@ -43,6 +44,7 @@ class Linearization:
     time_varying: bool = False
     structural_rates: list = field(default_factory=list)
     tangent: np.ndarray = None    # constrained models: orthonormal basis of the constraint tangent space
+    nv: int = None                # number of speeds (the last nv states); None: no kinematic test
 
     @property
     def A_reduced(self):
@@ -59,8 +61,18 @@ class Linearization:
         ev = np.linalg.eigvals(Ar) if Ar.size else np.zeros(0, complex)
         return np.array(sorted(ev, key=lambda z: (round(z.real, 12), round(z.imag, 12))))
 
+    @property
+    def kinematic_eigenvalues(self):
+        """The eigenvalues of the attitude kinematics (:func:`kinematic_eigenvalues`)."""
+        if self.nv is None:
+            return np.zeros(0, complex)
+        C = np.eye(self.A.shape[0])[self.A.shape[0] - self.nv:]
+        if self.tangent is not None:
+            C = C @ self.tangent
+        return kinematic_eigenvalues(self.A_reduced, C)
+
     def analysis(self):
-        return analyse(self.eigenvalues, self.structural_rates)
+        return analyse(self.eigenvalues, self.structural_rates, self.kinematic_eigenvalues)
 
     def damping_split(self):
         """``(D, G, Ks, Kc)`` of the second-order form, or None."""
@@ -85,7 +97,7 @@ class Linearization:
             "F": None if self.F is None else [[_num(v) for v in row] for row in self.F],
             "eigenvalues": [[_num(z.real), _num(z.imag)] for z in self.eigenvalues],
             "time_varying": self.time_varying, "t": self.t,
-            "verdict": an["verdict"], "structural": an["structural"],
+            "verdict": an["verdict"], "structural": an["structural"], "kinematic": an["kinematic"],
             "modes": an["modes"], "tolerance": an["tolerance"],
         }
         return d
@@ -96,10 +108,11 @@ def _num(v):
     return v if math.isfinite(v) else None
 
 
-def analyse(ev, structural_rates=()):
-    """Classify eigenvalues: structural ones (0, and +-i*rate for each declared
-    kinematic rate), oscillatory modes (frequency, damping ratio) and a verdict
-    among :data:`VERDICTS`."""
+def analyse(ev, structural_rates=(), kinematic=()):
+    """Classify eigenvalues: structural ones (0, +-i*rate for each declared
+    kinematic rate, and the ``kinematic`` eigenvalues of the attitude
+    kinematics, :func:`kinematic_eigenvalues`), oscillatory modes (frequency,
+    damping ratio) and a verdict among :data:`VERDICTS`."""
     ev = np.asarray(ev, complex)
     scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
     tol = STRUCTURAL_TOL * scale
@@ -110,6 +123,8 @@ def analyse(ev, structural_rates=()):
         for r in structural_rates:
             if r != 0 and abs(z.real) <= tol and abs(abs(z.imag) - abs(r)) <= tol:
                 structural[k] = True
+    kin = _match(ev, kinematic, np.zeros(ev.size, bool), tol)
+    structural |= kin
     phys = ev[~structural]
     if np.any(phys.real > tol):
         verdict = "unstable"
@@ -125,7 +140,58 @@ def analyse(ev, structural_rates=()):
                           "damped_rad_s": z.imag, "damping_ratio": -z.real / wn})
     return {"verdict": verdict, "tolerance": tol,
             "structural": [[float(z.real), float(z.imag)] for z in ev[structural]],
+            "kinematic": [[float(z.real) + 0.0, float(z.imag) + 0.0] for z in ev[kin]],
             "modes": sorted(modes, key=lambda d: d["frequency_rad_s"])}
+
+
+def _match(ev, targets, taken, tol):
+    """Mask of the entries of ``ev`` nearest to each of ``targets`` (one each,
+    within 100 tol, skipping those already ``taken``)."""
+    mask = np.zeros(ev.size, bool)
+    for z in np.asarray(targets, complex):
+        free = np.flatnonzero(~mask & ~taken)
+        if not free.size:
+            break
+        k = free[np.argmin(np.abs(ev[free] - z))]
+        if abs(ev[k] - z) <= 100 * tol:
+            mask[k] = True
+    return mask
+
+
+def kinematic_eigenvalues(A, C, rtol=1e-9):
+    """Eigenvalues of the attitude kinematics: A restricted to its largest
+    invariant subspace on which the speeds ``C x`` vanish (the unobservable
+    subspace of (A, C)).  Motions in it change coordinates only, never a
+    speed: cyclic coordinates (0), the quaternion's norm direction and the
+    +-i*Omega/2 pairs of a quaternion, the +-i*Omega pairs of Euler angles
+    referenced to an inertial frame, for any parametrization.  Computed by
+    V_0 = ker C, V_k+1 = {x in V_k : A x in V_k} with SVD rank decisions at
+    ``rtol * max(1, |A|)``."""
+    A = np.asarray(A, float)
+    if not A.size:
+        return np.zeros(0, complex)
+    tol = rtol * max(1.0, float(np.linalg.norm(A, 2)))
+    B = _null(np.asarray(C, float), tol)
+    while B.shape[1]:
+        R = A @ B
+        E = R - B @ (B.T @ R)
+        N = _null(E, tol)
+        if N.shape[1] == B.shape[1]:
+            break
+        B = B @ N
+    if not B.shape[1]:
+        return np.zeros(0, complex)
+    return np.linalg.eigvals(B.T @ A @ B)
+
+
+def _null(E, tol):
+    """Orthonormal basis (columns) of the numerical null space of ``E``."""
+    n = E.shape[1]
+    if E.shape[0] == 0:
+        return np.eye(n)
+    _, sv, vt = np.linalg.svd(E)
+    rank = int(np.sum(sv > tol))
+    return vt[rank:].T.copy()
 
 
 def linearize(model, params=None, t=0.0, inputs=None, check=True, eq=None):
@@ -136,6 +202,7 @@ def linearize(model, params=None, t=0.0, inputs=None, check=True, eq=None):
     equilibrium / steady motion (residual reported), and
     :class:`SingularMassMatrixError` if M is singular there.
     """
+    t = finite_number(t, "the time t of the linearization")
     eq = eq or model.equations()
     pv = model.resolve_params(params)
     p = np.array([pv[n] for n in model.param_names], float)
@@ -146,25 +213,40 @@ def linearize(model, params=None, t=0.0, inputs=None, check=True, eq=None):
         for k, val in inputs.items():
             if k not in model.input_names:
                 raise UnknownNameError("input", k, model.input_names, model.name)
-            u0[model.input_names.index(k)] = float(val)
+            u0[model.input_names.index(k)] = finite_number(val, f"input {k!r}")
+    _finite(model, "operating point", model.state_names, x0)
+    _finite(model, "nominal input", model.input_names, u0)
     F = model.functions()
     check_mass_matrix(model, F, t, x0, p)
     xdot = np.array(F["rhs"](t, x0, u0, p)[0], float).ravel()
     if check and model.operating_point is not None and model.operating_point.kind != "nominal":
         check_steady(model, eq, xdot, x0)
         check_constraints(model, eq, t, x0, p)
+    _finite(model, "right-hand side at the operating point", [f"d({n})/dt" for n in model.state_names], xdot)
     dfdx, dfdu = F["jac"](t, x0, u0, p)[:2]
     A, B = np.array(dfdx, float), np.array(dfdu, float).reshape(len(x0), -1)
+    _finite(model, "state matrix A", [f"column {n}" for n in model.state_names],
+            np.max(np.abs(A), axis=0) if A.size else [])
+    _finite(model, "input matrix B", model.input_names, np.max(np.abs(B), axis=0) if B.size else [])
     pv = dict(pv, **{s.name: s.value for s in model.structurals})
     lin = Linearization(model.name, model.state_names, model.input_names, pv, float(t), x0, u0, A, B,
                         time_varying=is_time_varying(model, eq) and _varies(model, eq, p),
                         structural_rates=[float(ca.Function("r", [eq.p], [r])(p))
-                                          for r in model.structural_rates])
+                                          for r in model.structural_rates],
+                        nv=eq.v.numel() if model.attitudes else None)
     if model.angle_form and eq.nc == 0 and eq.q.numel() == eq.v.numel():
         lin.M, lin.C, lin.K, lin.F = second_order(eq, t, x0, u0, p, xdot)
     if eq.nc:
         lin.tangent = tangent_basis(eq, t, x0, p)
     return lin
+
+
+def _finite(model, what, names, values):
+    """:class:`NonFiniteError` naming the first non-finite entries of ``values``."""
+    bad = [n for n, v in zip(names, values) if not np.isfinite(v)]
+    if bad:
+        raise NonFiniteError(f"{what} of {model.name} is not finite ({', '.join(bad[:4])}); "
+                             "check the parameter values")
 
 
 def charpoly(A):

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..core.errors import ModelDefinitionError, OperatingPointError
+from ..core.declarations import finite_number
+from ..core.errors import ModelDefinitionError, OperatingPointError, UnknownNameError, UnsupportedModelError
 
 
 @dataclass
@@ -51,6 +52,45 @@ class MassIntegrals:
     @property
     def Pi_d(self):
         return self.Kd / self.w0 ** 2 - self.Pi
+
+
+def check_applicable(model, params=None):
+    """Raise :class:`UnsupportedModelError` saying why the energy-momentum
+    test does not apply to ``model``: it needs Samin's form, one body-rate
+    attitude (the reference frame) in steady spin about axis 3 with w1 = w2
+    = 0, no frame constraints, no explicit time, and every other coordinate
+    a deformation at rest in the frame (not cyclic, zero rate)."""
+    name = model.name
+    n_att = len(model.attitudes)
+    if n_att != 1:
+        raise UnsupportedModelError(
+            f"stability: the energy-momentum test (Samin 1975) needs a vehicle with one body-rate attitude "
+            f"(its reference frame) spinning about axis 3; {name} has "
+            f"{'no body-rate attitude' if not n_att else f'{n_att} of them'} (use linearize for its eigenvalues)")
+    if model.constraints:
+        raise UnsupportedModelError(f"stability: {name} has frame constraints; the mass integrals are defined "
+                                    "in the attached frame (use frame=attached)")
+    eq = model.equations()
+    if ca.depends_on(eq.xdot, eq.t):
+        raise UnsupportedModelError(f"stability: the equations of {name} depend on time explicitly (a "
+                                    "prescribed motion); the energy-momentum test needs a steady spin")
+    att = model.attitudes[0]
+    qn = {att.q[k].name() for k in range(att.q.numel())}
+    from ..core.linearize import operating_point_expr
+    xt, _, rate = operating_point_expr(model, eq)
+    x0 = np.array(ca.Function("x0", [eq.t, eq.p], [xt])(0.0, model.param_vector(params)), float).ravel()
+    names = model.state_names
+    w = [x0[names.index(att.w[k].name())] for k in range(3)]
+    if w[0] != 0 or w[1] != 0:
+        raise UnsupportedModelError(f"stability: {name} does not spin about its axis 3 at the operating point "
+                                    f"(w1 = {w[0]:g}, w2 = {w[1]:g}); the test needs w1 = w2 = 0")
+    for c, (q, v) in zip([c for c in model.coords if c.name not in qn], model.lagrange_coordinates):
+        rate_v = x0[names.index(v.name())]
+        if c.cyclic or rate_v != 0:
+            raise UnsupportedModelError(
+                f"stability: coordinate {c.name!r} of {name} is {'cyclic' if c.cyclic else 'moving'} "
+                f"({v.name()} = {rate_v:g} at the operating point), not a deformation at rest in the "
+                "frame; the energy-momentum test applies to deformable vehicles in steady spin")
 
 
 def _split(model):
@@ -114,14 +154,18 @@ def mass_integrals(model, params=None):
     out = F(p=model.param_vector(params))
     I = np.array(out["I"]).ravel()
     off = np.array(out["offdiag"]).ravel()
-    if np.max(np.abs(off)) > 1e-9 * np.max(np.abs(I)):
+    if np.max(np.abs(off)) > 1e-9 * np.max(np.abs(I)) or not np.all(np.isfinite(I)):
         raise ModelDefinitionError(f"model {model.name}: the equilibrium axes are not principal "
                                    f"(products of inertia {off})")
-    mi = MassIntegrals(I, np.array(out["Lambda"]), np.array(out["Pi"]), np.array(out["Z"]),
-                       np.array(out["Phi"]), np.array(out["Md"]), np.array(out["Kd"]),
-                       np.array(out["F0"]).ravel(), w0, [c for c in _split(model)[1]])
+    n = len(_split(model)[1])
+
+    def arr(key, shape):
+        return np.array(out[key], float).reshape(shape)
+    mi = MassIntegrals(I, arr("Lambda", (n, 4)), arr("Pi", (n, n)), arr("Z", (n, 3)), arr("Phi", (n, n)),
+                       arr("Md", (n, n)), arr("Kd", (n, n)), arr("F0", (n,)), w0, [c for c in _split(model)[1]])
     resid = 0.5 * w0 ** 2 * mi.Lambda[:, 3] - mi.F0
-    if np.max(np.abs(resid)) > 1e-8 * max(1.0, np.max(np.abs(mi.F0)), w0 ** 2 * np.max(np.abs(mi.Lambda))):
+    scale = max([1.0] + [float(np.max(np.abs(a))) for a in (mi.F0, w0 ** 2 * mi.Lambda) if a.size])
+    if resid.size and np.max(np.abs(resid)) > 1e-8 * scale:
         raise OperatingPointError(f"model {model.name}: prestress condition 1/2 w0^2 Lambda3 = F0 "
                                   f"violated, residual {resid}")
     return mi
@@ -166,7 +210,14 @@ def schur(mi):
     """S = Pi_d - L1 L1^T/(I3-I1) - L2 L2^T/(I3-I2) + L3 L3^T/I3 (docs/samin.md, "Derived results")."""
     I1, I2, I3 = mi.I
     L1, L2, L3 = mi.Lambda[:, 1], mi.Lambda[:, 2], mi.Lambda[:, 3]
-    return mi.Pi_d - np.outer(L1, L1) / (I3 - I1) - np.outer(L2, L2) / (I3 - I2) + np.outer(L3, L3) / I3
+    S = mi.Pi_d.astype(float).copy()
+    for L, den in ((L1, I3 - I1), (L2, I3 - I2), (L3, -I3)):
+        if not np.any(L):
+            continue                 # the term vanishes (also when its margin is zero)
+        if den == 0:
+            return None              # S undefined: an external margin is exactly zero
+        S -= np.outer(L, L) / den
+    return S
 
 
 def symbolic_schur(model):
@@ -204,11 +255,21 @@ def critical_value(model, name, lo, hi, params=None):
     """The value of parameter ``name`` in [lo, hi] where lambda_min(S) = 0
     (det S = 0 on the stability boundary), by Brent's method."""
     from scipy.optimize import brentq
+    if name not in model.param_names:
+        raise UnknownNameError("parameter", name, model.param_names, model.name)
+    lo = finite_number(lo, f"the lower end of the --critical interval of {name}")
+    hi = finite_number(hi, f"the upper end of the --critical interval of {name}")
+    if not lo < hi:
+        raise OperatingPointError(f"--critical {name}: the interval needs LO < HI, got {lo:g}:{hi:g}")
     base = dict(params or {})
+    model.param(name).check(lo)
+    model.param(name).check(hi)
 
     def f(x):
-        mi = mass_integrals(model, dict(base, **{name: x}))
-        return float(np.linalg.eigvalsh(schur(mi))[0])
+        S = schur(mass_integrals(model, dict(base, **{name: x})))
+        if S is None or not S.size:
+            raise OperatingPointError(f"S is undefined or empty at {name} = {x:g}: no stability boundary")
+        return float(np.linalg.eigvalsh(0.5 * (S + S.T))[0])
     fl, fh = f(lo), f(hi)
     if fl * fh > 0:
         raise OperatingPointError(f"lambda_min(S) has the same sign at {name} = {lo:g} and {hi:g} "
@@ -235,6 +296,8 @@ def damping_complete(model, params=None, tol=1e-9):
         if abs(z) <= an_tol or any(abs(abs(z.imag) - abs(r)) <= an_tol and abs(z.real) <= an_tol for r in rates):
             continue
         vv = vec[nq:]
+        if np.linalg.norm(vv) <= 1e-9 * np.linalg.norm(vec):
+            continue                 # a kinematic eigenvalue (attitude coordinates only): no mode
         if np.real(np.conj(vv) @ D @ vv) <= tol * max(1.0, np.max(np.abs(D))) * np.vdot(vec, vec).real:
             return False
     return True
@@ -244,13 +307,21 @@ def stability(model, attached=None, params=None):
     """The energy-momentum verdict (CLI ``stability``): external major-axis
     conditions with margins, S and its eigenvalues, whether K' is positive
     definite, the eigenvalue verdict of ``model`` itself (any frame),
-    damping completeness and whether the two agree."""
+    damping completeness and whether the two agree.  A model the test does
+    not apply to raises :class:`UnsupportedModelError` with the reason
+    (:func:`check_applicable`); S is None when an external margin is zero
+    with a coupling through it."""
     attached = attached or model
+    check_applicable(attached, params)
     mi = mass_integrals(attached, params)
     I1, I2, I3 = mi.I
     S = schur(mi)
-    Sev = np.linalg.eigvalsh(0.5 * (S + S.T))
-    Kp = kprime(mi)
+    Sev = np.linalg.eigvalsh(0.5 * (S + S.T)) if S is not None else None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Kp = kprime(mi)
+    if not np.all(np.isfinite(Kp)):
+        raise UnsupportedModelError(f"stability: the testing function K' of {model.name} is not finite at "
+                                    "these parameters (a zero inertia or spin rate)")
     kev = np.linalg.eigvalsh(0.5 * (Kp + Kp.T))
     kdef = bool(np.all(kev > 1e-10 * np.max(np.abs(kev))))
     verdict = model.linearize(params=params).analysis()["verdict"]
@@ -263,7 +334,7 @@ def stability(model, attached=None, params=None):
         "model": model.name,
         "external": [{"condition": "I3 > I1", "margin": float(I3 - I1)},
                      {"condition": "I3 > I2", "margin": float(I3 - I2)}],
-        "S": S.tolist(), "S_eigenvalues": Sev.tolist(),
+        "S": None if S is None else S.tolist(), "S_eigenvalues": None if Sev is None else Sev.tolist(),
         "Kprime_definite": kdef, "Kprime_eigenvalues": kev.tolist(),
         "eigen_verdict": verdict, "damping_complete": complete, "agree": bool(agree),
         "I": mi.I.tolist(), "omega0": mi.w0,

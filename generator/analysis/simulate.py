@@ -7,16 +7,35 @@ whose stiffness grows like L^-3).  Tolerances: relative 1e-11, absolute 1e-12
 unless given.  Energy (or the Jacobi integral) of conservative models is then
 conserved to ~1e-9 relative over tens of periods.
 """
+import contextlib
 from dataclasses import dataclass
+import io
+import math
+import re
 import warnings
 
 import casadi as ca
 import numpy as np
 
-from ..core.errors import ConstraintError, SimulationError, UnknownNameError
+from ..core import budget
+from ..core.declarations import finite_number
+from ..core.errors import (ConstraintError, DomainError, NonFiniteError, SimulationError, UnknownNameError,
+                           ValueTypeError)
+from ..core.fileio import check_interrupt
 from ..core.linearize import operating_point_expr
 
 RTOL, ATOL = 1e-11, 1e-12
+METHODS = ("adams", "bdf")
+#: Most output samples of one simulation (t_end / dt).
+MAX_SAMPLES = 1_000_000
+#: Most memory the samples of one simulation may take.
+MAX_BYTES = 2 * 2**30
+#: CVODES steps allowed within one output interval.
+MAX_STEPS = 1_000_000
+#: The integration is split into at most this many CVODES calls (progress and Ctrl-C between them;
+#: the time budget also stops a call), each of at least MIN_CHUNK output samples.
+CHUNKS = 50
+MIN_CHUNK = 200
 #: |det B(th)| below which an Euler-angle attitude is declared at gimbal lock.
 GIMBAL_TOL = 1e-4
 
@@ -88,41 +107,103 @@ def consistent_state(model, x0, p, t=0.0, tol=1e-13):
     return x
 
 
+def sample_times(t_end, dt):
+    """The output times 0, dt, 2 dt, ... below ``t_end``, then ``t_end``
+    itself: never a sample beyond it.  ``t_end`` and ``dt`` must be finite
+    and > 0 and give at most :data:`MAX_SAMPLES` samples."""
+    t_end = finite_number(t_end, "t_end", gt=0)
+    dt = finite_number(dt, "dt (the output interval)", gt=0)
+    ratio = t_end / dt
+    if not ratio <= MAX_SAMPLES:
+        raise DomainError(f"t_end / dt = {ratio:.3g} output samples, at most {MAX_SAMPLES:,} allowed: "
+                          "raise dt or lower t_end")
+    n = int(math.floor(ratio * (1 + 1e-12)))
+    t = np.arange(n + 1, dtype=float) * dt
+    if t_end - t[-1] > 1e-9 * dt:
+        t = np.append(t, t_end)
+    else:
+        t[-1] = t_end
+    return t
+
+
+def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=RTOL, atol=ATOL, x0=None, method=None):
+    """Everything :func:`simulate` is given, checked before any work: the
+    sample grid (:func:`sample_times`), tolerances, the method, known and
+    finite ``init``/``inputs`` values, ``x0`` of the right length and
+    finite, and the memory of the result.  Returns the grid."""
+    grid = sample_times(t_end, dt)
+    finite_number(rtol, "rtol (relative tolerance)", ge=1e-15, le=0.1)
+    finite_number(atol, "atol (absolute tolerance)", gt=0, le=1.0)
+    if method is not None and method not in METHODS:
+        raise UnknownNameError("integration method", method, METHODS, model.name)
+    _finite_values(init, model.state_names, "state", model.name, "initial value")
+    _finite_values(inputs, model.input_names, "input", model.name, "input value")
+    nx = len(model.state_names)
+    if x0 is not None:
+        x = np.asarray(x0, dtype=object).ravel()
+        if x.size != nx:
+            raise ValueTypeError(f"x0 of {model.name} needs {nx} values (the states), got {x.size}")
+        for k, v in enumerate(x):
+            finite_number(v, f"x0[{k}] ({model.state_names[k]})")
+    need = len(grid) * (nx + len(model.outputs) + 4) * 8 * 3
+    if need > MAX_BYTES:
+        raise DomainError(f"simulating {model.name} ({nx} states) at {len(grid):,} samples needs about "
+                          f"{need / 2**30:.1f} GiB, at most {MAX_BYTES / 2**30:.0f} GiB allowed: raise dt")
+    return grid
+
+
+def _finite_values(values, names, kind, where, what):
+    if values is None:
+        return
+    if not isinstance(values, dict):
+        raise ValueTypeError(f"{kind} values must be a dict name -> number, got {values!r}")
+    for k, v in values.items():
+        if k not in names:
+            raise UnknownNameError(kind, k, names, where)
+        finite_number(v, f"{what} of {k!r}")
+
+
 def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=RTOL, atol=ATOL, x0=None,
-             method=None):
+             method=None, progress=None, plant=None):
     """Integrate the nonlinear ODE from the operating point (or ``x0``), with
-    constant inputs, and sample every ``dt`` up to ``t_end``."""
+    constant inputs, and sample at 0, dt, 2 dt, ... and ``t_end``
+    (:func:`sample_times`).
+
+    Before integrating: every argument is checked (:func:`check_arguments`),
+    the parameters against their domains and conditions, the initial state,
+    inputs and right-hand side for finiteness and the mass matrix (and the
+    constraint matrix) for positive pivots; the integration runs under the
+    time budget (:mod:`generator.core.budget`).  ``progress(t, t_end)`` is
+    called as the integration advances.  ``plant``: None (the SX equations on
+    CasADi's virtual machine) or ``{"rhs": F, "jac": G}``, any CasADi
+    Functions with the function table's rhs and jac signatures, e.g.
+    ``casadi.external`` ones of a compiled library
+    (:func:`generator.analysis.integrator.plant_function`)."""
+    grid = check_arguments(model, t_end, dt, init, inputs, rtol, atol, x0, method)
     eq = model.equations()
     pv = model.resolve_params(params)
     p = np.array([pv[n] for n in model.param_names], float)
     xi, u0 = initial_state(model, eq, p, init)
     if x0 is not None:
-        xi = np.asarray(x0, float)
-    xi = consistent_state(model, xi, p)
-    if eq.nc:
-        from ..core.linearize import check_mass_matrix
-        check_mass_matrix(model, model.functions(), 0.0, xi, p, where="at the initial state")
+        xi = np.array([float(v) for v in np.asarray(x0, dtype=object).ravel()])
     for k, v in (inputs or {}).items():
-        if k not in model.input_names:
-            raise UnknownNameError("input", k, model.input_names, model.name)
         u0[model.input_names.index(k)] = float(v)
-    n = int(round(t_end / dt))
-    if n < 1 or dt <= 0:
-        raise SimulationError(f"need t_end > 0 and 0 < dt <= t_end, got t_end={t_end}, dt={dt}")
-    grid = np.linspace(0.0, n * dt, n + 1)
+    _check_finite(model, "initial state", model.state_names, xi)
+    _check_finite(model, "nominal input", model.input_names, u0)
+    xi = consistent_state(model, xi, p)
+    _check_start(model, xi, u0, p)
     up = ca.SX.sym("up", eq.u.numel() + eq.p.numel())
     ode = ca.substitute(eq.xdot, ca.vertcat(eq.u, eq.p), up)
     dae = {"x": eq.x, "p": up, "t": eq.t, "ode": ode}
+    if plant is not None:
+        from .integrator import plant_dae
+        dae = plant_dae(model, eq, plant)
     method = method or ("bdf" if model.stiff else "adams")
-    if method not in ("adams", "bdf"):
-        raise SimulationError(f"integration method must be adams or bdf, got {method!r}")
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 1000000,
+    opts = {"abstol": float(atol), "reltol": float(rtol), "max_num_steps": MAX_STEPS,
             "linear_multistep_method": method}
-    try:
-        xf = _integrate(model, eq, dae, opts, xi, np.concatenate([u0, p]), grid, p)
-    except RuntimeError as exc:
-        _gimbal_check(model, eq, None, raise_anyway=str(exc).splitlines()[0])
-        raise SimulationError(f"integration of {model.name} failed: {str(exc).splitlines()[0]}") from None
+    where = f"integrating {model.name} to t = {grid[-1]:g}"
+    with budget.phase(where):
+        xf = _integrate(model, eq, dae, opts, xi, np.concatenate([u0, p]), grid, p, progress)
     X = np.vstack([xi, xf])
     _gimbal_check(model, eq, X)
     Fs = model.functions()
@@ -135,25 +216,44 @@ def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=RTOL, a
                       {"T": e[0], "V": e[1], "E": e[2], "jacobi": e[3]}, y)
 
 
-def _integrate(model, eq, dae, opts, xi, up, grid, p):
-    """CVODES over ``grid``.  With ``model.breakpoints`` (times at which a
-    prescribed motion's velocity jumps, e.g. the end of a constant-rate
-    deployment, where L_ddot is impulsive) the integration is piecewise and
-    the generalized momenta p_v = dT/dv are continuous across each
-    breakpoint (the impulsive Lagrange equation: Delta p_v = 0 because
-    dL/dq stays bounded), so v+ = v- + M(t+)^-1 (p_v(t-, x-) - p_v(t+, x-));
-    driven speeds keep their value."""
+def _check_finite(model, what, names, values):
+    bad = [(n, v) for n, v in zip(names, values) if not math.isfinite(v)]
+    if bad:
+        shown = ", ".join(f"{n} = {v!r}" for n, v in bad[:4])
+        raise NonFiniteError(f"{what} of {model.name} is not finite: {shown} (check the parameters and "
+                             "the --init/--input values)")
+
+
+def _check_start(model, x0, u0, p):
+    """Before integrating: the mass matrix (and A M^-1 A^T) has positive
+    pivots and the right-hand side is finite at the initial state."""
+    from ..core.linearize import check_mass_matrix
+    F = model.functions()
+    out = F["rhs"](t=0.0, x=x0, u=u0, p=p)
+    piv = np.array(out["pivots"], float).ravel()
+    if not np.all(np.isfinite(piv)):
+        raise NonFiniteError(f"mass matrix of {model.name} is not finite at the initial state "
+                             "(check the parameters and the initial state)")
+    check_mass_matrix(model, F, 0.0, x0, p, where="at the initial state")
+    xdot = np.array(out["xdot"], float).ravel()
+    _check_finite(model, "the right-hand side (time derivative) at the initial state",
+                  [f"d({n})/dt" for n in model.state_names], xdot)
+
+
+def _integrate(model, eq, dae, opts, xi, up, grid, p, progress=None):
+    """CVODES over ``grid``, in at most :data:`CHUNKS` calls so that the
+    time budget, Ctrl-C and the progress callback act between them.  With
+    ``model.breakpoints`` (times at which a prescribed motion's velocity
+    jumps, e.g. the end of a constant-rate deployment, where L_ddot is
+    impulsive) the integration is piecewise and the generalized momenta
+    p_v = dT/dv are continuous across each breakpoint (the impulsive Lagrange
+    equation: Delta p_v = 0 because dL/dq stays bounded), so
+    v+ = v- + M(t+)^-1 (p_v(t-, x-) - p_v(t+, x-)); driven speeds keep their value."""
     tb = sorted({float(ca.Function("tb", [eq.p], [ca.SX(b)])(p)) for b in getattr(model, "breakpoints", ())})
     tb = [t for t in tb if grid[0] < t < grid[-1]]
+    seg = _Segments(model, dae, opts, up)
     if not tb:
-        F = ca.integrator("sim", "cvodes", dae, 0.0, grid[1:], opts)
-        return np.array(F(x0=xi, p=up)["xf"], float).T
-    ta_, tb_ = ca.SX.sym("ta"), ca.SX.sym("tb")
-    tau = ca.SX.sym("tau")
-    span = tb_ - ta_
-    ode = span * ca.substitute(dae["ode"], dae["t"], ta_ + tau * span)
-    F = ca.integrator("sim_piece", "cvodes", {"x": dae["x"], "p": ca.vertcat(dae["p"], ta_, tb_),
-                                               "t": tau, "ode": ode}, 0.0, [1.0], opts)
+        return _chunked(model, seg, xi, grid, progress)
     pv = ca.gradient(eq.T, eq.v)
     J = ca.Function("jump", [eq.t, eq.x, eq.p], [pv, eq.M])
     nq = eq.q.numel()
@@ -161,12 +261,11 @@ def _integrate(model, eq, dae, opts, xi, up, grid, p):
     t = float(grid[0])
     out = []
     samples = set(grid[1:].tolist())
-    stops = sorted(samples | set(tb))
-    for ts in stops:
+    for ts in sorted(samples | set(tb)):
         # a segment ending at a breakpoint stops 8 ulp short of it, so that no
         # right-hand side is evaluated on the far side of the jump
         end = ts - 8 * np.spacing(ts) if ts in tb else ts
-        x = np.array(F(x0=x, p=np.concatenate([up, [t, end]]))["xf"], float).ravel()
+        x = seg.run(x, t, end, [1.0])[-1]
         t = ts
         if ts in tb:
             eps = 1e-10 * max(1.0, abs(ts))
@@ -175,19 +274,118 @@ def _integrate(model, eq, dae, opts, xi, up, grid, p):
             x[nq:] += np.linalg.solve(Mp, (p_minus - p_plus).ravel())
         if ts in samples:
             out.append(x.copy())       # at a breakpoint: the state just after (right-continuous)
+        _advanced(model, t, grid[-1], progress)
     return np.array(out)
 
 
-def _gimbal_check(model, eq, X, raise_anyway=None):
+def _chunked(model, seg, xi, grid, progress):
+    """Integrate over ``grid`` in chunks of equally many samples."""
+    n = len(grid) - 1
+    per = max(MIN_CHUNK, -(-n // CHUNKS))
+    x = np.asarray(xi, float)
+    out = []
+    for a in range(0, n, per):
+        b = min(n, a + per)
+        t0, t1 = float(grid[a]), float(grid[b])
+        steps = np.diff(grid[a:b + 1])
+        if np.allclose(steps, steps[0], rtol=1e-9, atol=0):     # equal spacing: one integrator for all
+            taus = [j / (b - a) for j in range(1, b - a + 1)]
+        else:
+            taus = [(float(grid[k]) - t0) / (t1 - t0) for k in range(a + 1, b + 1)]
+        taus[-1] = 1.0
+        xs = seg.run(x, t0, t1, taus)
+        out.extend(xs)
+        x = xs[-1]
+        _advanced(model, t1, grid[-1], progress)
+    return np.array(out)
+
+
+def _advanced(model, t, t_end, progress):
+    """Between two integrator calls: note how far it got, honour Ctrl-C and the budget."""
+    budget.note(f"reached t = {t:.6g}")
+    check_interrupt()
+    budget.check()
+    if progress is not None:
+        progress(t, t_end)
+
+
+class _Segments:
+    """CVODES on the normalized interval tau in [0, 1] of a segment [ta, tb]
+    (x' = (tb - ta) f(ta + tau (tb - ta), x)): one integrator per output
+    pattern, reused for every segment."""
+
+    def __init__(self, model, dae, opts, up):
+        self.model, self.opts, self.up = model, opts, up
+        S = type(dae["x"])                   # SX, or MX for a Function plant
+        ta, tb, tau = S.sym("ta"), S.sym("tb"), S.sym("tau")
+        span = tb - ta
+        self.dae = {"x": dae["x"], "p": ca.vertcat(dae["p"], ta, tb), "t": tau,
+                    "ode": span * ca.substitute(dae["ode"], dae["t"], ta + tau * span)}
+        self._cache = {}
+
+    def run(self, x, ta, tb, taus):
+        """The states at ``ta + tau (tb - ta)`` for each tau of ``taus`` (the last 1)."""
+        key = tuple(taus)
+        if key not in self._cache:
+            self._cache[key] = ca.integrator("flexgen_sim", "cvodes", self.dae, 0.0, list(taus), self.opts)
+        buf = io.StringIO()
+        try:
+            with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
+                r = self._cache[key](x0=x, p=np.concatenate([self.up, [ta, tb]]))["xf"]
+        except RuntimeError as exc:
+            reached = re.search(r"At t = ([-+0-9.eE]+)", buf.getvalue())
+            if reached:                 # CVODES's own time is tau in [0, 1]
+                budget.note(f"reached t = {ta + float(reached.group(1)) * (tb - ta):.6g}")
+            check_interrupt()
+            budget.check()
+            raise _failure(self.model, exc, buf.getvalue(), ta, tb) from None
+        xs = np.array(r, float).T
+        if not np.all(np.isfinite(xs)):
+            raise SimulationError(f"integration of {self.model.name} gave a non-finite state between "
+                                  f"t = {ta:.6g} and {tb:.6g} (the motion diverged)")
+        return list(xs)
+
+
+#: CVODES return flags and what they mean for the user.
+_FLAGS = {
+    "CV_TOO_MUCH_WORK": "more than {steps:,} steps within one output interval: the motion is too fast "
+                        "(or too stiff) for the method at this tolerance; use a smaller dt or --method bdf",
+    "CV_RHSFUNC_FAIL": "the right-hand side became non-finite (NaN or Inf): the motion diverged",
+    "CV_FIRST_RHSFUNC_ERR": "the right-hand side is not finite at the start of the interval",
+    "CV_REPTD_RHSFUNC_ERR": "the right-hand side became non-finite (NaN or Inf): the motion diverged",
+    "CV_UNREC_RHSFUNC_ERR": "the right-hand side became non-finite (NaN or Inf): the motion diverged",
+    "CV_CONV_FAILURE": "the corrector did not converge: a singularity, a finite-time blow-up or a "
+                       "stiffness the method cannot resolve (try --method bdf)",
+    "CV_ERR_FAILURE": "the error test failed repeatedly: a singularity or a finite-time blow-up "
+                      "(try --method bdf)",
+    "CV_TOO_CLOSE": "the output interval is too short for the integrator",
+    "CV_LSETUP_FAIL": "the linear solver failed (a singular iteration matrix)",
+    "CV_LSOLVE_FAIL": "the linear solver failed (a singular iteration matrix)",
+}
+
+
+def _failure(model, exc, captured, ta, tb):
+    """A :class:`SimulationError` in plain words for a failed CVODES call."""
+    text = f"{exc}\n{captured}"
+    reason = next((msg for flag, msg in _FLAGS.items() if flag in text), None)
+    if reason is None:
+        reason = "NaN or Inf detected" if "NaN" in text or "Inf" in text else "the integrator stopped"
+    reason = reason.format(steps=MAX_STEPS)
+    msg = f"integration of {model.name} failed between t = {ta:.6g} and {tb:.6g}: {reason}"
+    for att in model.attitudes:
+        if att.singularity is not None:
+            msg += (f"; if the attitude of {att.part!r} approached gimbal lock of sequence "
+                    f"{att.parametrization}, use the quaternion attitude option")
+            break
+    return SimulationError(msg)
+
+
+def _gimbal_check(model, eq, X):
+    """Error at gimbal lock of an Euler-angle attitude along ``X``; a warning near it."""
     for att in model.attitudes:
         if att.singularity is None:
             continue
         f = ca.Function("sing", [eq.x], [att.singularity])
-        if X is None:
-            raise SimulationError(
-                f"integration of {model.name} failed ({raise_anyway}); if the attitude of "
-                f"{att.part!r} approached gimbal lock of sequence {att.parametrization}, "
-                "use the quaternion attitude option")
         d = np.abs(np.array(f.map(X.shape[0])(X.T), float).ravel())
         if np.min(d) < GIMBAL_TOL:
             k = int(np.argmin(d))

@@ -1,6 +1,7 @@
 """The application: what a user runs.
 
-Owns the command line (:mod:`.cli`), discovery and loading of the model
+Owns the command line (:mod:`.cli`, its parser and argument checks
+:mod:`.arguments`), discovery and loading of the model
 catalogue (:mod:`.catalogue`), export of generated code (:mod:`.export`),
 the HTML report (:mod:`.report`, :mod:`.typeset`, :mod:`.sx_to_sympy`) and
 progress output (:mod:`.progress`).

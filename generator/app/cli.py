@@ -1,45 +1,69 @@
 """Command line: ``python -m generator COMMAND ...`` (see README "CLI").
 
-Errors from bad input print one line on stderr and exit with status 2; a
-traceback only with ``--debug``.
+Every argument is checked before work starts (:mod:`.arguments` while
+parsing; names against the model once it is loaded).  Bad input prints one
+line on stderr naming the culprit and the allowed values, and exits with
+status 2; stdout stays empty (output is written only when the command
+succeeds).  ``--debug`` shows the traceback instead.  Ctrl-C exits with 130,
+SIGTERM with 143, leaving no temporary file or folder; every phase runs under
+the wall-clock budget ``--budget``.
 """
-import argparse
+import contextlib
 import csv
 import io
 import json
+import math
 import os
 import signal
 import sys
+import warnings
 
 import numpy as np
 
 from . import catalogue, progress
-from ..core.errors import FlexgenError, ValueTypeError
+from .arguments import UsageError, build_parser
+from ..core import budget, fileio
+from ..core.errors import FlexgenError, UnknownNameError, ValueTypeError, plain
+
+#: Exit status of a bad input, and of each signal that ends a run.
+EXIT_BAD_INPUT = 2
+EXIT_SIGNAL = {signal.SIGINT: (130, "interrupted"), signal.SIGTERM: (143, "terminated")}
+if hasattr(signal, "SIGHUP"):
+    EXIT_SIGNAL[signal.SIGHUP] = (129, "terminated (hang-up)")
 
 
-def _pairs(items, what):
-    out = {}
-    for it in items or []:
-        if "=" not in it:
-            raise ValueTypeError(f"{what} {it!r} must be NAME=VALUE")
-        k, v = it.split("=", 1)
-        out[k.strip()] = v.strip()
-    return out
+def strict_json(obj, indent=None):
+    """JSON text of ``obj`` with NaN and infinities as null (never the
+    non-standard NaN/Infinity tokens) and numpy values as plain numbers."""
+    return json.dumps(_plain(obj), indent=indent, allow_nan=False)
 
 
-def _numbers(items, what):
-    out = {}
-    for k, v in _pairs(items, what).items():
-        try:
-            out[k] = float(v)
-        except ValueError:
-            raise ValueTypeError(f"{what} {k}={v!r}: {k!r} needs a number") from None
-    return out
+def _plain(o):
+    if isinstance(o, dict):
+        return {str(k): _plain(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_plain(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return [_plain(v) for v in o.tolist()]
+    if isinstance(o, (bool, np.bool_)):
+        return bool(o)
+    if isinstance(o, (int, np.integer)):
+        return int(o)
+    if isinstance(o, (float, np.floating)):
+        v = float(o)
+        return v + 0.0 if math.isfinite(v) else None
+    if isinstance(o, complex):
+        return [_plain(o.real), _plain(o.imag)]
+    return o
+
+
+def _dict(pairs):
+    return dict(pairs or [])
 
 
 def _model(args, functions=False):
     """Build the model of ``args`` and derive it (a progress stage: big models take a while)."""
-    m = catalogue.load(args.model, **_pairs(args.option, "--option"))
+    m = catalogue.load(args.model, **_dict(args.option))
     with progress.stage(f"deriving the equations of {args.model}"):
         m.equations()
         if functions:
@@ -47,17 +71,33 @@ def _model(args, functions=False):
     return m
 
 
+def _known(model, values, names, kind):
+    """Every key of ``values`` names one of ``names`` (checked before any work)."""
+    for k in values:
+        if k not in names:
+            raise UnknownNameError(kind, k, names, model.name)
+
+
+def _params(model, args):
+    """``--set`` values, each a known runtime or structural parameter."""
+    values = _dict(args.set)
+    _known(model, values, model.param_names + [p.name for p in model.structurals], "parameter")
+    return values
+
+
 def _emit(text, path=None):
     if path:
-        from ..core.fileio import write_text
-        write_text(path, text)
+        fileio.write_text(path, text)
     else:
         sys.stdout.write(text)
 
 
 def cmd_list(args):
     for n in catalogue.model_names():
-        print(f"{n:24s} {catalogue.describe(n)}")
+        try:
+            print(f"{n:24s} {catalogue.describe(n)}")
+        except FlexgenError as exc:
+            print(f"warning: skipped model {n}: {exc}", file=sys.stderr)
 
 
 def cmd_describe(args):
@@ -69,8 +109,7 @@ def cmd_describe(args):
           f"np={eq.p.numel()}  ny={eq.y.numel()}  constraints={eq.nc}")
     print("  build options:")
     for k, o in mod.OPTIONS.items():
-        ch = f" choices {list(o.choices)}" if o.choices else ""
-        print(f"    {k} = {m.options.get(k, o.default)!r}  ({o.doc}){ch}")
+        print(f"    {k} = {m.options.get(k, o.default)!r}  ({o.doc}) {o.describe()}")
     print("  states:")
     for n, u in zip(m.state_names, m.state_units):
         print(f"    {n:28s} [{u}]")
@@ -87,35 +126,50 @@ def cmd_describe(args):
 
 
 def cmd_linearize(args):
-    m = _model(args, functions=True)
-    at = _numbers(args.at, "--at")
+    at = _dict(args.at)
     t = at.pop("t", 0.0)
     if at:
         raise ValueTypeError(f"--at takes only t=VALUE, got {', '.join(at)}")
-    lin = m.linearize(params=_numbers(args.set, "--set"), t=t)
+    m = _model(args, functions=True)
+    lin = m.linearize(params=_params(m, args), t=t)
     d = lin.to_dict()
     if args.json:
-        _emit(json.dumps(d, indent=None if args.compact else 1) + "\n")
+        _emit(strict_json(d, indent=None if args.compact else 1) + "\n")
         return
     print(f"{m.name}: linearized at t = {t:g}{' (time varying)' if d['time_varying'] else ''}")
     print("operating point: " + ", ".join(f"{k}={v:g}" for k, v in d["operating_point"]["x"].items()
                                           if v))
     print("eigenvalues:")
     for re_, im_ in d["eigenvalues"]:
-        print(f"  {re_: .10g} {im_:+.10g}i")
+        print(f"  {_g(re_, ' .10g')} {_g(im_, '+.10g')}i")
     for md in d["modes"]:
         print(f"  mode {md['frequency_rad_s']:.6g} rad/s ({md['frequency_hz']:.6g} Hz), "
               f"damping ratio {md['damping_ratio']:.4g}")
-    print(f"verdict: {d['verdict']} ({len(d['structural'])} structural eigenvalues, "
-          f"tolerance {d['tolerance']:.1e})")
+    print(f"verdict: {d['verdict']} ({len(d['structural'])} structural eigenvalues, of which "
+          f"{len(d['kinematic'])} kinematic; tolerance {d['tolerance']:.1e})")
+
+
+def _g(v, spec):
+    return "nan" if v is None else format(v, spec)
 
 
 def cmd_simulate(args):
+    from ..analysis.simulate import sample_times
+    sample_times(args.t_end, args.dt)                 # the sample count, before any work
+    if args.output:
+        fileio.check_output(args.output)
     m = _model(args, functions=True)
-    with progress.stage(f"integrating {args.model} to t = {args.t_end:g}"):
-        tr = m.simulate(args.t_end, args.dt, params=_numbers(args.set, "--set"),
-                        init=_numbers(args.init, "--init"), inputs=_numbers(args.input, "--input"),
-                        method=args.method)
+    init, inputs = _dict(args.init), _dict(args.input)
+    _known(m, init, m.state_names, "state")
+    _known(m, inputs, m.input_names, "input")
+    params, plant = _params(m, args), None
+    if args.compiled:                                 # the compiled plant of the model integrated
+        from .montecarlo.plant import compiled_plant
+        m, params = m.rebuilt_for(params)
+        plant = compiled_plant(m)
+    with progress.meter(f"integrating {args.model} to t = {args.t_end:g}") as update:
+        tr = m.simulate(args.t_end, args.dt, params=params, init=init, inputs=inputs, plant=plant,
+                        method=args.method, progress=lambda t, te: update(t / te, f"t = {t:.6g}"))
     if args.csv:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -125,19 +179,24 @@ def cmd_simulate(args):
                        + [repr(float(tr.energy["E"][k]))])
         _emit(buf.getvalue(), args.output)
     else:
-        _emit(json.dumps(tr.to_dict()) + "\n", args.output)
+        _emit(strict_json(tr.to_dict()) + "\n", args.output)
 
 
 def cmd_generate(args):
     from . import export
-    opts = _pairs(args.option, "--option")
+    opts = _dict(args.option)
     if args.model:
         jobs = [(name, opts, None) for name in args.model]
     else:
         if opts:
             raise ValueTypeError("--option needs a MODEL (the catalogue fixes its own options)")
         jobs = None
-    for path in export.generate(jobs, args.output, quiet=args.quiet, jacobian=args.jacobian):
+    fileio.check_output(args.output, directory=True)
+    kept = {}
+    for path in export.generate(jobs, args.output, quiet=args.quiet, jacobian=args.jacobian, kept=kept):
+        names = kept.get(path)
+        if names:
+            print(f"note: kept in {path} what flexgen did not write: {', '.join(names)}", file=sys.stderr)
         if not args.quiet:
             print(f"wrote {path}")
 
@@ -146,158 +205,197 @@ def cmd_fmu(args):
     from ..analysis.eigen import spectral_radius
     from ..codegen import fmu
     from .export import variant_name
-    opts = _pairs(args.option, "--option")
+    opts = _dict(args.option)
+    fileio.check_output(args.output)
     m = catalogue.load(args.model, **opts)
-    if args.cs_max_step is not None and not args.cs_max_step > 0:
-        raise ValueTypeError(f"--cs-max-step must be > 0, got {args.cs_max_step}")
-    with progress.stage(f"building the FMU of {args.model} (code generation and compilation)"):
-        params = _numbers(args.set, "--set")
+    params = _params(m, args)
+    with progress.stage(f"building the FMU of {args.model} (code generation and compilation)"), \
+            budget.phase(f"building the FMU of {args.model}"):
         rho = spectral_radius(m) if args.cs_max_step is None else 0.0
         path = fmu.build_fmu(m, args.output, params=params, variant=variant_name(args.model, opts),
-                             cs_max_step=args.cs_max_step, spectral_radius=rho)
+                             cs_max_step=args.cs_max_step, spectral_radius=rho,
+                             fmi_version=args.fmi)
     if not args.quiet:
         print(f"wrote {path}")
 
 
 def cmd_stability(args):
     from ..analysis import energy_momentum as samin
-    opts = _pairs(args.option, "--option")
-    params = _numbers(args.set, "--set")
+    opts = _dict(args.option)
     m = catalogue.load(args.model, **opts)
+    params = _params(m, args)
+    if args.critical and args.critical[0] not in m.param_names:
+        raise UnknownNameError("parameter", args.critical[0], m.param_names, m.name)
     attached = None
     if m.stability_reference:       # the model names the build options of its attached-frame variant
         attached = catalogue.load(args.model, **dict(opts, **m.stability_reference))
-    d = samin.stability(m, attached, params)
-    if args.critical:
-        name, rng = args.critical.split("=", 1) if "=" in args.critical else (args.critical, "")
-        try:
-            lo, hi = (float(v) for v in rng.split(":"))
-        except ValueError:
-            raise ValueTypeError(f"--critical {args.critical!r} must be NAME=LO:HI") from None
-        with progress.stage(f"solving det S = 0 for {name} in [{lo:g}, {hi:g}]"):
-            d["critical"] = {name: samin.critical_value(attached or m, name, lo, hi, params)}
+    with budget.phase(f"the stability analysis of {args.model}"):
+        d = samin.stability(m, attached, params)
+        if args.critical:
+            name, lo, hi = args.critical
+            with progress.stage(f"solving det S = 0 for {name} in [{lo:g}, {hi:g}]"):
+                d["critical"] = {name: samin.critical_value(attached or m, name, lo, hi, params)}
     if args.json:
-        _emit(json.dumps(d, indent=1) + "\n")
+        _emit(strict_json(d, indent=1) + "\n")
         return
     for c in d["external"]:
         print(f"{c['condition']}: margin {c['margin']:.6g}")
-    print("S eigenvalues: " + ", ".join(f"{v:.6g}" for v in d["S_eigenvalues"]))
+    sev = d["S_eigenvalues"]
+    print("S eigenvalues: " + ("undefined (an external margin is zero)" if sev is None else
+                               ", ".join(f"{v:.6g}" for v in sev) or "none (a rigid vehicle)"))
     print(f"K' positive definite: {d['Kprime_definite']}; eigenvalue verdict: {d['eigen_verdict']}; "
           f"damping complete: {d['damping_complete']}; agree: {d['agree']}")
-    if "critical" in d:
-        for k, v in d["critical"].items():
-            print(f"critical {k} = {v:.10g}")
+    for k, v in d.get("critical", {}).items():
+        print(f"critical {k} = {v:.10g}")
 
 
 def cmd_sweep(args):
     from ..analysis import sweep
-    m = _model(args)
-    axes = [sweep.parse_vary(v) for v in args.vary]
-    npts = 1
-    for _, vals in axes:
-        npts *= len(vals)
-    with progress.stage(f"sweeping {args.model}: {npts} points over {', '.join(a for a, _ in axes)}"):
-        res = sweep.run(m, axes, fixed=_numbers(args.set, "--set"), steps=args.steps)
-    _emit(res.csv_text(), args.output)
+    axes = args.vary
+    npts = math.prod(len(v) for _, v in axes)
+    if npts > sweep.MAX_POINTS:
+        raise ValueTypeError(f"the sweep grid has {npts:,} points, at most {sweep.MAX_POINTS:,} allowed")
     png = args.plot or os.path.splitext(args.output)[0] + ".png"
+    fileio.check_output(args.output)
+    fileio.check_output(png)
+    m = _model(args)
+    with progress.stage(f"sweeping {args.model}: {npts} points over {', '.join(a for a, _ in axes)}"):
+        res = sweep.run(m, axes, fixed=_params(m, args), steps=args.steps)
+    for col in (args.x, args.y):
+        if col is not None:
+            res.column(col)                       # an unknown column: named before anything is written
+    _emit(res.csv_text(), args.output)
     sweep.plot(res, png, x=args.x, y=args.y)
     if not args.quiet:
-        print(f"wrote {args.output} ({len(res.column('verdict'))} points) and {png}")
+        print(f"wrote {args.output} ({len(res.column('verdict'))} points, "
+              f"{int(np.sum(res.column('valid')))} valid) and {png}")
 
 
 def cmd_report(args):
     from . import report
     from .export import variant_name
-    opts = _pairs(args.option, "--option")
+    opts = _dict(args.option)
+    fileio.check_output(args.output, directory=True)
     m = _model(args)
-    if args.t_end is not None and not args.t_end > 0:
-        raise ValueTypeError(f"--t-end must be > 0, got {args.t_end}")
-    path = report.build(m, args.output, params=_numbers(args.set, "--set"), t_end=args.t_end,
+    path = report.build(m, args.output, params=_params(m, args), t_end=args.t_end,
                         kick=args.kick, model_name=variant_name(args.model, opts))
     if not args.quiet:
         print(f"wrote {path}")
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m generator", description=__doc__.splitlines()[0])
-    ap.add_argument("--debug", action="store_true", help="show tracebacks")
-    ap.add_argument("--quiet", action="store_true", help="no progress output")
-    sub = ap.add_subparsers(dest="cmd", required=True)
+COMMANDS = {"list": cmd_list, "describe": cmd_describe, "linearize": cmd_linearize,
+            "simulate": cmd_simulate, "generate": cmd_generate, "fmu": cmd_fmu,
+            "stability": cmd_stability, "sweep": cmd_sweep, "report": cmd_report}
 
-    def model_cmd(name, help_):
-        s = sub.add_parser(name, help=help_)
-        s.add_argument("model")
-        s.add_argument("--option", action="append", metavar="NAME=VALUE", help="build option")
-        s.add_argument("--set", action="append", metavar="NAME=VALUE", help="parameter value")
-        return s
 
-    sub.add_parser("list", help="list the models")
-    model_cmd("describe", "states, inputs, parameters and options of a model")
-    s = model_cmd("linearize", "linearize about the operating point")
-    s.add_argument("--json", action="store_true")
-    s.add_argument("--compact", action="store_true", help="one-line JSON")
-    s.add_argument("--at", action="append", metavar="t=VALUE", help="time of the linearization")
-    s = model_cmd("simulate", "integrate the nonlinear equations")
-    s.add_argument("--init", action="append", metavar="NAME=VALUE", help="absolute initial state")
-    s.add_argument("--input", action="append", metavar="NAME=VALUE", help="constant input")
-    s.add_argument("--t-end", type=float, required=True)
-    s.add_argument("--dt", type=float, required=True, help="output interval")
-    s.add_argument("--method", choices=("adams", "bdf"),
-                   help="CVODES method (default adams; bdf for stiff models)")
-    g = s.add_mutually_exclusive_group()
-    g.add_argument("--json", action="store_true", help="JSON output (default)")
-    g.add_argument("--csv", action="store_true", help="CSV: t, states, E")
-    s.add_argument("-o", "--output", help="write to FILE instead of stdout")
-    s = model_cmd("stability", "Samin energy-momentum stability about steady spin")
-    s.add_argument("--json", action="store_true")
-    s.add_argument("--critical", metavar="NAME=LO:HI",
-                   help="also solve for the parameter value in [LO, HI] where det S = 0")
-    s = sub.add_parser("generate", help="write generated/<variant>/ for models or the catalogue")
-    s.add_argument("model", nargs="*")
-    s.add_argument("--option", action="append", metavar="NAME=VALUE")
-    s.add_argument("-o", "--output", default="generated", help="output directory")
-    s.add_argument("--jacobian", choices=("auto", "dense", "sparse"), default="auto",
-                   help="layout of the C Jacobians (auto: sparse from 32 states when sparse enough)")
-    s = model_cmd("fmu", "write an FMI 2.0 FMU (Model Exchange and Co-Simulation)")
-    s.add_argument("-o", "--output", required=True, metavar="FILE.fmu")
-    s.add_argument("--cs-max-step", type=float, default=None,
-                   help="largest internal RK4 step of Co-Simulation [s] (default: at most "
-                   "1e-3 and 0.05 / spectral radius of A at the operating point)")
+def cmd_montecarlo(args):
+    from .montecarlo.cli import main as montecarlo_main
+    montecarlo_main(args)
 
-    s = model_cmd("sweep", "eigenvalues, verdict and nutation decay time on a parameter grid")
-    s.add_argument("--vary", action="append", required=True, metavar="NAME=start:stop:n[:log]",
-                   help="grid axis (repeatable; first axis slowest)")
-    s.add_argument("--output", "-o", required=True, metavar="FILE.csv")
-    s.add_argument("--plot", metavar="FILE.png", help="stability map (default: FILE.png beside the CSV)")
-    s.add_argument("--x", help="column on the map's x axis (default: first --vary; e.g. R_ratio)")
-    s.add_argument("--y", help="column on the map's y axis (default: second --vary)")
-    s.add_argument("--steps", type=int, default=16, help="homotopy steps of the nutation tracking")
 
-    s = model_cmd("report", "self-contained HTML report: parts, energies, linearization, stability, response")
-    s.add_argument("-o", "--output", required=True, metavar="DIR", help="directory of index.html")
-    s.add_argument("--t-end", type=float, default=None,
-                   help="length of the simulated response [s] (default: six periods of the slowest mode)")
-    s.add_argument("--kick", type=float, default=None,
-                   help="added to every speed at t = 0 (default 1e-3 (1 + |speed|))")
+COMMANDS["montecarlo"] = cmd_montecarlo
 
-    args = ap.parse_args(argv)
-    progress.configure(quiet=args.quiet)
-    from ..core.fileio import interrupted, note_interrupt
-    if argv is None:                      # the real command line: Ctrl-C is never lost
-        signal.signal(signal.SIGINT, note_interrupt)
+
+def _one_line(text):
+    return " ".join(str(text).split())
+
+
+def _showwarning(message, category, filename, lineno, file=None, line=None):
+    """Warnings as one line (no source lines)."""
+    print(f"warning: {_one_line(message)}", file=sys.stderr)
+
+
+def _install_signals():
+    """The real command line: Ctrl-C, SIGTERM and SIGHUP unwind the run
+    (every temporary file and folder is removed on the way out)."""
+    signal.signal(signal.SIGINT, fileio.note_interrupt)
+    signal.signal(signal.SIGTERM, fileio.note_terminate)
+    if hasattr(signal, "SIGHUP"):
+        signal.signal(signal.SIGHUP, fileio.note_terminate)
+
+
+def _parse(argv):
+    """``(args, None)`` or ``(None, exit status)`` for --help, --version and usage errors."""
+    parser = build_parser()
     try:
-        {"list": cmd_list, "describe": cmd_describe, "linearize": cmd_linearize,
-         "simulate": cmd_simulate, "generate": cmd_generate, "fmu": cmd_fmu,
-         "stability": cmd_stability, "sweep": cmd_sweep, "report": cmd_report}[args.cmd](args)
+        return parser.parse_args(argv), None
+    except SystemExit as exc:                # --help, --version (printed by argparse)
+        return None, int(exc.code or 0)
+    except UsageError as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return None, EXIT_BAD_INPUT
+
+
+def _signal_exit():
+    code, word = EXIT_SIGNAL.get(fileio.interrupt_signal(), EXIT_SIGNAL[signal.SIGINT])
+    print(word, file=sys.stderr)
+    return code
+
+
+def _run(args):
+    """Run the command; returns its exit status, printing errors as one line."""
+    try:
+        COMMANDS[args.cmd](args)
+        fileio.check_interrupt()              # swallowed inside CasADi, after the last check
+    except fileio.Terminated:
+        return _signal_exit()
+    except KeyboardInterrupt:
+        return _signal_exit()
     except FlexgenError as exc:
         if args.debug:
             raise
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
-    if interrupted():                     # swallowed inside CasADi, after the last check
-        print("interrupted", file=sys.stderr)
-        return 130
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        if args.debug:
+            raise
+        print(f"error: out of memory running {args.cmd}; use a smaller problem (fewer samples, points "
+              "or modes)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as exc:                  # a bug: still one line, unless --debug
+        if args.debug:
+            raise
+        if fileio.interrupted():
+            return _signal_exit()
+        if budget.expired():
+            print(f"error: {_one_line(budget.expired())}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        print(f"error: internal error in {args.cmd} ({type(exc).__name__}: {_one_line(plain(exc))}); "
+              "run with --debug for the traceback and report it", file=sys.stderr)
+        return 1
     return 0
+
+
+def _flush(text):
+    """Write the command's stdout; a closed pipe (``| head``) is not an error."""
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+
+
+def main(argv=None):
+    if argv is None:
+        _install_signals()
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:                 # a signal outside the command (parsing, output)
+        return _signal_exit()
+
+
+def _main(argv):
+    args, status = _parse(argv)
+    if args is None:
+        return status
+    progress.configure(quiet=args.quiet)
+    out = io.StringIO()
+    with warnings.catch_warnings(), budget.time_budget(args.budget), np.errstate(all="ignore"):
+        warnings.showwarning = _showwarning
+        warnings.filterwarnings("ignore", message=".*encountered in")
+        with contextlib.redirect_stdout(out):
+            status = _run(args)
+    if status == 0:
+        _flush(out.getvalue())
+    return status

@@ -5,17 +5,29 @@ target and swapped in only when complete (:mod:`generator.core.fileio`).  A
 variant folder holds the public C API ``<variant>.c/.h``, CasADi's
 ``<variant>_casadi.c/.h``, ``<variant>.json``, ``README.md``, ``Makefile``
 and ``demo.c`` (see :mod:`generator.codegen.emit`).
+
+Generation owns exactly the files it writes: the JSON lists them
+(``files``).  Anything else in an old folder (a user's notes, build
+products of ``make``) is carried into the new folder before the swap and
+named to the caller; for an old folder without a list, any name generation
+would not write counts as the user's.  Derivation and generation each run
+under the wall-clock budget of :mod:`generator.core.budget`.
 """
+import json
 import os
 import re
 
 import models as _models
 
 from . import catalogue, progress
-from ..core import metadata
+from ..core import budget, metadata
+from ..core.errors import UnknownNameError, ValueTypeError
 from ..analysis.eigen import spectral_radius
 from ..codegen import emit
 from ..core.fileio import atomic_directory
+
+#: Layouts of the C Jacobians (``--jacobian``).
+JACOBIANS = ("auto", "dense", "sparse")
 
 
 def variant_name(model, options):
@@ -28,14 +40,38 @@ def variant_name(model, options):
 
 
 def variant_files(model, variant, jacobian="auto"):
-    """A dict file name -> text of every file of one variant (nothing written)."""
+    """A dict file name -> text of every file of one variant (nothing
+    written).  The JSON lists them all under ``files``: the names generation
+    owns in the folder (anything else there is the user's and is kept)."""
     info = emit.build(model, variant, jacobian, spectral_radius(model))
     meta = metadata.describe(model, variant)
     meta["license"] = emit.LICENSE
     meta["c_api"] = emit.c_api_metadata(info)
     files = emit.render(info, meta)
+    meta["files"] = sorted(list(files) + [f"{variant}.json"])
     files[f"{variant}.json"] = metadata.to_json(meta)
     return files
+
+
+def recorded_files(folder, variant):
+    """The ``files`` list of an existing variant folder's JSON, or None (no
+    JSON, unreadable, or written before generation recorded its files)."""
+    try:
+        with open(os.path.join(folder, f"{variant}.json"), encoding="utf-8") as fh:
+            listed = json.load(fh).get("files")
+    except (OSError, ValueError, AttributeError):
+        return None
+    if isinstance(listed, list) and all(isinstance(n, str) for n in listed):
+        return set(listed)
+    return None
+
+
+def foreign_names(folder, variant, new_names):
+    """Entries of the old folder that generation did not write: not in its
+    recorded list, or (a folder without a list) not a name generation writes."""
+    owned = recorded_files(folder, variant)
+    owned = set(new_names) if owned is None else owned
+    return sorted(n for n in os.listdir(folder) if n not in owned)
 
 
 def write_variant(model, directory, variant, jacobian="auto"):
@@ -47,20 +83,55 @@ def write_variant(model, directory, variant, jacobian="auto"):
     return sorted(files)
 
 
-def generate(jobs=None, outdir="generated", quiet=False, jacobian="auto"):
+def generate(jobs=None, outdir="generated", quiet=False, jacobian="auto", kept=None):
     """Generate ``jobs`` [(model, options, variant or None)], or the whole
     catalogue (``models.VARIANTS``).  Returns the directories written.
-    ``jacobian``: "auto", "dense" or "sparse" layout of the C Jacobians."""
-    jobs = jobs if jobs is not None else _models.VARIANTS
+    ``jacobian``: "auto", "dense" or "sparse" layout of the C Jacobians.
+    Files of an old variant folder that generation did not write are kept
+    (carried into the new folder); ``kept``, a dict, receives
+    directory -> their names.  Every argument is checked before any work."""
+    jobs = _checked_jobs(jobs if jobs is not None else _models.VARIANTS, outdir, jacobian)
     written = []
     for k, (name, opts, variant) in enumerate(jobs, start=1):
-        variant = variant or variant_name(name, opts)
         step = f"[{k}/{len(jobs)}] {variant}: " if len(jobs) > 1 else f"{variant}: "
-        with progress.stage(step + "deriving the equations"):
+        with progress.stage(step + "deriving the equations"), budget.phase(f"deriving the equations of {variant}"):
             model = catalogue.load(name, **opts)
             model.equations()
         target = os.path.join(outdir, variant)
-        with atomic_directory(target) as tmp, progress.stage(step + "generating C"):
-            write_variant(model, tmp, variant, jacobian)
+        carried = []
+        with budget.phase(f"generating the C code of {variant}"):
+            with atomic_directory(target, _foreign(variant), carried) as tmp, \
+                    progress.stage(step + "generating C"):
+                write_variant(model, tmp, variant, jacobian)
+        if carried and kept is not None:
+            kept[target] = carried
         written.append(target)
     return written
+
+
+def _foreign(variant):
+    """The ``foreign`` callback of :func:`atomic_directory` for a variant folder."""
+    return lambda old, new: foreign_names(old, variant, os.listdir(new))
+
+
+def _checked_jobs(jobs, outdir, jacobian):
+    """``jobs`` as [(model, resolved options, variant)], every name, option
+    and variant checked, or the first error (before anything is derived)."""
+    if jacobian not in JACOBIANS:
+        raise UnknownNameError("Jacobian layout", jacobian, JACOBIANS)
+    if not isinstance(outdir, (str, os.PathLike)) or not str(outdir):
+        raise ValueTypeError(f"output directory must be a path, got {outdir!r}")
+    if isinstance(jobs, (str, bytes)) or not hasattr(jobs, "__iter__"):
+        raise ValueTypeError(f"jobs must be a list of (model, options, variant), got {jobs!r}")
+    out = []
+    for job in jobs:
+        if not (isinstance(job, (tuple, list)) and len(job) == 3 and isinstance(job[0], str)
+                and isinstance(job[1], dict) and (job[2] is None or isinstance(job[2], str))):
+            raise ValueTypeError(f"a job must be (model name, options dict, variant name or None), got {job!r}")
+        name, opts, variant = job
+        catalogue.resolve_options(name, opts)
+        variant = variant or variant_name(name, opts)
+        if not re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", variant):
+            raise ValueTypeError(f"variant name {variant!r} must be an identifier (it prefixes every C symbol)")
+        out.append((name, dict(opts), variant))
+    return out

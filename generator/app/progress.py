@@ -112,3 +112,26 @@ def note(text):
             _write("\n")
             _STATE["open"] = None
         _write(f"{PREFIX}{text}\n")
+
+
+@contextlib.contextmanager
+def meter(label):
+    """A redrawn ``label [#####.....] text`` line for work whose progress is a
+    fraction (e.g. integration time over t_end); yields ``update(fraction,
+    text)``.  Nothing is drawn unless progress is enabled."""
+    show = enabled()
+    t0 = time.perf_counter()
+
+    def update(fraction, text=""):
+        if not show:
+            return
+        filled = int(BAR_WIDTH * min(max(float(fraction), 0.0), 1.0))
+        _write(f"\r\x1b[2K{PREFIX}{label} [{'#' * filled}{'.' * (BAR_WIDTH - filled)}] {text}")
+        _STATE["bar"] = True
+        _STATE["open"] = None
+    try:
+        yield update
+    finally:
+        if show and _STATE["bar"]:
+            _write(f"\r\x1b[2K{PREFIX}{label} ({time.perf_counter() - t0:.1f} s)\n")
+            _STATE["bar"] = False

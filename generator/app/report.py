@@ -26,6 +26,8 @@ import numpy as np
 
 from ..core.version import __version__
 from . import progress, typeset
+from ..core import budget
+from ..core.declarations import finite_number
 from ..core.errors import FlexgenError
 from ..core.fileio import write_bytes, write_text
 from .sx_to_sympy import to_sympy
@@ -37,6 +39,9 @@ SMALL_NX = 8
 MAX_INSTRUCTIONS = 1500
 #: Sample points of the simulated response.
 SAMPLES = 400
+#: Wall-clock budget of the simulated response (s): past it the report is
+#: written with a note where the plot would be.
+RESPONSE_BUDGET = 60.0
 
 
 def _instructions(expr, syms):
@@ -199,6 +204,10 @@ def response(model, params, lin, t_end=None, kick=None):
 def build(model, outdir, params=None, t_end=None, kick=None, model_name=None):
     """Write ``outdir/index.html`` (and ``response.png``); returns the HTML path."""
     from jinja2 import Environment, FileSystemLoader, select_autoescape
+    if t_end is not None:
+        finite_number(t_end, "the response length t_end", gt=0)
+    if kick is not None:
+        finite_number(kick, "the kick")
     model, params = model.rebuilt_for(params)
     pv = model.resolve_params(params)
     names = typeset.model_symbol_names(model)
@@ -212,7 +221,8 @@ def build(model, outdir, params=None, t_end=None, kick=None, model_name=None):
     rows, an = eigen_table(lin)
     with progress.stage("simulating the response"):
         try:
-            png, what = response(model, params, lin, t_end, kick)
+            with budget.phase(f"simulating the response of {model.name}", RESPONSE_BUDGET):
+                png, what = response(model, params, lin, t_end, kick)
         except FlexgenError as exc:
             png, what = None, f"The simulation stopped: {exc}"
     env = Environment(loader=FileSystemLoader(os.path.join(os.path.dirname(__file__), "templates")),

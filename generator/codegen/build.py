@@ -165,7 +165,7 @@ class Library:
         sigs = {"rhs": [D] + [P] * 4, "jac": [D] + [P] * 6, "jvp": [D] + [P] * 8,
                 "vjp": [D] + [P] * 7, "mass_matrix": [D] + [P] * 3, "forcing": [D] + [P] * 4,
                 "energy": [D] + [P] * 3, "momentum": [D] + [P] * 3, "outputs": [D] + [P] * 4,
-                "linearize": [D] + [P] * 5, "operating_point": [P] * 3, "check_params": [P]}
+                "linearize": [D] + [P] * 5, "operating_point": [P] * 3, "check_params": [P] * 2}
         if self.nz:
             sigs.update({"dae_residual": [D] + [P] * 6, "multipliers": [D] + [P] * 4,
                          "constraints": [D] + [P] * 3})
@@ -177,7 +177,7 @@ class Library:
         self._param_index = getattr(lib, f"{v}_param_index")
         self._param_index.argtypes, self._param_index.restype = [ctypes.c_char_p], ctypes.c_int
         self._default_params = getattr(lib, f"{v}_default_params")
-        self._default_params.argtypes, self._default_params.restype = [P], None
+        self._default_params.argtypes, self._default_params.restype = [P], ctypes.c_int
         self.state_names, self.state_units = self._names("state", self.nx)
         self.input_names, self.input_units = self._names("input", self.nu)
         self.param_names, self.param_units = self._names("param", self.np)
@@ -237,17 +237,30 @@ class Library:
     # ----- the C API ------------------------------------------------------------
     def default_params(self):
         p = np.empty(max(1, self.np))
-        self._default_params(p.ctypes.data)
+        st = self._default_params(p.ctypes.data)
+        if st:
+            _raise(st, f"{self.variant}_default_params")
         return p[:self.np].copy()
 
     def param_index(self, name):
+        """The index of parameter ``name``, or -1 (a lookup, not a status)."""
         return self._param_index(name.encode())
 
-    def check_params(self, p):
-        """-1 when valid, else the index of the first invalid parameter."""
+    def check_params(self, p, check=True):
+        """``<v>_check_params``: domains, conditions and the pivot test of M
+        at the operating point at t = 0.  Returns the bad index (-1 when
+        valid) and raises the status's exception naming the parameter; with
+        ``check=False`` returns ``(status, bad_index)``."""
         p = _arr(p, self.np, "p")
+        p = np.zeros(1) if p.size == 0 else p
         work = self._work()     # keep a reference while C uses it
-        return self._f["check_params"](_p(p), work.ctypes.data)
+        bad = ctypes.c_int(-1)
+        st = self._f["check_params"](_p(p), ctypes.addressof(bad), work.ctypes.data)
+        if st and check:
+            what = (f" (parameter {self.param_names[bad.value]!r} = {float(p[bad.value])!r})"
+                    if 0 <= bad.value < self.np else "")
+            _raise(st, f"{self.variant}_check_params{what}")
+        return bad.value if check else (st, bad.value)
 
     def rhs(self, t, x, u=None, p=None, check=True):
         x, u, p = self._in(x, u, p)

@@ -1,7 +1,9 @@
 """C emission: the function table (:mod:`generator.core.functions`) ->
-``<variant>_casadi*.c`` and ``<variant>_casadi.h`` (CasADi's CodeGenerator)
-plus the public API ``<variant>.c/.h``, README, Makefile and demo rendered
-from the jinja2 templates in ``templates/``.
+``<variant>_casadi*.c`` and ``<variant>_casadi.h`` (CasADi's CodeGenerator,
+:mod:`.casadi_units`) plus the public API ``<variant>.c/.h``, its CasADi
+external-function wrappers ``<variant>_external.c`` (:mod:`.external`),
+README, Makefile and demo rendered from the jinja2 templates in
+``templates/``; the header's conventions text is :mod:`.conventions`.
 
 The physics (:mod:`generator.core.lagrange`), the derivatives and the
 function table are symbolic and live in :mod:`generator.core`; this module
@@ -9,9 +11,9 @@ only decides names, layouts and work sizes and prints.  Output is
 deterministic: no timestamps, paths or set iteration, and CasADi is pinned.
 """
 from dataclasses import dataclass, field
+import hashlib
 import math
 import os
-import tempfile
 
 import casadi as ca
 import jinja2
@@ -19,9 +21,12 @@ import jinja2
 from ..core import functions, status
 from ..core.errors import ModelDefinitionError
 from ..core.linearize import PIVOT_TOL
+from ..core import metadata
 from ..core.metadata import constraint_row_names
 from ..core.version import __version__
-from .build import DERIVATIVE_UNITS, c_headers, c_sources, is_large_unit
+from .build import c_headers, c_sources, is_large_unit
+from .casadi_units import casadi_sources
+from . import conventions, external
 
 TEMPLATES = os.path.join(os.path.dirname(__file__), "templates")
 #: Licence of the generated code (the project's).
@@ -39,6 +44,7 @@ class Arg:
     size: str = ""      # size expression for docs, e.g. "GYROSTAT_NX"
     doc: str = ""
     out: bool = False
+    required: bool = False   # an input pointer that must not be NULL (FLEXGEN_BAD_ARG)
 
 
 @dataclass
@@ -61,6 +67,8 @@ class Fn:
     sz_arg: int = 0
     sz_res: int = 0
     plain: bool = True
+    nullchecks: list = field(default_factory=list)  # required pointer arguments
+    finite_first: bool = False     # test the outputs finite before the pivots (mass_matrix)
 
 
 @dataclass
@@ -95,6 +103,10 @@ class CodegenInfo:
     pivot_tol: float = PIVOT_TOL
     version: str = __version__
     license: str = LICENSE
+    attitudes: list = field(default_factory=list)   # conventions.attitude_docs
+    momentum_doc: list = field(default_factory=list)  # conventions.momentum_doc
+    cp_slots: dict = field(default_factory=dict)   # work layout of check_params
+    time_dependent: bool = False   # xdot depends on t explicitly
 
 
 #: The demo's (and the Co-Simulation FMU's) default RK4 step: at most
@@ -174,7 +186,10 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
         nnz={w: jac.nnz_out(k) for k, w in enumerate("xup")},
         ccs={w: _ccs(jac.sparsity_out(k)) for k, w in enumerate("xup")},
         cond_first=_condition_first_params(model), cond_docs=[d for _, d in model.conditions],
-        ncond=len(model.conditions), demo_step=step, demo_every=max(1, int(round(0.1 / step))))
+        ncond=len(model.conditions), demo_step=step, demo_every=max(1, int(round(0.1 / step))),
+        attitudes=conventions.attitude_docs(model), momentum_doc=conventions.momentum_doc(model, eq),
+        cp_slots=next(f.slots for f in api.fns if f.name == "check_params"),
+        time_dependent=bool(ca.depends_on(eq.xdot, eq.t)))
 
 
 def casadi_functions(eq, v, mode):
@@ -191,10 +206,11 @@ def casadi_functions(eq, v, mode):
     return funs
 
 
-_OK, _NOT_PD, _NONFINITE, _BAD_PARAM = (status.BY_VALUE[k].name for k in (
-    status.OK, status.MASS_NOT_PD, status.NONFINITE, status.BAD_PARAM))
+_OK, _NOT_PD, _NONFINITE, _BAD_PARAM, _BAD_ARG = (status.BY_VALUE[k].name for k in (
+    status.OK, status.MASS_NOT_PD, status.NONFINITE, status.BAD_PARAM, status.BAD_ARG))
 #: "Returns" of a function that factors nothing ...
-_RETURNS = f"{_OK}, {_NONFINITE} (an input is NaN or infinite, or a result is)"
+_RETURNS = (f"{_OK}, {_BAD_ARG} (a required pointer is NULL), {_NONFINITE} (an input is NaN "
+            "or infinite, or a result is)")
 #: ... and of one that factors M (or the KKT matrix) and tests its pivots.
 _RETURNS_PIV = (_RETURNS + f", {_NOT_PD} (an LDL^T pivot failed the test documented at "
                 "FLEXGEN_PIVOT_TOL)")
@@ -216,11 +232,14 @@ class _Api:
         self.has_momentum = eq.has_momentum
         S, t = self.S, model.independent
         self.a_t = Arg("t", "double", "", f"{'time' if t == 't' else t} [{'s' if t == 't' else ''}]")
-        self.a_x = Arg("x", "const double *", S("NX"), "state, in the order of " + v + "_state_names")
+        self.a_x = Arg("x", "const double *", S("NX"), "state, in the order of " + v
+                       + "_state_names", required=True)
         self.a_u = Arg("u", "const double *", S("NU"), "inputs, in the order of " + v + "_input_names"
-                       + (" (may be NULL: " + S("NU") + " is 0)" if self.nu == 0 else ""))
+                       + (" (may be NULL: " + S("NU") + " is 0)" if self.nu == 0 else ""),
+                       required=self.nu > 0)
         self.a_p = Arg("p", "const double *", S("NP"), "parameters, in the order of " + v
-                       + "_param_names")
+                       + "_param_names" + (" (may be NULL: " + S("NP") + " is 0)"
+                                           if self.np == 0 else ""), required=self.np > 0)
         self.std_in = [("x", self.nx), ("u", self.nu), ("p", self.np)]
 
     def S(self, n):
@@ -249,7 +268,8 @@ class _Api:
                 checks_in=[(n_, k) for n_, k in self.std_in if n_ in names] + list(extra_in),
                 checks_out=[(o, n) for o, n in outs if o in names], pivots=pivots,
                 details=list(details), returns=returns, work=max(off, 1), slots=sl,
-                sz_arg=self.funs[key].sz_arg(), sz_res=self.funs[key].sz_res())
+                sz_arg=self.funs[key].sz_arg(), sz_res=self.funs[key].sz_res(),
+                nullchecks=[a.name for a in args if a.required])
         self.fns.append(fn)
         return fn
 
@@ -311,7 +331,8 @@ def _add_evaluations(api):
     """mass_matrix, forcing, energy, momentum and outputs."""
     a_t, a_x, a_u, a_p, S, v = api.a_t, api.a_x, api.a_u, api.a_p, api.S, api.v
     nv = api.nv
-    m_details = [f"M is written even when {_NOT_PD} is returned (to inspect it)."]
+    m_details = [f"M is written even when {_NOT_PD} is returned (to inspect it); an M with a "
+                 f"NaN or infinite entry gives {_NONFINITE} instead (tested before the pivots)."]
     if api.nc:
         m_details.append("With constraints M itself may be singular (e.g. redundant frame angles, "
                          "Samin 1975 sec. 3); the status tests the pivots of Mt = M + rho A^T A, "
@@ -319,8 +340,8 @@ def _add_evaluations(api):
     api.add("mass_matrix", "mass_matrix", "Mass matrix M(t, q, p) = d2T/dv2 of the speeds.",
             [a_t, a_x, a_p, Arg("M", "double *", "", f"{S('NV')} x {S('NV')} column-major "
                                  "(symmetric)", True)],
-            [("M", nv * nv), ("piv", nv), ("psc", 1)], pivots=nv, details=m_details,
-            returns=_RETURNS_PIV, slots=[("piv", nv), ("psc", 1)])
+            [("M", nv * nv), ("piv", nv), ("psc", nv)], pivots=nv, details=m_details,
+            returns=_RETURNS_PIV, slots=[("piv", nv), ("psc", nv)]).finite_first = True
     api.add("forcing", "forcing", "Generalized forces f of M v' = f (+ A^T lambda): gyroscopic, "
             "potential, dissipative and applied terms.",
             [a_t, a_x, a_u, a_p, Arg("f", "double *", S("NV"), "in the order of the speeds", True)],
@@ -392,104 +413,64 @@ def _add_linearize(api, mode):
          Arg("B", "double *", "", f"{S('NX')} x {S('NU')} column-major", True)],
         key="jac", kind="linearize", pivots=api.npiv, work=max(work, 1), slots=slots,
         sz_arg=jac.sz_arg, sz_res=jac.sz_res, checks_in=list(api.std_in),
+        nullchecks=list(jac.nullchecks),
         details=["To linearize about the declared operating point, call "
                  f"{v}_operating_point first (x0 holds at t = 0)."],
         returns=_RETURNS_PIV))
 
 
+def _check_params_layout(api):
+    """Work layout of check_params: slots ``x0`` (NX), ``piv`` (NV), ``psc``
+    (NV) and ``g`` (the conditions) first, then ``cw``, the CasADi work of
+    conditions, operating_point and mass_matrix (called one after another)."""
+    ncond = len(api.model.conditions)
+    slots, off = {}, 0
+    for name, n in (("x0", api.nx), ("piv", api.nv), ("psc", api.nv), ("g", ncond)):
+        slots[name] = off
+        off += n
+    slots["cw"] = off
+    cw = max(api.cw.get(k, 0) for k in ("conditions", "operating_point", "mass_matrix"))
+    return slots, off + cw
+
+
 def _add_parameter_functions(api):
-    """check_params (domains and conditions) and operating_point."""
-    S, v, funs, cw = api.S, api.v, api.funs, api.cw
-    cond = funs.get("conditions")
-    cp_work = (cw["conditions"] + len(api.model.conditions)) if cond else 1
+    """check_params (domains, conditions, the pivot test of M at the
+    operating point) and operating_point."""
+    S, v, funs = api.S, api.v, api.funs
+    slots, work = _check_params_layout(api)
+    keys = [k for k in ("conditions", "operating_point", "mass_matrix") if k in funs]
+    sz_arg, sz_res = (max(getattr(funs[k], a)() for k in keys) for a in ("sz_arg", "sz_res"))
+    a_p = Arg("p", "const double *", S("NP"), "parameters" + (" (may be NULL: " + S("NP")
+                                                               + " is 0)" if not api.np else ""),
+              required=api.np > 0)
     api.fns.append(Fn(
-        "check_params", "Validate parameters: every one finite and inside its domain "
-        "(>0, >=0), then the model's conditions g(p) >= 0.",
-        [Arg("p", "const double *", S("NP"), "parameters")],
-        key="conditions" if cond else None, kind="check_params", work=max(cp_work, 1),
-        slots={"g": cw["conditions"]} if cond else {},
-        sz_arg=cond.sz_arg() if cond else 0, sz_res=cond.sz_res() if cond else 0,
-        returns="-1 when all are valid, else the index of the first invalid parameter "
-        "(for a failed condition, the first parameter it uses)"))
+        "check_params", "Validate parameters, in this order: every one finite and inside "
+        "its domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at the "
+        "operating point at t = 0 (x0 of " + v + "_operating_point) passes the pivot test of "
+        "FLEXGEN_PIVOT_TOL.  Python's parameter validation (linearize, simulate, the FMU "
+        "exporter) applies the same rule.",
+        [a_p, Arg("bad_index", "int *", "", "the index of the first invalid parameter (for a "
+                  "failed condition, the first parameter it uses); -1 when no single "
+                  "parameter is to blame (OK, MASS_NOT_PD, NONFINITE)", True)],
+        key=None, kind="check_params", work=max(work, 1), slots=slots, sz_arg=sz_arg,
+        sz_res=sz_res, nullchecks=["p"] if api.np else [],
+        details=["Call it once whenever p changes: the evaluation functions do not re-check "
+                 "the parameters."],
+        returns=f"{_OK}, {_BAD_PARAM} (*bad_index = the parameter), {_NOT_PD} (M(x0(p)) not "
+        f"positive definite at t = 0), {_NONFINITE} (the operating point is not finite), "
+        f"{_BAD_ARG} (p or work NULL)"))
     op = funs["operating_point"]
     api.fns.append(Fn(
         "operating_point", "The model's operating point at t = 0 (x0, u0) as a function "
         "of the parameters; cyclic coordinates then advance at their steady rates.",
-        [api.a_p, Arg("x0", "double *", S("NX"), "state", True),
+        [a_p, Arg("x0", "double *", S("NX"), "state", True),
          Arg("u0", "double *", S("NU"), "inputs", True)],
         key="operating_point", kind="operating_point",
-        work=max(cp_work, cw["operating_point"], 1), sz_arg=op.sz_arg(), sz_res=op.sz_res(),
-        returns=f"{_OK}, {_BAD_PARAM} (" + v + f"_check_params(p) >= 0), {_NONFINITE}"))
-
-
-# ----- CasADi's CodeGenerator -------------------------------------------------
-
-_PRAGMA_ON = """
-/* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
-#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#endif
-"""
-_PRAGMA_OFF = """#if defined(__GNUC__) || defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
-"""
-
-
-def _after_banner(text):
-    """Index just past CasADi's leading comment."""
-    k = text.find("*/")
-    return text.index("\n", k) + 1 if k >= 0 else 0
-
-
-def _codegen(name, funs):
-    """CasADi's CodeGenerator output ``(c, h)`` for ``funs`` under ``name``.
-
-    Options: ``with_header`` (declarations for the public unit),
-    ``with_export`` off (no DLL decoration: the public API is the interface),
-    ``prefix`` ``name_`` for CasADi's internal helpers (distinct per unit, so
-    the units link together), ``avoid_stack`` so that all intermediate values
-    live in the caller's ``work`` and ``casadi_int`` = int.
-    """
-    cg = ca.CodeGenerator(name, {"with_header": True, "with_export": False, "prefix": name + "_",
-                                 "casadi_int": "int", "avoid_stack": True, "verbose": False})
-    for f in funs:
-        cg.add(f)
-    with tempfile.TemporaryDirectory(prefix="flexgen-cg-") as d:
-        cg.generate(d + os.sep)
-        with open(os.path.join(d, name + ".c"), encoding="utf-8") as fh:
-            c = fh.read()
-        with open(os.path.join(d, name + ".h"), encoding="utf-8") as fh:
-            h = fh.read()
-    k = _after_banner(c)
-    tail = c.rfind("#ifdef __cplusplus")
-    return c[:k] + _PRAGMA_ON + c[k:tail] + _PRAGMA_OFF + c[tail:], h
-
-
-def casadi_sources(info):
-    """File name -> text of CasADi's part of the variant: the units
-    ``<v>_casadi.c`` and ``<v>_casadi_<key>.c`` (:data:`DERIVATIVE_UNITS`) and
-    one header ``<v>_casadi.h`` declaring every function.  Every function is
-    named ``<v>_casadi_<what>``."""
-    v = info.v
-    base = f"{v}_casadi"
-    units = {base: [info.funs[k] for k in sorted(info.funs) if k not in DERIVATIVE_UNITS]}
-    for key in DERIVATIVE_UNITS:
-        units[f"{base}_{key}"] = [info.funs[key]]
-    out, decls = {}, []
-    for name, funs in units.items():
-        c, h = _codegen(name, funs)
-        out[name + ".c"] = c
-        decls.append(h if name == base else h[_after_banner(h):])
-    guard = f"{info.V}_CASADI_H"
-    h = "".join(decls)
-    k = _after_banner(h)
-    out[base + ".h"] = h[:k] + f"#ifndef {guard}\n#define {guard}\n" + h[k:] + \
-        f"#endif /* {guard} */\n"
-    return out
+        work=max(work, api.cw["operating_point"], 1), sz_arg=op.sz_arg(), sz_res=op.sz_res(),
+        nullchecks=["p"] if api.np else [],
+        details=["It runs " + v + "_check_params first and returns its status if that fails."],
+        returns=f"{_OK}, or the status of " + v + f"_check_params ({_BAD_PARAM}, {_NOT_PD}, "
+        f"{_NONFINITE}, {_BAD_ARG})"))
 
 
 # ----- templates ------------------------------------------------------------------
@@ -521,7 +502,8 @@ def environment():
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATES),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
                              trim_blocks=True, lstrip_blocks=True, autoescape=False)
-    env.filters.update(c_comment=_c_comment, c_string=_c_string, c_double=_c_double, md=_md)
+    env.filters.update(c_comment=_c_comment, c_string=_c_string, c_double=_c_double, md=_md,
+                       format_null=lambda n: f"{n} == 0")
     env.globals["statuses"] = status.STATUSES
     return env
 
@@ -533,21 +515,38 @@ def _signature(fn, work=False):
     return ", ".join(parts) if parts else "void"
 
 
+def model_hash(meta, names=None):
+    """sha256 (hex) of ``<variant>.json``: the text :func:`metadata.to_json`
+    gives for ``meta`` with, when ``names`` (the file names of the variant)
+    are given, the ``files`` list the writer adds (every name and the JSON's
+    own, sorted; :func:`generator.app.export.variant_files`).  The header's
+    ``<V>_MODEL_HASH``; ``tests/codegen/test_contract.py`` checks it against
+    the written file."""
+    if names is not None:
+        meta = dict(meta, files=sorted(names))
+    return hashlib.sha256(metadata.to_json(meta).encode("utf-8")).hexdigest()
+
+
+#: The files :func:`render` writes from the templates (``{v}``: the variant).
+TEMPLATE_FILES = (("{v}.h", "model.h.j2"), ("{v}.c", "model.c.j2"),
+                  ("{v}_external.c", "external.c.j2"), ("README.md", "README.md.j2"),
+                  ("Makefile", "Makefile.j2"), ("demo.c", "demo.c.j2"))
+
+
 def render(info, meta):
-    """A dict file name -> text of every file of the variant."""
+    """A dict file name -> text of every file of the variant (all but
+    ``<variant>.json``, which is ``metadata.to_json(meta)`` plus the list of
+    the files)."""
     env = environment()
-    ctx = dict(i=info, m=info.model, meta=meta, sig=_signature)
     v = info.v
     cs = casadi_sources(info)
+    names = list(cs) + [n.format(v=v) for n, _ in TEMPLATE_FILES] + [f"{v}.json"]
+    ctx = dict(i=info, m=info.model, meta=meta, sig=_signature,
+               model_hash=model_hash(meta, names), **external.context(info))
     ctx["units"] = [(n[:-2], _unit_flags(cs[n])) for n in c_sources(v)[1:]]
     files = dict(cs)
-    files.update({
-        f"{v}.h": env.get_template("model.h.j2").render(**ctx),
-        f"{v}.c": env.get_template("model.c.j2").render(**ctx),
-        "README.md": env.get_template("README.md.j2").render(**ctx),
-        "Makefile": env.get_template("Makefile.j2").render(**ctx),
-        "demo.c": env.get_template("demo.c.j2").render(**ctx),
-    })
+    for name, template in TEMPLATE_FILES:
+        files[name.format(v=v)] = env.get_template(template).render(**ctx)
     return files
 
 
@@ -574,8 +573,12 @@ def c_api_metadata(info):
         "energy": ["T", "V", "T+V", "jacobi"],
         "nz": info.nz,
         "constraint_names": [r for r, _, _ in info.constraints],
-        "pivot_scales": ["max|diag(M + rho A^T A)| for the first nv pivots, rho = tr M / tr A^T A",
-                         "max|diag(A (M + rho A^T A)^-1 A^T)| for the last nc pivots"]
-        if info.nc else ["max|diag M| for the nv pivots"],
+        "pivot_scales": ["|Mt_kk|, Mt = M + rho A^T A, rho = tr M / tr A^T A, for the first nv "
+                         "pivots", "|S_jj|, S = A Mt^-1 A^T, for the last nc pivots"]
+        if info.nc else ["|M_kk| for the nv pivots"],
         "demo_step": info.demo_step,
+        "casadi_external": {"source": f"{info.v}_external.c", "make_target": "casadi",
+                            "library": f"build/lib{info.v}_casadi.so",
+                            "casadi_int": "long long int",
+                            "functions": [w.name for w in external.describe(info)]},
     }

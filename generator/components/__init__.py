@@ -8,7 +8,8 @@ Owns bodies and point masses (:mod:`.bodies`), beams (:mod:`.beam`), plates
 :mod:`.frusa` and mode-data files in :mod:`.mode_data`), the orbit and gravity gradient
 (:mod:`.orbit`), deployment (:mod:`.deploy`), reference-frame constraints
 (:mod:`.frames`) and the free-system (centre of mass) reduction
-(:mod:`.free_system`).
+(:mod:`.free_system`); the argument checks of the public ``add_*``
+(:mod:`.checks`).
 
 May import: :mod:`generator.core` only.
 """

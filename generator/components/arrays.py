@@ -347,7 +347,7 @@ def add_beam_arrays(m, frame, *, modes=2, platform_rate=0):
         mass, c, S = rod_moments(L, rhoA, mt)
         J = J + _rigid_J(mass, c, S, ca.vertcat(sgn * r, 0, h), axes_M)
         out.append(beam)
-    for k in ("v", "w"):
+    for k in ("y", "z"):           # add_beam's bending coordinates <beam>_y<i>, <beam>_z<i>
         for i in range(modes):
             pairs.append((f"array_a_{k}{i + 1}", f"array_b_{k}{i + 1}"))
             pairs.append((f"array_a_{k}{i + 1}_dot", f"array_b_{k}{i + 1}_dot"))

@@ -9,6 +9,9 @@ beam, a2 and a3 the two bending directions).  A material point at
     v = sum_i phi_i(x) P_i,  w = sum_i phi_i(x) Q_i,
     fs(x) = 1/2 int_0^xi (v_xi^2 + w_xi^2) dxi   (second-order foreshortening)
 
+(the coordinates P_i are named ``<beam>_y<i>`` and Q_i ``<beam>_z<i>``, never
+``_v``/``_w``, so that no bending coordinate reads as a body rate ``<part>_w1..w3``)
+
 and moves with inertial velocity ``V = w_B x p + p_dot (+ v_origin)``.  The
 kinetic energy ``T = 1/2 int rhoA |V|^2 dxi`` and the strain energy
 ``U = 1/2 int (EI_v v_xixi^2 + EI_w w_xixi^2) dxi`` are formed by
@@ -146,9 +149,10 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
              deployment=None, outputs=True):
     """Add an Euler-Bernoulli beam ``name`` to model ``m``, clamped on the
     body whose motion is ``frame`` (a :class:`~generator.core.kinematics.Frame`).
-    Adds its coordinates ``<name>_v1..vn`` (toward a2), ``<name>_w1..wn``
-    (toward a3) and ``<name>_t1..`` (torsion), its energies, dissipation and
-    tip outputs ``<name>_tip_v``, ``<name>_tip_w``.  ``section``: a
+    Adds its coordinates ``<name>_y1..yn`` (bending toward a2),
+    ``<name>_z1..zn`` (toward a3) and ``<name>_t1..`` (torsion), its
+    energies, dissipation and tip outputs ``<name>_tip_y``, ``<name>_tip_z``
+    (no name matches the body-rate pattern ``<part>_w1..w3``).  ``section``: a
     :class:`Section`; ``damping``: a :class:`Damping`; ``tip``: a
     :class:`TipBody`; ``deployment``: a
     :class:`~generator.components.deploy.Deployment`.  Returns the :class:`Beam`.
@@ -214,9 +218,9 @@ def _bending_coordinates(m, name, modes):
     """``(P, Q, P_dot, Q_dot)``: the bending coordinates toward a2 and a3."""
     if not modes:
         return (ca.SX(0, 1),) * 4
-    P, Pd = zip(*[m.coordinate(name, f"v{i + 1}", "m", f"{name} bending toward a2, mode {i + 1}")
+    P, Pd = zip(*[m.coordinate(name, f"y{i + 1}", "m", f"{name} bending toward a2, mode {i + 1}")
                   for i in range(modes)])
-    Q, Qd = zip(*[m.coordinate(name, f"w{i + 1}", "m", f"{name} bending toward a3, mode {i + 1}")
+    Q, Qd = zip(*[m.coordinate(name, f"z{i + 1}", "m", f"{name} bending toward a3, mode {i + 1}")
                   for i in range(modes)])
     P, Pd, Q, Qd = (ca.vertcat(*a) for a in (P, Pd, Q, Qd))
     return P, Q, Pd, Qd
@@ -329,9 +333,9 @@ def _tip_outputs(m, beam):
     """The tip deflections toward a2 and a3 as outputs."""
     name, fam, modes, P, Q = beam.name, beam.fam, beam.P.numel(), beam.P, beam.Q
     tip = [float(v) for v in fam.values(np.array([1.0]), 0)[:, 0]]
-    m.add_output(f"{name}_tip_v", sum(tip[i] * P[i] for i in range(modes)), "m",
+    m.add_output(f"{name}_tip_y", sum(tip[i] * P[i] for i in range(modes)), "m",
                  f"{name} tip deflection toward a2")
-    m.add_output(f"{name}_tip_w", sum(tip[i] * Q[i] for i in range(modes)), "m",
+    m.add_output(f"{name}_tip_z", sum(tip[i] * Q[i] for i in range(modes)), "m",
                  f"{name} tip deflection toward a3")
 
 

@@ -9,6 +9,7 @@ import math
 import re
 
 import casadi as ca
+import numpy as np
 
 from .errors import DomainError, UnknownNameError, ValueTypeError
 
@@ -29,6 +30,60 @@ def structural_values(values):
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 
 
+def real_number(value, what):
+    """``value`` as a float if it is a real number (int, float, numpy scalar,
+    a 1x1 CasADi DM), else :class:`ValueTypeError` naming ``what``.  A bool is
+    not a number here, nor is a string (the CLI parses its strings itself)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or value is None:
+        raise ValueTypeError(f"{what} needs a number, got {value!r}")
+    if isinstance(value, ca.DM) and value.numel() != 1:
+        raise ValueTypeError(f"{what} needs a number, got a {value.size1()}x{value.size2()} matrix")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueTypeError(f"{what} needs a number, got {value!r}") from None
+    if isinstance(value, complex) or (hasattr(value, "imag") and np.imag(value) != 0):
+        raise ValueTypeError(f"{what} needs a real number, got {value!r}")
+    return v
+
+
+def finite_number(value, what, *, gt=None, ge=None, le=None):
+    """``value`` as a finite float in the range given by ``gt`` (>), ``ge``
+    (>=) and ``le`` (<=), else an error naming ``what`` and the allowed range."""
+    v = real_number(value, what)
+    if not math.isfinite(v):
+        raise DomainError(f"{what} must be a finite number{_range_text(gt, ge, le)}, got {v!r}")
+    if (gt is not None and not v > gt) or (ge is not None and not v >= ge) or (le is not None and not v <= le):
+        raise DomainError(f"{what} must be{_range_text(gt, ge, le)}, got {v!r}")
+    return v
+
+
+def integer(value, what, *, ge=None, le=None):
+    """``value`` as an int (an integral int or float, numpy integers; never a
+    bool, never a non-integral float) within [ge, le], else an error naming
+    ``what`` and the allowed range."""
+    if isinstance(value, (bool, np.bool_)) or value is None or isinstance(value, (str, bytes)):
+        raise ValueTypeError(f"{what} needs an integer, got {value!r}")
+    try:
+        v = int(value)
+        if v != value:
+            raise ValueError
+    except (TypeError, ValueError, OverflowError):
+        raise ValueTypeError(f"{what} needs an integer, got {value!r}") from None
+    if (ge is not None and v < ge) or (le is not None and v > le):
+        raise DomainError(f"{what} must be{_range_text(None, ge, le)}, got {v}")
+    return v
+
+
+def _range_text(gt=None, ge=None, le=None):
+    """The allowed range as text: ' > 0', ' in [1, 50]', ' > 0 and <= 9', ' <= 9' or ''."""
+    if ge is not None and le is not None:
+        return f" in [{ge:g}, {le:g}]"
+    lo = f"> {gt:g}" if gt is not None else (f">= {ge:g}" if ge is not None else "")
+    hi = f"<= {le:g}" if le is not None else ""
+    return " " + " and ".join(t for t in (lo, hi) if t) if (lo or hi) else ""
+
+
 @dataclass
 class Parameter:
     """A runtime parameter.  ``structural`` ones are fixed at build time (they
@@ -44,11 +99,10 @@ class Parameter:
     value: float = None        # structural parameters: the value built in
 
     def check(self, value):
-        """Raise :class:`DomainError` if ``value`` violates the declared domain."""
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise ValueTypeError(f"parameter {self.name!r} needs a number, got {value!r}") from None
+        """The value as a float, or :class:`ValueTypeError` (not a real number:
+        a string, a bool, None) / :class:`DomainError` (not finite, or outside
+        the declared domain)."""
+        v = real_number(value, f"parameter {self.name!r}")
         if not math.isfinite(v):
             raise DomainError(f"parameter {self.name!r} must be finite, got {v!r}")
         if self.domain == ">0" and not v > 0:
@@ -72,41 +126,88 @@ class Signal:
 @dataclass
 class Option:
     """A build option declared by a model module: default, meaning, and either
-    a set of ``choices`` or an integer ``minimum``."""
+    a set of ``choices`` or an integer range ``minimum`` .. ``maximum`` (the
+    maximum bounds a cost that explodes, e.g. the number of modes; shown by
+    ``describe``)."""
     default: object
     doc: str
     choices: tuple = None
     minimum: int = None
+    maximum: int = None
 
     def coerce(self, name, value, model):
-        """Convert a CLI string or Python value to the option's type, or raise."""
+        """Convert a CLI string or a Python value to the option's type, or
+        raise naming the option and the allowed values.  In Python a bool is
+        never an int, a non-integral float never an int and a number never a
+        string (the CLI's strings are parsed)."""
+        what = f"option {name!r} of {model}"
         if isinstance(self.default, bool):
-            if isinstance(value, str):
-                if value.lower() not in ("on", "off", "true", "false", "1", "0"):
-                    raise ValueTypeError(f"option {name!r} of {model} is on|off, got {value!r}")
-                value = value.lower() in ("on", "true", "1")
-            return bool(value)
+            return self._coerce_bool(what, value)
         if isinstance(self.default, int):
-            try:
-                v = int(value)
-                if isinstance(value, float) and v != value:
-                    raise ValueError
-            except (TypeError, ValueError):
-                raise ValueTypeError(f"option {name!r} of {model} needs an integer, got {value!r}") from None
-            if self.minimum is not None and v < self.minimum:
-                raise DomainError(f"option {name!r} of {model} must be >= {self.minimum}, got {v}")
-            if self.choices is not None and v not in self.choices:
-                raise DomainError(f"option {name!r} of {model} must be one of {self.choices}, got {v}")
-            return v
+            return self._coerce_int(what, value)
         if isinstance(self.default, float):
+            v = finite_number(float(value) if isinstance(value, str) and _is_float(value) else value, what)
+            return v
+        if not isinstance(value, str):
+            raise ValueTypeError(f"{what} needs a string{self._allowed()}, got {value!r}")
+        if self.choices is not None and value not in self.choices:
+            raise UnknownNameError(f"value for option {name!r}", value, self.choices, model)
+        return value
+
+    def _coerce_bool(self, what, value):
+        if isinstance(value, (bool, np.bool_)):
+            return bool(value)
+        if isinstance(value, str) and value.strip().lower() in ("on", "off", "true", "false", "1", "0"):
+            return value.strip().lower() in ("on", "true", "1")
+        raise ValueTypeError(f"{what} is on|off, got {value!r}")
+
+    def _coerce_int(self, what, value):
+        if isinstance(value, str):
             try:
-                return float(value)
-            except (TypeError, ValueError):
-                raise ValueTypeError(f"option {name!r} of {model} needs a number, got {value!r}") from None
-        v = str(value)
+                value = int(value.strip())
+            except ValueError:
+                raise ValueTypeError(f"{what} needs an integer{self._allowed()}, got {value!r}") from None
+        try:
+            v = integer(value, what)
+        except ValueTypeError:
+            raise ValueTypeError(f"{what} needs an integer{self._allowed()}, got {value!r}") from None
+        if self.minimum is not None and v < self.minimum:
+            raise DomainError(f"{what} must be >= {self.minimum}, got {v}{self._allowed(True)}")
+        if self.maximum is not None and v > self.maximum:
+            raise DomainError(f"{what} must be <= {self.maximum}, got {v}{self._allowed(True)}")
         if self.choices is not None and v not in self.choices:
-            raise UnknownNameError(f"value for option {name!r}", v, self.choices, model)
+            raise DomainError(f"{what} must be one of {self.choices}, got {v}")
         return v
+
+    def _allowed(self, paren=False):
+        """' (1..50)', ' (one of ...)' or '' for the messages."""
+        if self.choices is not None:
+            return f" (one of {', '.join(map(str, self.choices))})"
+        if self.minimum is not None or self.maximum is not None:
+            lo = "" if self.minimum is None else str(self.minimum)
+            hi = "" if self.maximum is None else str(self.maximum)
+            return f" (allowed {lo}..{hi})" if paren else f" in {lo}..{hi}"
+        return ""
+
+    def describe(self):
+        """The allowed values as ``describe`` prints them."""
+        if self.choices is not None:
+            return f"choices {list(self.choices)}"
+        if isinstance(self.default, bool):
+            return "on|off"
+        if isinstance(self.default, int):
+            lo = "" if self.minimum is None else self.minimum
+            hi = "" if self.maximum is None else self.maximum
+            return f"integer {lo}..{hi}" if (lo != "" or hi != "") else "integer"
+        return "number" if isinstance(self.default, float) else "string"
+
+
+def _is_float(text):
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
 
 
 @dataclass

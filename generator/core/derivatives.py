@@ -61,20 +61,24 @@ def augmented_mass_matrix(eq):
 
 
 def pivot_scales(eq):
-    """The scales of the pivot test, one per block of ``eq.pivots``:
-    ``max |diag Mt|`` for the nv pivots of the factored ``Mt`` (see
+    """The scales of the pivot test, one per pivot of ``eq.pivots``:
+    ``|Mt_kk|`` for the pivot of speed k of the factored ``Mt`` (see
     :func:`augmented_mass_matrix`; ``Mt = M`` without constraints) and, with
-    constraints, ``max |diag S|`` (``S = A Mt^-1 A^T``, the Schur complement
-    that is factored) for the nc pivots of S.  A pivot ``d`` of a block with
-    scale ``s`` is accepted iff ``d > tol * s``: each block is tested against
-    the diagonal of the very matrix it factors."""
+    constraints, ``|S_jj|`` (``S = A Mt^-1 A^T``, the Schur complement that is
+    factored) for the pivot of constraint row j.  A pivot ``d_k`` is accepted
+    iff ``d_k > tol * |B_kk|``: each pivot is tested against its own diagonal
+    entry of the matrix it factors.  For a positive definite B,
+    ``0 < d_k <= B_kk`` and ``d_k / B_kk`` is the fraction of row k that is
+    independent of the rows eliminated before it, a test that does not
+    change when a coordinate's unit does (an orbit radius in metres beside a
+    rotor angle: diag M spans 1e16 in modi_deploying, where one scale for
+    all pivots rejects a well-conditioned M)."""
     nv = eq.v.numel()
-    out = [ca.mmax(ca.fabs(ca.diag(augmented_mass_matrix(eq)))) if nv else ca.SX(0)]
+    out = [ca.fabs(ca.diag(augmented_mass_matrix(eq)))] if nv else []
     if eq.nc:
         MiAT = eq.implicit.kkt.MiAT
-        dS = [ca.dot(eq.A[j, :].T, MiAT[:, j]) for j in range(eq.nc)]
-        out.append(ca.mmax(ca.fabs(ca.vertcat(*dS))))
-    return ca.vertcat(*out)
+        out += [ca.fabs(ca.dot(eq.A[j, :].T, MiAT[:, j])) for j in range(eq.nc)]
+    return ca.vertcat(*out) if out else ca.SX(0, 1)
 
 
 def mass_pivots(eq):

@@ -5,6 +5,7 @@ offending model, option, parameter, body or mode and says how to fix it.  The
 CLI turns them into one line on stderr and exit status 2.
 """
 import difflib
+import re
 
 
 class FlexgenError(Exception):
@@ -68,6 +69,12 @@ class UnsupportedModelError(FlexgenError):
     model whose independent variable is not time)."""
 
 
+class BudgetExceededError(FlexgenError):
+    """A run took longer than its wall-clock budget (derivation, generation or
+    integration); the message says where it stopped and how to raise the
+    budget (CLI ``--budget SECONDS``, Python ``generator.time_budget``)."""
+
+
 class CompilerNotFoundError(FlexgenError):
     """No C compiler was found to build generated code (the C files are still
     written); install gcc or clang, or set CC."""
@@ -75,3 +82,22 @@ class CompilerNotFoundError(FlexgenError):
 
 class CompileError(FlexgenError):
     """The C compiler failed on generated code."""
+
+
+_CASADI_LOCATION = re.compile(r"(?:\.\.\.)?/?[\w./-]*casadi[\w./-]*\.(?:cpp|hpp|h|py):\d+:?\s*")
+_CASADI_CALL = re.compile(r"Error in Function::call for '[^']*' \[[^\]]*\](?: at)?:?")
+
+
+def plain(text):
+    """``text`` (an exception message, possibly CasADi's) as one plain line:
+    CasADi's source locations, call-stack lines and type names removed."""
+    parts = []
+    for line in str(text).splitlines():
+        line = _CASADI_CALL.sub("", _CASADI_LOCATION.sub("", line))
+        line = line.replace("Consult CVODES documentation.", "")
+        line = re.sub(r"\b(?:SX|MX|DM)\b", "expression", line)
+        line = re.sub(r"\bcasadi\b|\bCasADi\b", "", line, flags=re.IGNORECASE)
+        line = line.strip(" :;.")
+        if line and line not in parts:
+            parts.append(line)
+    return "; ".join(parts) or "no message"

@@ -31,8 +31,8 @@ constraints        t, x, p                     c (only with constraints)
 ``<variant>_linearize`` the ``dfdx``, ``dfdu`` of ``jac`` as dense matrices
 and ``<variant>_check_params`` tests the domains and ``conditions``.
 ``pivots`` are the LDL^T pivots of the factored matrices and ``pivot_scale``
-the scales they are tested against (:func:`derivatives.pivot_scales`; for
-``mass_matrix`` the nv pivots of M, or of M + rho A^T A, and their scale).
+the scales they are tested against, one per pivot (:func:`derivatives.pivot_scales`;
+for ``mass_matrix`` the nv pivots of M, or of M + rho A^T A, and their scales).
 The Jacobians of ``jac`` are dense or hold only their structural non-zeros
 (compressed column), as chosen by :func:`jacobian_layout`.
 """
@@ -102,7 +102,8 @@ def _specs(eq, layout):
                 [eq.xdot, derivatives.jvp(eq, dx, du, dp), piv, psc], ["xdot", "dxdot"] + PS),
         "vjp": (T4 + [xb], N4 + ["xdot_bar"], [*derivatives.vjp(eq, xb), piv, psc],
                 ["x_bar", "u_bar", "p_bar"] + PS),
-        "mass_matrix": (T3, N3, [ca.densify(eq.M), derivatives.mass_pivots(eq), psc[0]],
+        "mass_matrix": (T3, N3, [ca.densify(eq.M), derivatives.mass_pivots(eq),
+                                               psc[:eq.v.numel()]],
                         ["M"] + PS),
         "forcing": (T4, N4, [eq.f], ["f"]),
         "energy": (T3, N3, [E], ["e"]),

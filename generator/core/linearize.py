@@ -19,7 +19,7 @@ import numpy as np
 
 from .errors import ConstraintError, OperatingPointError, SingularMassMatrixError, UnknownNameError
 
-#: Pivot threshold of the LDL^T of M, relative to max |diag M|.
+#: Pivot threshold of the LDL^T of M: pivot k relative to its diagonal entry M_kk.
 PIVOT_TOL = 1e-12
 
 def _fun(name, ins, outs):
@@ -99,21 +99,21 @@ def check_mass_matrix(model, F, t, x0, p, where="at the operating point"):
     """Raise :class:`SingularMassMatrixError` naming the speed whose LDL^T
     pivot is not positive at x0 (:class:`ConstraintError` naming the
     constraint row of a failed pivot of A Mt^-1 A^T).  Each block of pivots is
-    tested against the diagonal of the matrix it factors
+    tested against its own diagonal entry of the matrix it factors
     (:func:`generator.derivatives.pivot_scales`), exactly as the generated C."""
     out = F["rhs"](t=t, x=x0, u=np.zeros(len(model.input_names)), p=p)
     piv = np.array(out["pivots"], float).ravel()
-    scales = [max(1e-300, float(s)) for s in np.array(out["pivot_scale"], float).ravel()]
+    scales = np.array(out["pivot_scale"], float).ravel()
     nv = len(model.speeds)
     for k, d in enumerate(piv[:nv]):
-        if not (d > PIVOT_TOL * scales[0]):
+        if not (d > PIVOT_TOL * scales[k]):
             raise SingularMassMatrixError(
                 f"mass matrix of {model.name} is singular or not positive definite {where}: "
                 f"LDL^T pivot {d:.3g} at speed {model.speeds[k].name!r} "
                 "(check the inertia parameters of that part)")
     rows = [(c.name, j, c.expr.numel()) for c in model.constraints for j in range(c.expr.numel())]
     for k, d in enumerate(piv[nv:]):
-        if not (d > PIVOT_TOL * scales[-1]):
+        if not (d > PIVOT_TOL * scales[nv + k]):
             name, j, n = rows[k] if k < len(rows) else ("?", 0, 1)
             which = f"{name!r}" + (f" (row {j + 1} of {n})" if n > 1 else "")
             raise ConstraintError(

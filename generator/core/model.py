@@ -472,7 +472,9 @@ class Model:
         return {p.name: p.default for p in self.params}
 
     def resolve_params(self, values=None):
-        """Defaults overridden by ``values`` (name -> number), validated."""
+        """Defaults overridden by ``values`` (name -> number), validated as
+        ``<v>_check_params`` does: domains, conditions, then the pivot test
+        of M at the operating point at t = 0 (:mod:`.paramcheck`)."""
         out = self.default_params()
         built = {p.name: p for p in self.structurals}
         for k, v in (values or {}).items():
@@ -490,6 +492,8 @@ class Model:
                 if val < 0:
                     used = ", ".join(f"{s.name()}={out[s.name()]:g}" for s in ca.symvar(g))
                     raise DomainError(f"parameters of {self.name} violate: {doc} ({used})")
+        from .paramcheck import check_mass_at_operating_point   # the rule of <v>_check_params
+        check_mass_at_operating_point(self, [out[p.name] for p in self.params])
         return out
 
     def param_vector(self, values=None):

@@ -1,6 +1,7 @@
 """The status codes of the generated C functions: the one definition.
 
-Every ``int`` function of a generated C API returns one of these.  The C
+Every ``int`` function of a generated C API returns one of these (the one
+exception, ``<v>_param_index``, is a lookup and documented as such).  The C
 header's ``enum flexgen_status`` is rendered from :data:`STATUSES`
 (``generator/codegen/templates/model.h.j2``), and so are the generated
 README's table, the ``status`` section of ``<variant>.json``, the FMU's log
@@ -9,7 +10,7 @@ raises.
 """
 from dataclasses import dataclass
 
-from .errors import DomainError, NonFiniteError, SingularMassMatrixError
+from .errors import DomainError, NonFiniteError, SingularMassMatrixError, ValueTypeError
 
 
 @dataclass(frozen=True)
@@ -31,8 +32,10 @@ MASS_NOT_PD = 1
 #: An input is NaN or infinite, or a result came out so.
 NONFINITE = 2
 #: A parameter is outside its domain, or violates a condition of the model
-#: (``<v>_operating_point``, which runs ``<v>_check_params``).
+#: (``<v>_check_params``, and ``<v>_operating_point``, which runs it).
 BAD_PARAM = 3
+#: A required pointer argument is NULL (x, p, u when NU > 0, work, ...).
+BAD_ARG = 4
 
 #: Every status code, in the order of their values.
 STATUSES = (
@@ -48,6 +51,8 @@ STATUSES = (
     Status("FLEXGEN_BAD_PARAM", BAD_PARAM, "a parameter outside its domain (see *_check_params)",
            "a parameter is outside its domain or violates a condition of the model "
            "(see check_params)", DomainError),
+    Status("FLEXGEN_BAD_ARG", BAD_ARG, "a required pointer argument is NULL",
+           "a required pointer argument (x, p, u, work, ...) is NULL", ValueTypeError),
 )
 
 #: value -> :class:`Status`.

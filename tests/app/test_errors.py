@@ -138,6 +138,7 @@ INERTIA_CASES = [
     ("rigid_libration", {"Izz": 3000.0}, "inertia triangle Ixx + Iyy >= Izz"),
     ("modi_deploying", {"Iyy": 3000.0}, "inertia triangle Izz + Ixx >= Iyy"),
     ("dual_spin", {"I12": 2000.0}, "platform inertia (1-2 block) > 0"),
+    ("fe_spacecraft", {"hub_J3": 1000.0}, "hub inertia: triangle inequality hub_J1 + hub_J2 >= hub_J3"),
 ]
 _MODELS = set(generator.model_names())
 INERTIA_CASES = [c for c in INERTIA_CASES if c[0] in _MODELS]   # models that have landed

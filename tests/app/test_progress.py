@@ -111,3 +111,21 @@ def test_quiet_and_pipes_print_nothing(tty, monkeypatch):
     with progress.stage("piped"):
         pass
     assert pipe.getvalue() == ""
+
+
+def test_meter_redraws_a_fraction(tty):
+    with progress.meter("integrating") as update:
+        for k in range(3):
+            update(k / 2, f"t = {k}")
+    text = tty.getvalue()
+    assert "flexgen: integrating [" + "#" * (progress.BAR_WIDTH // 2) + "." * (progress.BAR_WIDTH // 2) + "] t = 1" \
+        in text
+    assert text.endswith("s)\n") and text.count("\n") == 1
+
+
+def test_integration_progress_on_a_terminal():
+    """simulate over many samples (integrated in chunks) redraws a bar on a terminal; stdout stays the CSV."""
+    status, out, err = run(["simulate", "rigid_body", "--t-end", "2000", "--dt", "0.05", "--csv",
+                            "--init", "body_w1=0.01"])
+    assert status == 0 and out.startswith("t,body_th1")
+    assert "flexgen: integrating rigid_body to t = 2000 [" in err and "] t = 2000" in err

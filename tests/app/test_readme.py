@@ -42,7 +42,7 @@ def test_readme_component_example():
     exec(compile(code, "README.md", "exec"), mod.__dict__)
     m = mod.build()
     assert [n for n in m.state_names if n.startswith("beam2_")][:4] == \
-        ["beam2_v1", "beam2_v2", "beam2_w1", "beam2_w2"]
+        ["beam2_y1", "beam2_y2", "beam2_z1", "beam2_z2"]
     f = np.array([md["frequency_rad_s"] for md in m.linearize().analysis()["modes"]])
     EI, rhoA, L = 900.0, 1.5, 8.0
     for bl in (1.8751040687, 4.6940911330):

@@ -150,7 +150,7 @@ def test_operating_point_params_and_names(variant):
     m, F, eq = _casadi(variant)
     p = np.array(m.param_vector(), float)
     assert np.array_equal(lib.default_params(), p)
-    assert lib.check_params(p) == -1
+    assert lib.check_params(p, check=False) == (0, -1)
     from generator.core.linearize import operating_point_expr
     x0t, u0, _ = operating_point_expr(m, eq)
     x0r, u0r = (np.array(a, float).ravel() for a in ca.Function("op", [eq.t, eq.p], [x0t, u0])(0, p))

@@ -107,7 +107,7 @@ def test_metadata_and_docs_carry_the_constraints(root, variant):
     V = variant.upper()
     hdr = open(os.path.join(d, f"{variant}.h")).read()
     for text in (f"res      [{V}_NX + {V}_NZ]", f"z        [{V}_NZ]", f"c        [{V}_NZ]",
-                 f"xdot     [{V}_NX]", "Mt = M + rho A^T A", "max_i |S_ii|", "max_i |Mt_ii|"):
+                 f"xdot     [{V}_NX]", "Mt = M + rho A^T A", "d_k > FLEXGEN_PIVOT_TOL * |B_kk|"):
         assert text in hdr, text
     readme = open(os.path.join(d, "README.md")).read()
     assert f"| `{V}_NZ` | {eq.nc} |" in readme
@@ -334,7 +334,9 @@ def test_principal_frame_of_an_axisymmetric_vehicle_is_singular(root):
     J*12 = 0 of the constraint Jacobian vanishes, the rotation about axis 3
     is left redundant -- a null direction of M that A no longer covers -- so
     Mt = M + rho A^T A is singular and every function that factors it
-    (mass_matrix included) gives FLEXGEN_MASS_NOT_PD; 1 % away, OK."""
+    (mass_matrix included) gives FLEXGEN_MASS_NOT_PD, and so does
+    check_params (the same pivot test at the operating point, beta = 0 there
+    too: such a parameter set is refused up front); 1 % away, OK."""
     lib = cs.library("samin_flap_principal")
     m = cs.model_of("samin_flap_principal")
     eq = m.equations()
@@ -343,12 +345,13 @@ def test_principal_frame_of_an_axisymmetric_vehicle_is_singular(root):
     x[lib.state_names.index("frame_w3")] = 2.0
     J = _num(ca.Function("J", [eq.x, eq.p], [ca.hessian(m.T, m.samin["w_frame"])[0]]), x, p)[0]
     p[lib.param_index("IA")] += J[1, 1] - J[0, 0]            # J*11 = J*22
-    assert lib.check_params(p) == -1
+    assert lib.check_params(p, check=False) == (MASS_NOT_PD, -1)
     for st, _ in (lib.rhs(0.0, x, None, p, check=False), lib.multipliers(0.0, x, None, p, check=False),
                   lib.linearize(0.0, x, None, p, check=False),
                   lib.mass_matrix(0.0, x, p, check=False)):
         assert st == MASS_NOT_PD
     p[lib.param_index("IA")] *= 1.01
+    assert lib.check_params(p, check=False) == (0, -1)
     for st, _ in (lib.rhs(0.0, x, None, p, check=False), lib.mass_matrix(0.0, x, p, check=False)):
         assert st == OK
 
@@ -381,59 +384,100 @@ def _ldl_pivots(B):
     return d
 
 
-def test_pivot_thresholds_of_constrained_models(tmp_path):
-    """The documented test (FLEXGEN_PIVOT_TOL in the header): the first NV
-    pivots against max|diag Mt|, Mt = M + rho A^T A, rho = tr M / tr A^T A,
-    the last NZ against max|diag S|, S = A Mt^-1 A^T.  On a probe model the
-    thresholds are computed in numpy from M and A; the C status flips between
-    0.9x and 1.1x of each threshold.  Against max|diag M| (the old scale) the
-    eps threshold would be 2.3x lower, and the S pivots tested against the
-    scale of Mt would be several times off: both mistakes fail here."""
-    m = _probe_model()
-    d = tmp_path / "pivot_probe"
+def _coupled_probe():
+    """Two coordinates with T = (a^2 q1'^2 + 2 a b k q1' q2' + b^2 q2'^2) / 2,
+    k = sqrt(1 - eps): M = [[a^2, a b k], [a b k, b^2]], pivots a^2 and
+    b^2 eps in the elimination order (q1, q2), so pivot 2 over M_22 is eps
+    whatever the scales a and b (the units of q1 and q2)."""
+    m = Model("coupled_probe", "two coupled coordinates of very different scales")
+    eps = m.parameter("eps", 0.5, "1", "independent fraction of coordinate 2", ">0")
+    a = m.parameter("a", 1e6, "1", "scale of coordinate 1", ">0")
+    b = m.parameter("b", 1e-6, "1", "scale of coordinate 2", ">0")
+    q, qd = zip(*[m.coordinate("c", f"q{i}", "m", f"coordinate {i}") for i in (1, 2)])
+    k = ca.sqrt(1 - eps)
+    m.add_kinetic_energy(0.5 * (a ** 2 * qd[0] ** 2 + 2 * a * b * k * qd[0] * qd[1]
+                                + b ** 2 * qd[1] ** 2))
+    m.add_potential_energy(0.5 * (q[0] ** 2 + q[1] ** 2))
+    return m
+
+
+def _compiled(m, tmp_path):
+    d = tmp_path / m.name
     d.mkdir()
-    export.write_variant(m, str(d), "pivot_probe")
-    lib = codegen.load(str(d), build_dir=str(tmp_path / "b"), extra=tuple(cs.STRICT.split()[1:]))
+    export.write_variant(m, str(d), m.name)
+    return codegen.load(str(d), build_dir=str(tmp_path / "b"), extra=tuple(cs.STRICT.split()[1:]))
+
+
+def test_pivot_threshold_is_per_pivot_and_unit_free(tmp_path):
+    """The documented test (FLEXGEN_PIVOT_TOL in the header): pivot k against
+    its own diagonal entry, d_k > tol * |M_kk|.  On the coupled probe with
+    scales a = 1e6, b = 1e-6 (diag M spans 1e24) the C status and the Python
+    check flip between eps = 0.9 tol and 1.1 tol, exactly where the pivot
+    fraction d_2 / M_22 = eps crosses tol (k^2 = 1 - eps is exact to 2e-16,
+    far inside the 10% margin).  One scale max|diag M| for all pivots would
+    reject every eps <= 1 here."""
+    m = _coupled_probe()
+    lib = _compiled(m, tmp_path)
+    tol = lib.meta["c_api"]["pivot_tol"]
+    x = np.array([0.1, -0.2, 0.0, 0.0])
+    F = m.functions()
+    for a, b in ((1e6, 1e-6), (1.0, 1.0), (1e-3, 1e4)):
+        for f, want in ((0.9, MASS_NOT_PD), (1.1, OK)):
+            p = [f * tol, a, b]
+            assert lib.rhs(0.0, x, None, p, check=False)[0] == want, (a, b, f)
+            assert lib.mass_matrix(0.0, x, p, check=False)[0] == want, (a, b, f)
+            if want == OK:
+                check_mass_matrix(m, F, 0.0, x, p)
+            else:
+                with pytest.raises(SingularMassMatrixError, match="q2_dot"):
+                    check_mass_matrix(m, F, 0.0, x, p)
+
+
+def test_pivot_thresholds_of_constrained_models(tmp_path):
+    """Constrained models: pivot k of the first NV against |Mt_kk|, Mt = M +
+    rho A^T A, rho = tr M / tr A^T A, pivot j of the last NZ against |S_jj|,
+    S = A Mt^-1 A^T.  On the three-mass probe the S threshold is computed in
+    numpy from M and A; the C status flips between 0.9x and 1.1x of it
+    (S_11 = 1/4 here, diag Mt ~ 3: a test against the wrong matrix fails).  The lone mass eps of the third coordinate is not coupled to
+    anything: its pivot is its diagonal, a tiny mass is a valid (stiff) model
+    and only eps <= 0 is rejected."""
+    m = _probe_model()
+    lib = _compiled(m, tmp_path)
     eq = m.equations()
     FA = ca.Function("A", [eq.x, eq.p], [eq.A])
     x = np.array([0.1, -0.2, 0.3, 0.0, 0.0, 0.0])
     tol = lib.meta["c_api"]["pivot_tol"]
 
-    def blocks(eps, delta):
-        pv = np.array([eps, delta])
+    def s_block(delta):
+        pv = np.array([1.0, delta])
         M = lib.mass_matrix(0.0, x, pv, check=False)[1]
         A = _num(FA, x, pv)[0]
         Mt = M + np.trace(M) / np.trace(A.T @ A) * A.T @ A
         S = A @ np.linalg.solve(Mt, A.T)
-        return _ldl_pivots(Mt), np.max(np.abs(np.diag(Mt))), _ldl_pivots(S), np.max(np.abs(np.diag(S)))
+        return _ldl_pivots(S), np.diag(S)
 
-    # the eps pivot: threshold eps* = tol * max|diag Mt| (Mt's diagonal barely depends on eps)
-    dM, sM, _, _ = blocks(1e-12, 1.0)
-    assert abs(dM[2] - 1e-12) < 1e-20
-    eps_star = tol * sM
-    assert sM > 2.0               # max|diag M| = 1: the two scales differ (2.33x)
-    for f, want in ((0.9, MASS_NOT_PD), (1.1, OK)):
-        assert lib.rhs(0.0, x, None, [f * eps_star, 1.0], check=False)[0] == want
-        assert lib.mass_matrix(0.0, x, [f * eps_star, 1.0], check=False)[0] == want
-    # the S pivot: d2 ~ c delta^2; delta* from two numpy evaluations
-    _, _, dS, sS = blocks(1.0, 1e-4)
-    c = dS[1] / 1e-8
-    delta_star = np.sqrt(tol * sS / c)
-    _, _, dS2, sS2 = blocks(1.0, delta_star)
-    assert abs(dS2[1] / (tol * sS2) - 1) < 1e-3
+    for eps, want in ((1e-30, OK), (0.0, MASS_NOT_PD), (-1e-3, MASS_NOT_PD)):
+        assert lib.rhs(0.0, x, None, [eps, 1.0], check=False)[0] == want, eps
+        assert lib.mass_matrix(0.0, x, [eps, 1.0], check=False)[0] == want, eps
+    # the S pivot: d1 / S_11 ~ c delta^2; delta* from two numpy evaluations
+    dS, sS = s_block(1e-4)
+    c = dS[1] / sS[1] / 1e-8
+    delta_star = np.sqrt(tol / c)
+    dS2, sS2 = s_block(delta_star)
+    assert abs(dS2[1] / (tol * sS2[1]) - 1) < 1e-3
     for f, want in ((0.9, MASS_NOT_PD), (1.1, OK)):
         assert lib.rhs(0.0, x, None, [1.0, f * delta_star], check=False)[0] == want
         assert lib.multipliers(0.0, x, None, [1.0, f * delta_star], check=False)[0] == want
         # mass_matrix tests only the NV pivots of Mt
         assert lib.mass_matrix(0.0, x, [1.0, f * delta_star], check=False)[0] == OK
-    # the Python-side check (linearize, simulate) applies the same per-block test
+    # the Python-side check (linearize, simulate) applies the same per-pivot test
     F = m.functions()
-    for k, star, err in ((0, eps_star, SingularMassMatrixError), (1, delta_star, ConstraintError)):
-        lo, hi = np.ones(2), np.ones(2)
-        lo[k], hi[k] = 0.9 * star, 1.1 * star
-        with pytest.raises(err):
-            check_mass_matrix(m, F, 0.0, x, lo)
-        check_mass_matrix(m, F, 0.0, x, hi)
+    with pytest.raises(ConstraintError):
+        check_mass_matrix(m, F, 0.0, x, [1.0, 0.9 * delta_star])
+    check_mass_matrix(m, F, 0.0, x, [1.0, 1.1 * delta_star])
+    with pytest.raises(SingularMassMatrixError, match="q3_dot"):
+        check_mass_matrix(m, F, 0.0, x, [0.0, 1.0])
+    check_mass_matrix(m, F, 0.0, x, [1e-30, 1.0])
 
 
 # ----- integration: RK4 of the C rhs against CVODES, constraint drift ----------------------

@@ -25,9 +25,13 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("mak
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
+#: The variants these tests load (each generated and built once per session).
+USED = ["rigid_body", "gyrostat", "double_pendulum", "cart_pendulum", "dp_sparse"]
+
+
 @pytest.fixture(scope="session")
 def root(tmp_path_factory):
-    return cs.setup(tmp_path_factory)
+    return cs.setup(tmp_path_factory, USED)
 
 
 def _all_statuses(lib, t, x, u, p):
@@ -62,7 +66,7 @@ def test_negative_inertia_gives_mass_not_pd(root, variant, param):
     with pytest.raises(SingularMassMatrixError) as e:
         lib.rhs(0.0, x, u, p)
     assert e.value.status == MASS_NOT_PD
-    assert lib.check_params(p) == lib.param_index(param)
+    assert lib.check_params(p, check=False) == (BAD_PARAM, lib.param_index(param))
     st, _ = lib.operating_point(p, check=False)
     assert st == BAD_PARAM
 
@@ -107,23 +111,25 @@ def test_overflow_is_not_returned_as_success(root):
 def test_invalid_parameters(root):
     lib = cs.library("rigid_body")
     p = lib.default_params()
-    assert lib.check_params(p) == -1
+    assert lib.check_params(p, check=False) == (OK, -1) and lib.check_params(p) == -1
     for name, val in (("I2", 0.0), ("I3", -1.0), ("Omega", np.nan), ("I1", np.inf)):
         q = p.copy()
         q[lib.param_index(name)] = val
-        assert lib.check_params(q) == lib.param_index(name)
+        assert lib.check_params(q, check=False) == (BAD_PARAM, lib.param_index(name))
         assert lib.operating_point(q, check=False)[0] == BAD_PARAM
     q = p.copy()
     q[lib.param_index("I3")] = 500.0          # I1 + I2 >= I3 violated: first parameter used is I1
-    assert lib.check_params(q) == lib.param_index("I1")
+    assert lib.check_params(q, check=False) == (BAD_PARAM, lib.param_index("I1"))
+    with pytest.raises(DomainError, match="'I1'"):
+        lib.check_params(q)
     with pytest.raises(DomainError):
         lib.operating_point(q)
     dp = cs.library("double_pendulum")
     q = dp.default_params()
     q[dp.param_index("c")] = -0.1             # domain >= 0
-    assert dp.check_params(q) == dp.param_index("c")
+    assert dp.check_params(q, check=False) == (BAD_PARAM, dp.param_index("c"))
     q[dp.param_index("c")] = 0.0              # the boundary is valid
-    assert dp.check_params(q) == -1
+    assert dp.check_params(q, check=False) == (OK, -1)
 
 
 def test_plain_forms_and_null_outputs(root):

@@ -52,7 +52,7 @@ def v_frequencies(m):
     """Frequencies of the v (toward a2, EI) bending coordinates."""
     import scipy.linalg as sl
     lin = m.linearize()
-    idx = [k for k, nme in enumerate(m.state_names[:len(m.coords)]) if nme.startswith("b_v")]
+    idx = [k for k, nme in enumerate(m.state_names[:len(m.coords)]) if nme.startswith("b_y")]
     ev = sl.eigh(lin.K[np.ix_(idx, idx)], lin.M[np.ix_(idx, idx)], eigvals_only=True)
     return np.sqrt(ev)
 

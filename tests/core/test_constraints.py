@@ -72,8 +72,9 @@ def test_multiplier_is_rod_tension():
 def test_baumgarte_limits_drift():
     """Constraint drift |x^2+y^2-l^2| over 30 s at a loose rtol 1e-8: exact
     index reduction lets it accumulate (measured 4e-5); Baumgarte (alpha =
-    5/s) keeps it at the integrator's local error level, O(rtol) = 1e-8
-    at the end and >= 100x smaller overall."""
+    5/s) keeps it at the integrator's local error level: a radial error
+    rtol * l in the bob position gives |c| = 2 l (rtol l) = 3.4e-8 (measured
+    1.1e-8 at the end), and >= 100x smaller than without overall."""
     x0 = _x0()
     drift = []
     for a in (0.0, 5.0):
@@ -81,7 +82,7 @@ def test_baumgarte_limits_drift():
         tr = m.simulate(30.0, 0.5, x0=x0, rtol=1e-8, atol=1e-9)
         c = np.abs(tr.state("bob_x") ** 2 + tr.state("bob_y") ** 2 - L ** 2)
         drift.append((np.max(c), c[-1]))
-    assert drift[1][1] < 1e-8 < drift[0][1]
+    assert drift[1][1] < 2 * 1e-8 * L ** 2 < drift[0][1]
     assert drift[1][0] < drift[0][0] / 100
 
 

@@ -63,7 +63,8 @@ def test_status_codes_have_one_definition():
         assert f"| `{s.name}` | {s.value} |" in files["README.md"]
     assert emit.c_api_metadata(info)["status"] == {s.name: s.value for s in status.STATUSES}
     assert [s.value for s in status.STATUSES] == [status.OK, status.MASS_NOT_PD,
-                                                  status.NONFINITE, status.BAD_PARAM]
+                                                  status.NONFINITE, status.BAD_PARAM,
+                                                  status.BAD_ARG]
     with pytest.raises(NonFiniteError, match="f returned FLEXGEN_NONFINITE") as e:
         build._raise(status.NONFINITE, "f")
     assert e.value.status == status.NONFINITE

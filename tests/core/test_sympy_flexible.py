@@ -82,8 +82,8 @@ def modal_integrals(n=MODES):
 def sympy_lagrangian(I, n=MODES):
     """T - V of the hub + beam in modal form (module docstring), SymPy."""
     q_hub = me.dynamicsymbols("hub_psi hub_theta hub_phi")
-    P = me.dynamicsymbols(" ".join(f"beam_v{i + 1}" for i in range(n)))
-    Q = me.dynamicsymbols(" ".join(f"beam_w{i + 1}" for i in range(n)))
+    P = me.dynamicsymbols(" ".join(f"beam_y{i + 1}" for i in range(n)))
+    Q = me.dynamicsymbols(" ".join(f"beam_z{i + 1}" for i in range(n)))
     P, Q = list(np.atleast_1d(P)), list(np.atleast_1d(Q))
     J1, J2, J3, L, rhoA, EIc, EIf, R = sm.symbols(PARAMS)
     N, B = me.ReferenceFrame("N"), me.ReferenceFrame("B")
@@ -133,8 +133,8 @@ def _derived():
     lm = me.LagrangesMethod(Lag, qs)
     lm.form_lagranges_equations()
     qd = [q.diff(t_) for q in qs]
-    names = ["hub_psi", "hub_theta", "hub_phi"] + [f"beam_v{i + 1}" for i in range(MODES)] \
-        + [f"beam_w{i + 1}" for i in range(MODES)]
+    names = ["hub_psi", "hub_theta", "hub_phi"] + [f"beam_y{i + 1}" for i in range(MODES)] \
+        + [f"beam_z{i + 1}" for i in range(MODES)]
     sub = {d: sm.Symbol(nm + "_dot") for d, nm in zip(qd, names)}
     sub.update({q: sm.Symbol(nm) for q, nm in zip(qs, names)})
     M = lm.mass_matrix.xreplace(sub)
@@ -190,8 +190,8 @@ def _both(ref, p, x):
 
 def test_state_layout_matches():
     m = _model()
-    assert m.state_names[:7] == ["hub_psi", "hub_theta", "hub_phi", "beam_v1", "beam_v2",
-                                 "beam_w1", "beam_w2"]
+    assert m.state_names[:7] == ["hub_psi", "hub_theta", "hub_phi", "beam_y1", "beam_y2",
+                                 "beam_z1", "beam_z2"]
     assert m.param_names == list(PARAMS)
 
 

@@ -109,7 +109,7 @@ def test_angular_momentum_conserved_gravity_off(profile):
     else:
         P["t_deploy"] = 10.0
     init = {"body_alpha_dot": 0.1, "body_beta_dot": 0.05, "body_gamma_dot": -0.03,
-            "beam1_v1": 0.01, "plate1_h2_1": 0.005}
+            "beam1_y1": 0.01, "plate1_h2_1": 0.005}
     tr = m.simulate(12.0, 0.5, params=P, init=init, **kw)
     p = m.param_vector(P)
     F = m.functions()["momentum"]
@@ -173,7 +173,7 @@ def test_jacobi_integral_constant_length_circular_orbit():
     m = model(**SMALL)
     P = dict(SOFT, L0=4.0, L1=4.0)
     tr = m.simulate(20.0, 0.5, params=P, init={"body_alpha": 0.2, "body_beta_dot": 1e-3,
-                                                "beam1_v1": 0.02, "plate1_h1_1": -0.01},
+                                                "beam1_y1": 0.02, "plate1_h1_1": -0.01},
                     method="adams", rtol=1e-12, atol=1e-14)
     J = tr.energy["jacobi"]
     scale = np.max(np.abs(tr.energy["T"])) + np.max(np.abs(tr.energy["V"]))
@@ -280,15 +280,15 @@ def test_antisymmetric_deflection_shifts_mass_centre_linearly():
         cx = []
         for P in (1e-2, 2e-2):
             x = np.zeros(len(names))
-            x[names.index("beam3_v1")] = P
-            x[names.index("beam4_v1")] = P
+            x[names.index("beam3_y1")] = P
+            x[names.index("beam4_y1")] = P
             y = outputs(m, t, x, p)
             M = pv["M_r"] + 6 * pv["rhoA"] * pv["L1"]
             ref = 2 * pv["rhoA"] * y["L"] * P * 2 * sig / lam / M
             assert abs(y["cm_x"] - ref) < 1e-12 * abs(ref)
             assert abs(y["cm_y"]) < 1e-16 and abs(y["cm_z"]) < 1e-16
             cx.append(y["cm_x"])
-            x[names.index("beam4_v1")] = -P
+            x[names.index("beam4_y1")] = -P
             y = outputs(m, t, x, p)
             assert max(abs(y["cm_x"]), abs(y["cm_y"]), abs(y["cm_z"])) < 1e-16
         assert abs(cx[1] - 2 * cx[0]) < 1e-12 * abs(cx[1])
@@ -398,7 +398,7 @@ def test_modal_stiffness_grows_like_L_cubed():
         lin = m.linearize(params=dict(L0=Lv, L1=Lv, mu=0.0))
         pv = lin.params
         for i in range(2):
-            k = names.index(f"beam1_v{i + 1}")
+            k = names.index(f"beam1_y{i + 1}")
             ref = pv["EI_v"] * lam[i] ** 4 / Lv ** 3
             assert abs(lin.K[k, k] - ref) < 1e-10 * ref
 

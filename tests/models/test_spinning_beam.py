@@ -97,7 +97,7 @@ def test_jacobi_integral_conserved():
     to ~60 rad/s over 20 s at rtol 1e-11); T + V is not (energy is pumped by
     the prescribed hub)."""
     m = model(3)
-    tr = m.simulate(20.0, 0.5, init={"beam_v1": 0.3, "beam_w1": 0.2, "beam_w2": -0.05})
+    tr = m.simulate(20.0, 0.5, init={"beam_y1": 0.3, "beam_z1": 0.2, "beam_z2": -0.05})
     J, E = tr.energy["jacobi"], tr.energy["E"]
     assert np.max(np.abs(J - J[0])) < 1e-8 * np.max(np.abs(J))
     assert np.max(np.abs(E - E[0])) > 1e-4 * np.max(np.abs(E))

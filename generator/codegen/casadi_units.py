@@ -1,0 +1,106 @@
+"""CasADi's part of a variant: ``<v>_casadi*.c`` and ``<v>_casadi.h`` from
+CasADi's CodeGenerator, post-processed so that the units link under any
+``CASADI_CODEGEN_PREFIX``.
+
+CasADi prints its runtime helpers (``casadi_sq``, ``casadi_fabs``,
+``casadi_fmax``, ``casadi_sign``, ...) with external linkage and names them
+through ``CASADI_PREFIX``: by default ``<unit>__sq``, distinct per unit, but
+with a global ``-DCASADI_CODEGEN_PREFIX -DCODEGEN_PREFIX=acados_`` every unit
+defines ``acados_sq`` and the link fails.  :func:`make_helpers_static` gives
+them internal linkage, so the only external symbols of a unit are the
+functions ``<v>_casadi_<name>`` and their ``_n_in`` .. ``_work`` companions
+(and CasADi's ``<unit>__casadi_version`` / ``_int_size`` / ``_real_size``),
+all carrying the variant prefix.
+"""
+import os
+import re
+import tempfile
+
+import casadi as ca
+
+from .build import DERIVATIVE_UNITS
+
+_PRAGMA_ON = """
+/* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
+#if defined(__GNUC__) || defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
+#endif
+"""
+_PRAGMA_OFF = """#if defined(__GNUC__) || defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+"""
+#: ``#define casadi_xxx CASADI_PREFIX(xxx)``: a runtime helper of the unit.
+_HELPER = re.compile(r"^#define (casadi_\w+) CASADI_PREFIX\(\w+\)$", re.M)
+
+
+def after_banner(text):
+    """Index just past CasADi's leading comment."""
+    k = text.find("*/")
+    return text.index("\n", k) + 1 if k >= 0 else 0
+
+
+def make_helpers_static(c):
+    """``c`` with every CasADi runtime helper defined at file scope (a line
+    ``<type> casadi_xxx(`` without ``static``) given internal linkage."""
+    names = set(_HELPER.findall(c))
+    if not names:
+        return c
+    alt = "|".join(sorted(re.escape(n) for n in names))
+    pat = re.compile(r"^(?!static\b)((?:const\s+)?[A-Za-z_][\w ]*?\**\s*)\b(" + alt + r")\(", re.M)
+    return pat.sub(lambda m_: "static " + m_.group(1) + m_.group(2) + "(", c)
+
+
+def codegen(name, funs, casadi_int="int"):
+    """CasADi's CodeGenerator output ``(c, h)`` for ``funs`` under ``name``.
+
+    Options: ``with_header`` (declarations for the public unit),
+    ``with_export`` off (no DLL decoration: the public API is the interface),
+    ``prefix`` ``name_`` for CasADi's internal helpers, ``avoid_stack`` so
+    that all intermediate values live in the caller's ``work`` and
+    ``casadi_int`` (default ``int``; the units say ``#ifndef casadi_int``, so
+    ``-Dcasadi_int="long long int"`` builds them for ``casadi.external``).
+    Runtime helpers are made static (:func:`make_helpers_static`).
+    """
+    cg = ca.CodeGenerator(name, {"with_header": True, "with_export": False, "prefix": name + "_",
+                                 "casadi_int": casadi_int, "avoid_stack": True, "verbose": False})
+    for f in funs:
+        cg.add(f)
+    with tempfile.TemporaryDirectory(prefix="flexgen-cg-") as d:
+        cg.generate(d + os.sep)
+        with open(os.path.join(d, name + ".c"), encoding="utf-8") as fh:
+            c = fh.read()
+        with open(os.path.join(d, name + ".h"), encoding="utf-8") as fh:
+            h = fh.read()
+    c = make_helpers_static(c)
+    k = after_banner(c)
+    tail = c.rfind("#ifdef __cplusplus")
+    return c[:k] + _PRAGMA_ON + c[k:tail] + _PRAGMA_OFF + c[tail:], h
+
+
+def casadi_sources(info):
+    """File name -> text of CasADi's part of the variant: the units
+    ``<v>_casadi.c`` and ``<v>_casadi_<key>.c`` (:data:`DERIVATIVE_UNITS`) and
+    one header ``<v>_casadi.h`` declaring every function.  Every function is
+    named ``<v>_casadi_<what>``."""
+    v = info.v
+    base = f"{v}_casadi"
+    units = {base: [info.funs[k] for k in sorted(info.funs) if k not in DERIVATIVE_UNITS]}
+    for key in DERIVATIVE_UNITS:
+        units[f"{base}_{key}"] = [info.funs[key]]
+    out, decls = {}, []
+    for name, funs in units.items():
+        c, h = codegen(name, funs)
+        out[name + ".c"] = c
+        decls.append(h if name == base else h[after_banner(h):])
+    guard = f"{info.V}_CASADI_H"
+    h = "".join(decls)
+    k = after_banner(h)
+    out[base + ".h"] = h[:k] + f"#ifndef {guard}\n#define {guard}\n" + h[k:] + \
+        f"#endif /* {guard} */\n"
+    return out
