@@ -57,12 +57,32 @@ def oscillator():
     return m
 
 
+def coupled_probe():
+    """Two coordinates with T = (a^2 q1'^2 + 2 a b k q1' q2' + b^2 q2'^2) / 2,
+    k = sqrt(1 - eps): M = [[a^2, a b k], [a b k, b^2]], pivots a^2 and
+    b^2 eps in the elimination order (q1, q2), so pivot 2 over M_22 is eps
+    whatever the scales a and b (the units of q1 and q2): the pivot test
+    d_k > FLEXGEN_PIVOT_TOL |M_kk| fails exactly for eps <= FLEXGEN_PIVOT_TOL
+    (closed form), inside every parameter domain."""
+    m = Model("coupled_probe", "two coupled coordinates of very different scales")
+    eps = m.parameter("eps", 0.5, "1", "independent fraction of coordinate 2", ">0")
+    a = m.parameter("a", 1e6, "1", "scale of coordinate 1", ">0")
+    b = m.parameter("b", 1e-6, "1", "scale of coordinate 2", ">0")
+    q, qd = zip(*[m.coordinate("c", f"q{i}", "m", f"coordinate {i}") for i in (1, 2)])
+    k = ca.sqrt(1 - eps)
+    m.add_kinetic_energy(0.5 * (a ** 2 * qd[0] ** 2 + 2 * a * b * k * qd[0] * qd[1]
+                                + b ** 2 * qd[1] ** 2))
+    m.add_potential_energy(0.5 * (q[0] ** 2 + q[1] ** 2))
+    return m
+
+
 def _jobs():
     """(variant, model factory, jacobian mode)."""
     out = [(v, (lambda n=n, o=o: generator.load(n, **o)), "auto") for n, o, v in models.VARIANTS]
     out.append(("dp_sparse", lambda: generator.load("double_pendulum"), "sparse"))
     out.append(("cart_pendulum", cartesian_pendulum, "auto"))
     out.append(("osc", oscillator, "auto"))
+    out.append(("coupled_probe", coupled_probe, "auto"))
     out.append(("samin_flap_mean_angle",
                 lambda: generator.load("samin_flap", frame="mean", form="angle"), "auto"))
     return out

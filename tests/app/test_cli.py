@@ -83,8 +83,27 @@ def test_operating_point_residual_reported():
 
 
 def test_singular_mass_matrix_named():
-    with pytest.raises(errors.SingularMassMatrixError, match="link2_angle_dot"):
-        generator.load("double_pendulum").linearize(params={"l2": 1e-30})
+    """coupled_probe (tests/codegen_support.py): pivot 2 over M_22 is eps, so
+    eps = 0.5e-12 fails the test d_k > 1e-12 |M_kk| at speed c_q2_dot."""
+    import codegen_support as cs
+    with pytest.raises(errors.SingularMassMatrixError, match="c_q2_dot"):
+        cs.coupled_probe().linearize(params={"eps": 0.5e-12})
+
+
+def test_tiny_link_is_regular_not_singular():
+    """l2 = 1e-30 m: M = [[(m1+m2) l1^2, m2 l1 l2 c], [m2 l1 l2 c, m2 l2^2]]
+    spans 1e60 but each pivot is a fraction m1/(m1+m2) or 1 of its own
+    diagonal entry, so the model is regular (the pivot test is per pivot,
+    unit-free).  Its fast mode is the closed form of the limit l2 << l1,
+    w^2 = g (m1+m2) / (m1 l2) (relative corrections O(l2/l1) = 1e-30),
+    matched to 1e-9; the slow pair, w^2 = g / l1 in the limit, to 1e-5 (the
+    eigenvalues span 1e15, and eig of the balanced A loses ~1e-6 on the
+    small pair, measured 5.7e-7)."""
+    lin = generator.load("double_pendulum").linearize(params={"l2": 1e-30})
+    w = np.sort(np.abs(np.imag(lin.eigenvalues)))
+    g, l1, m1, m2, l2 = 9.81, 1.0, 1.0, 0.5, 1e-30
+    assert w[-1] == pytest.approx(np.sqrt(g * (m1 + m2) / (m1 * l2)), rel=1e-9)
+    assert w[0] == pytest.approx(np.sqrt(g / l1), rel=1e-5)
 
 
 def test_gimbal_lock_is_an_error():

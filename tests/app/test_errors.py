@@ -315,8 +315,6 @@ def test_singular_mass_matrix_names_the_speed():
     m.add_potential_energy(0.5 * (x ** 2 + y ** 2))
     with pytest.raises(SingularMassMatrixError, match="at speed 'slider_y_dot'"):
         m.linearize()
-    with pytest.raises(SingularMassMatrixError, match="link2_angle_dot"):
-        load("double_pendulum").linearize(params={"l2": 1e-30})
 
 
 # ----- gimbal lock ----------------------------------------------------------------------
@@ -440,7 +438,6 @@ def test_compiler_missing_cli_fmu_still_writes_sources(tmp_path):
     (("linearize", "gyrostat", "--set", "Is=500"), ("triangle inequality", "Is=500")),
     (("linearize", "rigid_body", "--option", "attitude=3-2-1"), ("'3-2-1'", "321")),
     (("linearize", "hub_spinning_body", "--set", "rotor_rc1=0.1"), ("residual", "hub_w")),
-    (("linearize", "double_pendulum", "--set", "l2=1e-30"), ("singular", "link2_angle_dot")),
     (("simulate", "rigid_body", "--init", "body_th2=1.5", "--init", "body_w2=0.1", "--init", "body_w3=0",
       "--t-end", "4", "--dt", "0.001"), ("gimbal lock", "'body'")),
     (("simulate", "rigid_body", "--t-end", "1", "--dt", "0.5", "--csv", "-o", "/proc/flexgen/x.csv"),

@@ -384,23 +384,6 @@ def _ldl_pivots(B):
     return d
 
 
-def _coupled_probe():
-    """Two coordinates with T = (a^2 q1'^2 + 2 a b k q1' q2' + b^2 q2'^2) / 2,
-    k = sqrt(1 - eps): M = [[a^2, a b k], [a b k, b^2]], pivots a^2 and
-    b^2 eps in the elimination order (q1, q2), so pivot 2 over M_22 is eps
-    whatever the scales a and b (the units of q1 and q2)."""
-    m = Model("coupled_probe", "two coupled coordinates of very different scales")
-    eps = m.parameter("eps", 0.5, "1", "independent fraction of coordinate 2", ">0")
-    a = m.parameter("a", 1e6, "1", "scale of coordinate 1", ">0")
-    b = m.parameter("b", 1e-6, "1", "scale of coordinate 2", ">0")
-    q, qd = zip(*[m.coordinate("c", f"q{i}", "m", f"coordinate {i}") for i in (1, 2)])
-    k = ca.sqrt(1 - eps)
-    m.add_kinetic_energy(0.5 * (a ** 2 * qd[0] ** 2 + 2 * a * b * k * qd[0] * qd[1]
-                                + b ** 2 * qd[1] ** 2))
-    m.add_potential_energy(0.5 * (q[0] ** 2 + q[1] ** 2))
-    return m
-
-
 def _compiled(m, tmp_path):
     d = tmp_path / m.name
     d.mkdir()
@@ -416,7 +399,7 @@ def test_pivot_threshold_is_per_pivot_and_unit_free(tmp_path):
     fraction d_2 / M_22 = eps crosses tol (k^2 = 1 - eps is exact to 2e-16,
     far inside the 10% margin).  One scale max|diag M| for all pivots would
     reject every eps <= 1 here."""
-    m = _coupled_probe()
+    m = cs.coupled_probe()
     lib = _compiled(m, tmp_path)
     tol = lib.meta["c_api"]["pivot_tol"]
     x = np.array([0.1, -0.2, 0.0, 0.0])

@@ -27,7 +27,8 @@ pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
 HERE = os.path.dirname(os.path.abspath(__file__))
 #: constrained (cart_pendulum), sparse (dp_sparse), no inputs or parameters
 #: (osc), parameter conditions (gyrostat, seltzer1973).
-VARIANTS = ["rigid_body", "gyrostat", "seltzer1973", "cart_pendulum", "dp_sparse", "osc"]
+VARIANTS = ["rigid_body", "gyrostat", "seltzer1973", "cart_pendulum", "dp_sparse", "osc",
+            "coupled_probe"]
 #: -O0: gcc instruments CasADi's long straight-line units in seconds (minutes at -O1)
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-g", "-O0"]
 
@@ -100,24 +101,29 @@ def _python_accepts(m, params):
         return False
 
 
-#: rigid_body: M = diag(I1, I2, I3) (body rates), so the pivot test is
-#: I1 > 1e-12 max(I1, I2, I3): with I2 = I3 = 100 the threshold is I1 = 1e-10
-#: (independent closed form); the triangle inequalities hold on both sides.
-RIGID_CASES = [({"I1": 5e-11, "I2": 100.0, "I3": 100.0}, MASS_NOT_PD, None),
-               ({"I1": 0.9e-10, "I2": 100.0, "I3": 100.0}, MASS_NOT_PD, None),
-               ({"I1": 1.1e-10, "I2": 100.0, "I3": 100.0}, OK, None),
-               ({"I1": 2e-10, "I2": 100.0, "I3": 100.0}, OK, None),
-               ({"I1": 80.0, "I2": 90.0, "I3": 500.0}, BAD_PARAM, "I1"),   # triangle inequality
-               ({"I2": -1.0}, BAD_PARAM, "I2")]
+#: coupled_probe (tests/codegen_support.py): pivot 2 over M_22 is eps, so the
+#: pivot test d_k > 1e-12 |M_kk| fails exactly for eps <= 1e-12 (closed form),
+#: whatever the scales a = 1e6 and b = 1e-6 of the two coordinates; rigid_body:
+#: the triangle inequality and a domain give BAD_PARAM at the culprit.
+PROBE_CASES = [({"eps": 5e-13}, MASS_NOT_PD, None),
+               ({"eps": 0.9e-12}, MASS_NOT_PD, None),
+               ({"eps": 1.1e-12}, OK, None),
+               ({"eps": 2e-12, "a": 1.0, "b": 1.0}, OK, None),
+               ({"eps": 0.9e-12, "a": 1e-4, "b": 1e8}, MASS_NOT_PD, None)]
+RIGID_CASES = [({"I1": 80.0, "I2": 90.0, "I3": 500.0}, BAD_PARAM, "I1"),   # triangle inequality
+               ({"I2": -1.0}, BAD_PARAM, "I2"),
+               ({"I1": 1e-30, "I2": 1e-30, "I3": 1e-30}, OK, None)]        # tiny but regular
 
 
-@pytest.mark.parametrize("params,expected,culprit", RIGID_CASES)
-def test_check_params_is_the_python_rule(root, params, expected, culprit):
+@pytest.mark.parametrize("variant,params,expected,culprit",
+                         [("coupled_probe",) + c for c in PROBE_CASES]
+                         + [("rigid_body",) + c for c in RIGID_CASES])
+def test_check_params_is_the_python_rule(root, variant, params, expected, culprit):
     """C check_params, Model.resolve_params, linearize and simulate accept
     or reject the same sets; the mass rule's threshold is the closed form;
     bad_index names the culprit (-1 when no single parameter is)."""
-    lib = cs.library("rigid_body")
-    m = cs.model_of("rigid_body")
+    lib = cs.library(variant)
+    m = cs.model_of(variant)
     p = lib.default_params()
     for k, val in params.items():
         p[lib.param_index(k)] = val
@@ -135,23 +141,25 @@ def test_check_params_is_the_python_rule(root, params, expected, culprit):
             m.simulate(0.1, 0.1, params=params)
 
 
-def test_seltzer_tiny_tip_mass_is_rejected_everywhere(root, tmp_path):
-    """The issue's case: m0 = 1e-9 passes the domains and conditions but the
-    tip pivot (m0) is below 1e-12 * max diag M (I3 = 3.6e6): C check_params
-    gives MASS_NOT_PD (bad_index -1), Python names the tip speed, the FMU
-    exporter refuses it.  Gamma2 = 0 (outside its domain) gives BAD_PARAM at
-    its index, and mass_matrix returns NONFINITE for the NaN it writes."""
+def test_seltzer_tiny_tip_mass_is_treated_alike_everywhere(root, tmp_path):
+    """The issue's case: m0 = 1e-9 passes the domains and conditions, and its
+    tip pivot is a fraction ~1 of its own diagonal entry (M is regular; the
+    old scale max diag M = 3.6e6 rejected it in rhs only): C check_params,
+    operating_point, Python and the FMU exporter all accept it, and rhs at
+    the operating point is OK.  Gamma2 = 0 (outside its domain) gives
+    BAD_PARAM at its index, and mass_matrix returns NONFINITE for the NaN it
+    writes."""
     lib = cs.library("seltzer1973")
     m = cs.model_of("seltzer1973")
     p = lib.default_params()
     q = p.copy()
     q[lib.param_index("m0")] = 1e-9
-    assert lib.check_params(q, check=False) == (MASS_NOT_PD, -1)
-    assert lib.operating_point(q, check=False)[0] == MASS_NOT_PD
-    with pytest.raises(SingularMassMatrixError, match="tip1_u1_dot"):
-        m.resolve_params({"m0": 1e-9})
-    with pytest.raises(SingularMassMatrixError):
-        fmu.fmu_files(m, params={"m0": 1e-9})
+    assert lib.check_params(q, check=False) == (OK, -1)
+    st, (x0, u0) = lib.operating_point(q, check=False)
+    assert st == OK
+    assert lib.rhs(0.0, x0, u0, q, check=False)[0] == OK
+    m.resolve_params({"m0": 1e-9})
+    fmu.fmu_files(m, params={"m0": 1e-9})
     q = p.copy()
     q[lib.param_index("Gamma2")] = 0.0
     assert lib.check_params(q, check=False) == (BAD_PARAM, lib.param_index("Gamma2"))
@@ -162,16 +170,16 @@ def test_seltzer_tiny_tip_mass_is_rejected_everywhere(root, tmp_path):
 
 def test_fmu_runtime_applies_the_same_rule(tmp_path):
     """The FMU's initialization (check_params in C) refuses the parameter set
-    that Python refuses, and accepts the one just above the threshold."""
+    that Python refuses (coupled_probe, eps = 0.9e-12), and accepts the one
+    just above the threshold (1.1e-12)."""
     fmpy = pytest.importorskip("fmpy")
-    path = str(tmp_path / "rb.fmu")
-    fmu.build_fmu(generator.load("rigid_body"), path, extra=("-Werror",))
+    path = str(tmp_path / "probe.fmu")
+    fmu.build_fmu(cs.coupled_probe(), path, extra=("-Werror",))
     with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
-        fmpy.simulate_fmu(path, stop_time=0.1, start_values={"I1": 5e-11, "I2": 100.0,
-                                                             "I3": 100.0})
-    res = fmpy.simulate_fmu(path, stop_time=0.1, start_values={"I1": 2e-10, "I2": 100.0,
-                                                               "I3": 100.0}, output=["body_w3"])
-    assert np.allclose(res["body_w3"], 1.0)
+        fmpy.simulate_fmu(path, stop_time=0.1, start_values={"eps": 0.9e-12})
+    res = fmpy.simulate_fmu(path, stop_time=0.1, start_values={"eps": 1.1e-12},
+                            output=["c_q1"])
+    assert np.all(np.isfinite(res["c_q1"]))
 
 
 def test_header_states_conventions_and_version(root):
