@@ -65,15 +65,18 @@ def plant_function(eq, rhs, jac):
                        {"custom_jacobian": jf, "jac_penalty": 0})
 
 
-def plant_dae(model, eq, plant):
+def plant_dae(model, eq, plant, function=False):
     """The DAE dict ``{"x", "p", "t", "ode"}`` (MX, ``p = [u; p]``) of a Function
     plant ``{"rhs", "jac"}`` (see :func:`plant_function`), for
-    :func:`~generator.analysis.simulate.simulate`."""
+    :func:`~generator.analysis.simulate.simulate`; with ``function`` the
+    right-hand side ``f(t, x, [u; p])`` itself."""
     if model.breakpoints:
         raise UnsupportedModelError(
             f"{model.name} has breakpoints (a prescribed velocity jumps): its integration needs the momentum "
             "jump of the SX equations; simulate it without a compiled plant")
     f = plant_function(eq, plant["rhs"], plant["jac"])
+    if function:
+        return f
     t, x, up = ca.MX.sym("t"), ca.MX.sym("x", eq.nx), ca.MX.sym("up", eq.u.numel() + eq.p.numel())
     return {"x": x, "p": up, "t": t, "ode": f(t, x, up)}
 
@@ -214,8 +217,14 @@ class Integrator:
                         f"lock at sample {j} (|det| = {d[k, j]:.2e})")
         e = np.array(self._energy(self.grid, X.T, P), float)
         y = np.array(self._outputs(self.grid, X.T, U, P), float).T if self._outputs is not None else None
-        return Trajectory(t=self.grid.copy(), x=X, names=list(self.model.state_names),
-                          energy={"T": e[0], "V": e[1], "E": e[2], "jacobi": e[3]}, y=y)
+        m = self.model
+        units = dict(zip(m.state_names, m.state_units))
+        units.update({s.name: s.unit for s in m.inputs})
+        units.update({s.name: s.unit for s, _ in m.outputs})
+        return Trajectory(t=self.grid.copy(), x=X, names=list(m.state_names),
+                          energy={"T": e[0], "V": e[1], "E": e[2], "jacobi": e[3]}, y=y,
+                          output_names=list(m.output_names), u=U.T, input_names=list(m.input_names),
+                          units=units)
 
     def pivots(self, X, u, p):
         """``(pivots, scales)`` of the LDL^T factorizations at every sample,

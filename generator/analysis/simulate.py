@@ -8,7 +8,7 @@ unless given.  Energy (or the Jacobi integral) of conservative models is then
 conserved to ~1e-9 relative over tens of periods.
 """
 import contextlib
-from dataclasses import dataclass
+import contextvars
 import io
 import math
 import re
@@ -23,6 +23,8 @@ from ..core.errors import (ConstraintError, DomainError, NonFiniteError, Simulat
                            ValueTypeError)
 from ..core.fileio import check_interrupt
 from ..core.linearize import operating_point_expr
+from . import inputs as input_schedules
+from .trajectory import Trajectory
 
 RTOL, ATOL = 1e-11, 1e-12
 METHODS = ("adams", "bdf")
@@ -38,23 +40,27 @@ CHUNKS = 50
 MIN_CHUNK = 200
 #: |det B(th)| below which an Euler-angle attitude is declared at gimbal lock.
 GIMBAL_TOL = 1e-4
+#: Integrators of distinct output patterns kept per simulation (then one CVODES call per sample).
+MAX_PATTERNS = 32
+_SETTINGS = contextvars.ContextVar("flexgen_integration", default={})
 
 
-@dataclass
-class Trajectory:
-    t: np.ndarray
-    x: np.ndarray          # (nt, nx)
-    names: list
-    energy: dict           # T, V, E, jacobi -> arrays
-    y: np.ndarray = None
+@contextlib.contextmanager
+def integration_options(rtol=None, atol=None, max_step=None):
+    """Defaults of :func:`simulate` within the block (the CLI's ``--rtol``,
+    ``--atol``, ``--max-step`` for ``report``'s response): a value given to
+    :func:`simulate` still wins; None keeps the outer default."""
+    new = dict(_SETTINGS.get())
+    new.update({k: v for k, v in (("rtol", rtol), ("atol", atol), ("max_step", max_step)) if v is not None})
+    token = _SETTINGS.set(new)
+    try:
+        yield
+    finally:
+        _SETTINGS.reset(token)
 
-    def state(self, name):
-        return self.x[:, self.names.index(name)]
 
-    def to_dict(self):
-        return {"t": self.t.tolist(),
-                "states": {n: self.x[:, k].tolist() for k, n in enumerate(self.names)},
-                "energy": {k: v.tolist() for k, v in self.energy.items()}}
+def _setting(name, value, default):
+    return value if value is not None else _SETTINGS.get().get(name, default)
 
 
 def initial_state(model, eq, p, init=None):
@@ -126,18 +132,23 @@ def sample_times(t_end, dt):
     return t
 
 
-def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=RTOL, atol=ATOL, x0=None, method=None):
+def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=None, atol=None, x0=None, method=None,
+                    max_step=None, control_period=None, input_hold="linear"):
     """Everything :func:`simulate` is given, checked before any work: the
-    sample grid (:func:`sample_times`), tolerances, the method, known and
-    finite ``init``/``inputs`` values, ``x0`` of the right length and
-    finite, and the memory of the result.  Returns the grid."""
+    sample grid (:func:`sample_times`), tolerances (rtol in [1e-15, 0.1],
+    atol in (0, 1], max_step finite > 0), the method, known and finite
+    ``init`` values, the ``inputs`` (:func:`generator.analysis.inputs.describe`:
+    names, shapes, finiteness), ``x0`` of the right length and finite, and
+    the memory of the result.  Returns the grid."""
     grid = sample_times(t_end, dt)
-    finite_number(rtol, "rtol (relative tolerance)", ge=1e-15, le=0.1)
-    finite_number(atol, "atol (absolute tolerance)", gt=0, le=1.0)
+    finite_number(_setting("rtol", rtol, RTOL), "rtol (relative tolerance)", ge=1e-15, le=0.1)
+    finite_number(_setting("atol", atol, ATOL), "atol (absolute tolerance)", gt=0, le=1.0)
+    if _setting("max_step", max_step, None) is not None:
+        finite_number(_setting("max_step", max_step, None), "max_step (largest integrator step)", gt=0)
     if method is not None and method not in METHODS:
         raise UnknownNameError("integration method", method, METHODS, model.name)
     _finite_values(init, model.state_names, "state", model.name, "initial value")
-    _finite_values(inputs, model.input_names, "input", model.name, "input value")
+    input_schedules.describe(model, inputs, control_period, input_hold, grid[-1])
     nx = len(model.state_names)
     if x0 is not None:
         x = np.asarray(x0, dtype=object).ravel()
@@ -145,7 +156,7 @@ def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=RTOL, atol=AT
             raise ValueTypeError(f"x0 of {model.name} needs {nx} values (the states), got {x.size}")
         for k, v in enumerate(x):
             finite_number(v, f"x0[{k}] ({model.state_names[k]})")
-    need = len(grid) * (nx + len(model.outputs) + 4) * 8 * 3
+    need = len(grid) * (nx + len(model.outputs) + len(model.input_names) + 4) * 8 * 3
     if need > MAX_BYTES:
         raise DomainError(f"simulating {model.name} ({nx} states) at {len(grid):,} samples needs about "
                           f"{need / 2**30:.1f} GiB, at most {MAX_BYTES / 2**30:.0f} GiB allowed: raise dt")
@@ -163,11 +174,16 @@ def _finite_values(values, names, kind, where, what):
         finite_number(v, f"{what} of {k!r}")
 
 
-def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=RTOL, atol=ATOL, x0=None,
-             method=None, progress=None, plant=None):
-    """Integrate the nonlinear ODE from the operating point (or ``x0``), with
-    constant inputs, and sample at 0, dt, 2 dt, ... and ``t_end``
-    (:func:`sample_times`).
+def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=None, atol=None, x0=None,
+             method=None, progress=None, plant=None, max_step=None, control_period=None, input_hold="linear"):
+    """Integrate the nonlinear ODE from the operating point (or ``x0``) and
+    sample at 0, dt, 2 dt, ... and ``t_end`` (:func:`sample_times`).
+
+    ``inputs``: constants, a table, a callable or a casadi.Function
+    (:mod:`generator.analysis.inputs`; ``control_period`` samples a
+    feedback, ``input_hold`` interpolates a table).  Tolerances: ``rtol``
+    (default 1e-11), ``atol`` (1e-12), ``max_step`` (CVODES' largest step,
+    default unbounded), or those of :func:`integration_options`.
 
     Before integrating: every argument is checked (:func:`check_arguments`),
     the parameters against their domains and conditions, the initial state,
@@ -179,41 +195,71 @@ def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=RTOL, a
     Functions with the function table's rhs and jac signatures, e.g.
     ``casadi.external`` ones of a compiled library
     (:func:`generator.analysis.integrator.plant_function`)."""
-    grid = check_arguments(model, t_end, dt, init, inputs, rtol, atol, x0, method)
+    grid = check_arguments(model, t_end, dt, init, inputs, rtol, atol, x0, method, max_step, control_period,
+                           input_hold)
+    rtol, atol = _setting("rtol", rtol, RTOL), _setting("atol", atol, ATOL)
+    max_step = _setting("max_step", max_step, None)
+    kind, value = input_schedules.describe(model, inputs, control_period, input_hold, grid[-1])
     eq = model.equations()
     pv = model.resolve_params(params)
     p = np.array([pv[n] for n in model.param_names], float)
     xi, u0 = initial_state(model, eq, p, init)
     if x0 is not None:
         xi = np.array([float(v) for v in np.asarray(x0, dtype=object).ravel()])
-    for k, v in (inputs or {}).items():
-        u0[model.input_names.index(k)] = float(v)
+    sched = input_schedules.schedule(model, kind, value, u0, control_period)
     _check_finite(model, "initial state", model.state_names, xi)
-    _check_finite(model, "nominal input", model.input_names, u0)
+    _check_finite(model, "nominal input", model.input_names, sched.u0)
     xi = consistent_state(model, xi, p)
-    _check_start(model, xi, u0, p)
-    up = ca.SX.sym("up", eq.u.numel() + eq.p.numel())
-    ode = ca.substitute(eq.xdot, ca.vertcat(eq.u, eq.p), up)
-    dae = {"x": eq.x, "p": up, "t": eq.t, "ode": ode}
-    if plant is not None:
-        from .integrator import plant_dae
-        dae = plant_dae(model, eq, plant)
+    _check_start(model, xi, sched.at(0.0, xi, p), p)
+    dae = _dae(model, eq, plant, sched)
     method = method or ("bdf" if model.stiff else "adams")
     opts = {"abstol": float(atol), "reltol": float(rtol), "max_num_steps": MAX_STEPS,
             "linear_multistep_method": method}
+    if max_step is not None:
+        opts["max_step_size"] = float(max_step)
     where = f"integrating {model.name} to t = {grid[-1]:g}"
     with budget.phase(where):
-        xf = _integrate(model, eq, dae, opts, xi, np.concatenate([u0, p]), grid, p, progress)
+        xf = _integrate(model, eq, dae, opts, xi, grid, p, sched, progress)
     X = np.vstack([xi, xf])
     _gimbal_check(model, eq, X)
+    U = np.asarray(sched.values(grid, X, p), float).reshape(len(grid), len(model.input_names))
     Fs = model.functions()
     e = np.array(Fs["energy"].map(len(grid))(grid, X.T, np.tile(p, (len(grid), 1)).T), float)
     y = None
     if eq.y.numel():
-        y = np.array(Fs["outputs"].map(len(grid))(grid, X.T, np.tile(u0, (len(grid), 1)).T,
-                                                  np.tile(p, (len(grid), 1)).T), float).T
-    return Trajectory(grid, X, model.state_names,
-                      {"T": e[0], "V": e[1], "E": e[2], "jacobi": e[3]}, y)
+        y = np.array(Fs["outputs"].map(len(grid))(grid, X.T, U.T, np.tile(p, (len(grid), 1)).T), float).T
+    units = dict(zip(model.state_names, model.state_units))
+    units.update({s.name: s.unit for s in model.inputs})
+    units.update({s.name: s.unit for s, _ in model.outputs})
+    return Trajectory(grid, X, model.state_names, {"T": e[0], "V": e[1], "E": e[2], "jacobi": e[3]}, y,
+                      output_names=list(model.output_names), u=U, input_names=list(model.input_names),
+                      units=units)
+
+
+def _dae(model, eq, plant, sched):
+    """The DAE dict ``{"x", "p", "t", "ode"}`` with ``p = [w; p]`` (the
+    schedule's segment parameters, then the model's): the right-hand side
+    f(t, x, u(t, x, w, p), p) of the SX equations (or the Function plant),
+    in SX when everything is SX, else MX."""
+    nw, np_ = sched.nw, eq.p.numel()
+    if plant is not None:
+        from .integrator import plant_dae
+        f = plant_dae(model, eq, plant, function=True)           # f(t, x, [u; p])
+        S = ca.MX
+    else:
+        f = None
+        S = ca.MX if sched.mx else ca.SX
+    if S is ca.SX:
+        t, x, wp = eq.t, eq.x, ca.SX.sym("wp", nw + np_)
+        u = sched.u_expr(t, x, wp[:nw], wp[nw:])
+        ode = ca.substitute(eq.xdot, ca.vertcat(eq.u, eq.p), ca.vertcat(u, wp[nw:]))
+        return {"x": x, "p": wp, "t": t, "ode": ode}
+    t, x, wp = ca.MX.sym("t"), ca.MX.sym("x", eq.nx), ca.MX.sym("wp", nw + np_)
+    u = sched.u_expr(t, x, wp[:nw], wp[nw:])
+    if f is None:
+        f = ca.Function("rhs_sx", [eq.t, eq.x, eq.u, eq.p], [eq.xdot])
+        return {"x": x, "p": wp, "t": t, "ode": f(t, x, u, wp[nw:])}
+    return {"x": x, "p": wp, "t": t, "ode": f(t, x, ca.vertcat(u, wp[nw:]))}
 
 
 def _check_finite(model, what, names, values):
@@ -240,64 +286,69 @@ def _check_start(model, x0, u0, p):
                   [f"d({n})/dt" for n in model.state_names], xdot)
 
 
-def _integrate(model, eq, dae, opts, xi, up, grid, p, progress=None):
-    """CVODES over ``grid``, in at most :data:`CHUNKS` calls so that the
-    time budget, Ctrl-C and the progress callback act between them.  With
-    ``model.breakpoints`` (times at which a prescribed motion's velocity
-    jumps, e.g. the end of a constant-rate deployment, where L_ddot is
-    impulsive) the integration is piecewise and the generalized momenta
-    p_v = dT/dv are continuous across each breakpoint (the impulsive Lagrange
-    equation: Delta p_v = 0 because dL/dq stays bounded), so
-    v+ = v- + M(t+)^-1 (p_v(t-, x-) - p_v(t+, x-)); driven speeds keep their value."""
+def _integrate(model, eq, dae, opts, xi, grid, p, sched, progress=None):
+    """CVODES over ``grid``, restarting at every stop: the input schedule's
+    (table rows, control samples: the segment parameters w of u change
+    there, :mod:`generator.analysis.inputs`) and the model's
+    ``breakpoints`` (times at which a prescribed motion's velocity jumps,
+    e.g. the end of a constant-rate deployment, where L_ddot is impulsive).
+    Across a breakpoint the generalized momenta p_v = dT/dv are continuous
+    (the impulsive Lagrange equation: Delta p_v = 0 because dL/dq stays
+    bounded), so v+ = v- + M(t+)^-1 (p_v(t-, x-) - p_v(t+, x-)); driven
+    speeds keep their value.  Between stops the samples are integrated in
+    chunks of equally many (at most :data:`CHUNKS` calls without stops) so
+    that the time budget, Ctrl-C and the progress callback act between them."""
     tb = sorted({float(ca.Function("tb", [eq.p], [ca.SX(b)])(p)) for b in getattr(model, "breakpoints", ())})
-    tb = [t for t in tb if grid[0] < t < grid[-1]]
-    seg = _Segments(model, dae, opts, up)
-    if not tb:
-        return _chunked(model, seg, xi, grid, progress)
-    pv = ca.gradient(eq.T, eq.v)
-    J = ca.Function("jump", [eq.t, eq.x, eq.p], [pv, eq.M])
+    tb = {t for t in tb if grid[0] < t < grid[-1]}
+    stops = sorted(tb | set(sched.stops(float(grid[-1]))))
+    seg = _Segments(model, dae, opts, sched)
+    J = ca.Function("jump", [eq.t, eq.x, eq.p], [ca.gradient(eq.T, eq.v), eq.M]) if tb else None
     nq = eq.q.numel()
-    x = np.asarray(xi, float).copy()
-    t = float(grid[0])
-    out = []
-    samples = set(grid[1:].tolist())
-    for ts in sorted(samples | set(tb)):
-        # a segment ending at a breakpoint stops 8 ulp short of it, so that no
-        # right-hand side is evaluated on the far side of the jump
-        end = ts - 8 * np.spacing(ts) if ts in tb else ts
-        x = seg.run(x, t, end, [1.0])[-1]
-        t = ts
-        if ts in tb:
-            eps = 1e-10 * max(1.0, abs(ts))
-            p_minus, _ = (np.array(a, float) for a in J(ts - eps, x, p))
-            p_plus, Mp = (np.array(a, float) for a in J(ts + eps, x, p))
-            x[nq:] += np.linalg.solve(Mp, (p_minus - p_plus).ravel())
-        if ts in samples:
-            out.append(x.copy())       # at a breakpoint: the state just after (right-continuous)
-        _advanced(model, t, grid[-1], progress)
-    return np.array(out)
-
-
-def _chunked(model, seg, xi, grid, progress):
-    """Integrate over ``grid`` in chunks of equally many samples."""
     n = len(grid) - 1
     per = max(MIN_CHUNK, -(-n // CHUNKS))
-    x = np.asarray(xi, float)
-    out = []
-    for a in range(0, n, per):
-        b = min(n, a + per)
-        t0, t1 = float(grid[a]), float(grid[b])
-        steps = np.diff(grid[a:b + 1])
-        if np.allclose(steps, steps[0], rtol=1e-9, atol=0):     # equal spacing: one integrator for all
-            taus = [j / (b - a) for j in range(1, b - a + 1)]
-        else:
-            taus = [(float(grid[k]) - t0) / (t1 - t0) for k in range(a + 1, b + 1)]
-        taus[-1] = 1.0
-        xs = seg.run(x, t0, t1, taus)
-        out.extend(xs)
-        x = xs[-1]
-        _advanced(model, t1, grid[-1], progress)
+    x, out, j = np.asarray(xi, float).copy(), [], 1
+    edges = [float(grid[0])] + stops + [float(grid[-1])]
+    shown = [edges[0], (edges[-1] - edges[0]) / (4 * CHUNKS)]
+    for a, b in zip(edges[:-1], edges[1:]):
+        P = np.concatenate([np.asarray(sched.params(a, x, p), float).ravel(), p])
+        ts = []
+        while j <= n and grid[j] <= b:
+            ts.append(float(grid[j]))
+            j += 1
+        # a segment ending at a breakpoint stops 8 ulp short of it, so that no
+        # right-hand side is evaluated on the far side of the jump
+        end = b - 8 * np.spacing(b) if b in tb else b
+        times = [t for t in ts if t < b] + [end]
+        flags = [True] * (len(times) - 1) + [bool(ts and ts[-1] == b and b not in tb)]
+        t0 = a
+        for g in range(0, len(times), per):
+            grp = times[g:g + per]
+            xs = seg.run(x, t0, grp[-1], _taus(t0, grp), P)
+            out.extend(xx for xx, keep in zip(xs, flags[g:g + per]) if keep)
+            x, t0 = np.array(xs[-1], float), grp[-1]
+            if t0 - shown[0] >= shown[1] or t0 == edges[-1]:
+                shown[0] = t0
+                _advanced(model, t0, grid[-1], progress)
+        if b in tb:
+            eps = 1e-10 * max(1.0, abs(b))
+            p_minus, _ = (np.array(v, float) for v in J(b - eps, x, p))
+            p_plus, Mp = (np.array(v, float) for v in J(b + eps, x, p))
+            x[nq:] += np.linalg.solve(Mp, (p_minus - p_plus).ravel())
+            if ts and ts[-1] == b:
+                out.append(x.copy())       # at a breakpoint: the state just after (right-continuous)
     return np.array(out)
+
+
+def _taus(t0, times):
+    """The output times ``times`` (after ``t0``) on the normalized interval [0, 1]."""
+    t1 = times[-1]
+    steps = np.diff([t0] + list(times))
+    if np.allclose(steps, steps[0], rtol=1e-9, atol=0):     # equal spacing: one integrator for all
+        taus = [k / len(times) for k in range(1, len(times) + 1)]
+    else:
+        taus = [(t - t0) / (t1 - t0) for t in times]
+    taus[-1] = 1.0
+    return taus
 
 
 def _advanced(model, t, t_end, progress):
@@ -312,27 +363,37 @@ def _advanced(model, t, t_end, progress):
 class _Segments:
     """CVODES on the normalized interval tau in [0, 1] of a segment [ta, tb]
     (x' = (tb - ta) f(ta + tau (tb - ta), x)): one integrator per output
-    pattern, reused for every segment."""
+    pattern (at most :data:`MAX_PATTERNS`, then one call per output time),
+    reused for every segment."""
 
-    def __init__(self, model, dae, opts, up):
-        self.model, self.opts, self.up = model, opts, up
-        S = type(dae["x"])                   # SX, or MX for a Function plant
+    def __init__(self, model, dae, opts, sched):
+        self.model, self.opts, self.sched = model, opts, sched
+        S = type(dae["x"])                   # SX, or MX for a Function plant or a callback
         ta, tb, tau = S.sym("ta"), S.sym("tb"), S.sym("tau")
         span = tb - ta
         self.dae = {"x": dae["x"], "p": ca.vertcat(dae["p"], ta, tb), "t": tau,
                     "ode": span * ca.substitute(dae["ode"], dae["t"], ta + tau * span)}
         self._cache = {}
 
-    def run(self, x, ta, tb, taus):
-        """The states at ``ta + tau (tb - ta)`` for each tau of ``taus`` (the last 1)."""
+    def run(self, x, ta, tb, taus, P):
+        """The states at ``ta + tau (tb - ta)`` for each tau of ``taus`` (the
+        last 1), with parameters ``P`` = [w; p]."""
         key = tuple(taus)
+        if key not in self._cache and len(self._cache) >= MAX_PATTERNS and len(key) > 1:
+            xs, t0 = [], ta
+            for tau in key:
+                t1 = tb if tau == 1.0 else ta + tau * (tb - ta)
+                xs.append(self.run(x if not xs else xs[-1], t0, t1, [1.0], P)[-1])
+                t0 = t1
+            return xs
         if key not in self._cache:
             self._cache[key] = ca.integrator("flexgen_sim", "cvodes", self.dae, 0.0, list(taus), self.opts)
         buf = io.StringIO()
         try:
             with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
-                r = self._cache[key](x0=x, p=np.concatenate([self.up, [ta, tb]]))["xf"]
+                r = self._cache[key](x0=x, p=np.concatenate([P, [ta, tb]]))["xf"]
         except RuntimeError as exc:
+            self.sched.raise_pending()
             reached = re.search(r"At t = ([-+0-9.eE]+)", buf.getvalue())
             if reached:                 # CVODES's own time is tau in [0, 1]
                 budget.note(f"reached t = {ta + float(reached.group(1)) * (tb - ta):.6g}")

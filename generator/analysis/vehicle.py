@@ -115,7 +115,14 @@ class Model(Description):
         return linearize(model, params, t, inputs, check)
 
     def simulate(self, t_end, dt, params=None, init=None, inputs=None, **kw):
-        """:class:`~generator.analysis.simulate.Trajectory` of the nonlinear ODE."""
+        """:class:`~generator.analysis.trajectory.Trajectory` of the nonlinear ODE
+        (:func:`generator.analysis.simulate.simulate`).  ``inputs``: a dict of
+        constants, a table (:class:`~generator.analysis.inputs.InputTable`, a
+        2-D array with t in column 0 then one column per input, or a dict with
+        ``"t"``), a callable ``inputs(t, x)`` or a casadi.Function (t, x, p) -> u
+        (:mod:`generator.analysis.inputs`); keywords ``rtol``, ``atol``,
+        ``max_step``, ``method``, ``x0``, ``control_period``, ``input_hold``,
+        ``progress``, ``plant``."""
         check_params_argument(params, self.name)
         check_arguments(self, t_end, dt, init, inputs, **{k: v for k, v in kw.items()
                                                           if k not in ("progress", "plant")})
