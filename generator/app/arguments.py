@@ -70,6 +70,18 @@ def int_range(what, lo, hi):
     return parse
 
 
+def bounded(what, lo, hi, lo_open=False):
+    """A finite number in [lo, hi] (or (lo, hi] with ``lo_open``)."""
+    def parse(text):
+        v = _float(text, what)
+        if not (math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi):
+            raise argparse.ArgumentTypeError(f"{what} must be a finite number in {'(' if lo_open else '['}{lo:g}, "
+                                             f"{hi:g}], got {text!r}")
+        return v
+    parse.__name__ = what
+    return parse
+
+
 def seconds(text):
     """A wall-clock budget in seconds, (0, one day]."""
     v = _float(text, "--budget")
@@ -161,12 +173,27 @@ def _model_cmd(sub, name, help_, common):
     return s
 
 
+def _tolerances(s):
+    """CVODES' tolerances and largest step (``simulate`` and ``report``)."""
+    s.add_argument("--rtol", type=bounded("--rtol", 1e-15, 0.1), default=None, metavar="R",
+                   help="relative tolerance of CVODES, in [1e-15, 0.1] (default 1e-11)")
+    s.add_argument("--atol", type=bounded("--atol", 0.0, 1.0, lo_open=True), default=None, metavar="A",
+                   help="absolute tolerance of CVODES, in (0, 1] (default 1e-12)")
+    s.add_argument("--max-step", type=positive("--max-step"), default=None, metavar="H",
+                   help="largest CVODES step [s] (> 0; default unbounded)")
+
+
 def _simulate(sub, common):
     s = _model_cmd(sub, "simulate", "integrate the nonlinear equations (CVODES)", common)
     s.add_argument("--init", action="append", type=number_pair("--init"), metavar="NAME=VALUE",
                    help="absolute initial value of a state, repeatable (others: the operating point)")
     s.add_argument("--input", action="append", type=number_pair("--input"), metavar="NAME=VALUE",
                    help="constant input value, repeatable")
+    s.add_argument("--input-file", metavar="FILE.csv",
+                   help="inputs varying in time: CSV with header t,<input names...>; inputs not in it "
+                   "keep their --input or nominal value (README 'Inputs that vary')")
+    s.add_argument("--input-hold", choices=("linear", "zoh"), default=None,
+                   help="between the rows of --input-file: linear interpolation (default) or zero-order hold")
     s.add_argument("--t-end", type=positive("--t-end"), required=True, metavar="T",
                    help="end time (> 0); the last sample is exactly T")
     s.add_argument("--dt", type=positive("--dt"), required=True, metavar="DT",
@@ -175,11 +202,15 @@ def _simulate(sub, common):
                    help="CVODES method (default adams; bdf for stiff models)")
     g = s.add_mutually_exclusive_group()
     g.add_argument("--json", action="store_true", help="JSON output (the default)")
-    g.add_argument("--csv", action="store_true", help="CSV output: t, states, E")
+    g.add_argument("--csv", action="store_true", help="CSV output: t, states, outputs, E")
     s.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
     s.add_argument("--compiled", action="store_true",
                    help="integrate the compiled casadi.external plant (built once, cached; the virtual "
                    "machine with a warning when no compiler is found)")
+    _tolerances(s)
+    s.add_argument("--plot", metavar="FILE.png", help="also plot states and outputs against time (PNG)")
+    s.add_argument("--plot-vars", metavar="A,B,...",
+                   help="what --plot shows: names of states, outputs or inputs (default: states and outputs)")
 
 
 def _analysis_cmds(sub, common):
@@ -210,6 +241,7 @@ def _analysis_cmds(sub, common):
                    help="length of the simulated response [s] (default: six periods of the slowest mode)")
     s.add_argument("--kick", type=finite("--kick"), default=None, metavar="V",
                    help="added to every speed at t = 0 (default 1e-3 (1 + |speed|))")
+    _tolerances(s)
 
 
 def _export_cmds(sub, common):

@@ -154,14 +154,26 @@ def _g(v, spec):
 
 
 def cmd_simulate(args):
+    from ..analysis.plot import check_names
     from ..analysis.simulate import sample_times
     sample_times(args.t_end, args.dt)                 # the sample count, before any work
-    if args.output:
-        fileio.check_output(args.output)
+    if args.input_hold and not args.input_file:
+        raise ValueTypeError("--input-hold needs --input-file (it interpolates the file's rows)")
+    if args.plot_vars and not args.plot:
+        raise ValueTypeError("--plot-vars needs --plot FILE.png")
+    for path in (args.output, args.plot):
+        if path:
+            fileio.check_output(path)
     m = _model(args, functions=True)
     init, inputs = _dict(args.init), _dict(args.input)
     _known(m, init, m.state_names, "state")
     _known(m, inputs, m.input_names, "input")
+    if args.input_file:                               # read and checked before any integration
+        from ..analysis.input_file import read_input_file
+        inputs = read_input_file(args.input_file, m.input_names, m.name,
+                                 args.input_hold or "linear").with_constants(inputs)
+    if args.plot_vars:
+        check_names(args.plot_vars, m.state_names + m.output_names + m.input_names, f"{m.name} (--plot-vars)")
     params, plant = _params(m, args), None
     if args.compiled:                                 # the compiled plant of the model integrated
         from .montecarlo.plant import compiled_plant
@@ -169,17 +181,25 @@ def cmd_simulate(args):
         plant = compiled_plant(m)
     with progress.meter(f"integrating {args.model} to t = {args.t_end:g}") as update:
         tr = m.simulate(args.t_end, args.dt, params=params, init=init, inputs=inputs, plant=plant,
-                        method=args.method, progress=lambda t, te: update(t / te, f"t = {t:.6g}"))
+                        method=args.method, rtol=args.rtol, atol=args.atol, max_step=args.max_step,
+                        progress=lambda t, te: update(t / te, f"t = {t:.6g}"))
+    fig = tr.plot(args.plot_vars) if args.plot else None
     if args.csv:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(["t"] + tr.names + ["E"])
+        outs = tr.output_names or []
+        w.writerow(["t"] + tr.names + outs + ["E"])
         for k in range(len(tr.t)):
             w.writerow([repr(float(tr.t[k]))] + [repr(float(v)) for v in tr.x[k]]
+                       + [repr(float(v)) for v in (tr.y[k] if outs else ())]
                        + [repr(float(tr.energy["E"][k]))])
         _emit(buf.getvalue(), args.output)
     else:
         _emit(strict_json(tr.to_dict()) + "\n", args.output)
+    if fig is not None:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png")
+        fileio.write_bytes(args.plot, buf.getvalue())
 
 
 def cmd_generate(args):
@@ -296,6 +316,13 @@ def cmd_montecarlo(args):
 COMMANDS["montecarlo"] = cmd_montecarlo
 
 
+def _integration(args):
+    """The CVODES defaults of ``--rtol``, ``--atol``, ``--max-step`` for the command's simulations."""
+    from ..analysis.simulate import integration_options
+    return integration_options(getattr(args, "rtol", None), getattr(args, "atol", None),
+                               getattr(args, "max_step", None))
+
+
 def _one_line(text):
     return " ".join(str(text).split())
 
@@ -335,7 +362,8 @@ def _signal_exit():
 def _run(args):
     """Run the command; returns its exit status, printing errors as one line."""
     try:
-        COMMANDS[args.cmd](args)
+        with _integration(args):              # --rtol, --atol, --max-step (simulate, report)
+            COMMANDS[args.cmd](args)
         fileio.check_interrupt()              # swallowed inside CasADi, after the last check
     except fileio.Terminated:
         return _signal_exit()
