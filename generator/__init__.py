@@ -16,6 +16,7 @@ Python API::
 from .analysis.vehicle import Model
 from .analysis.eigen import Linearization
 from .analysis.simulate import Trajectory
+from .analysis.inputs import InputTable      # u(t) tabulated, for Model.simulate(inputs=...)
 from .app.catalogue import load, model_names
 from .app.montecarlo import montecarlo      # dispersion campaigns (dask is imported when one runs)
 from .core.declarations import Option

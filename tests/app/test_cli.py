@@ -37,7 +37,8 @@ def test_simulate_json_and_csv_agree_with_python_api():
     """CLI output equals the Python API's trajectory (same code path; exact)."""
     args = ["simulate", "rigid_body", "--init", "body_w1=0.02", "--t-end", "2", "--dt", "0.5"]
     d = json.loads(run(*args, "--json").stdout)
-    assert set(d) == {"t", "states", "energy"} and set(d["energy"]) == {"T", "V", "E", "jacobi"}
+    assert set(d) == {"t", "states", "energy", "outputs", "inputs", "units"}      # the first three as always
+    assert set(d["energy"]) == {"T", "V", "E", "jacobi"}
     tr = generator.load("rigid_body").simulate(2.0, 0.5, init={"body_w1": 0.02})
     assert np.allclose(d["states"]["body_w1"], tr.state("body_w1"), rtol=0, atol=0)
     rows = list(csv.reader(io.StringIO(run(*args, "--csv").stdout)))
