@@ -254,9 +254,10 @@ class Sampled(Schedule):
         return math.floor(t / self.period * (1 + 1e-12)) * self.period
 
     def params(self, t, x, p):
-        u = _checked(lambda tt, xx: self.call(tt, xx, p), t, x, self.names, self.what)
-        self._held[self._sample_time(t)] = u
-        return u
+        ts = self._sample_time(t)
+        if ts not in self._held or t != 0.0:     # (at t = 0 the start check has evaluated it already)
+            self._held[ts] = _checked(lambda tt, xx: self.call(tt, xx, p), t, x, self.names, self.what)
+        return self._held[ts]
 
     def u_expr(self, t, x, w, p):
         return w

@@ -170,8 +170,9 @@ def test_sampled_feedback_matches_the_discrete_closed_form(gyro, Ts):
         return [-K * (x[ISD] - REF)]
     tr = gyro.simulate(12.0, 0.1, inputs=loop, control_period=Ts)
     np.testing.assert_allclose(tr.state("rotor_angle_dot"), exact(tr.t), rtol=0, atol=TOL_TABLE)
-    n = int(math.floor(12.0 / Ts * (1 + 1e-12)))
-    assert sorted(set(calls)) == pytest.approx([k * Ts for k in range(n + 1) if k * Ts < 12.0 + 1e-12][:len(set(calls))])
+    ks = np.array(sorted(set(calls))) / Ts               # evaluated at the control instants only, each once
+    assert np.allclose(ks, np.round(ks), rtol=0, atol=1e-9) and len(calls) == len(ks)
+    assert set(np.round(ks).astype(int)) >= set(range(int(12.0 / Ts - 1e-9) + 1))
     t, x, p = ca.SX.sym("t"), ca.SX.sym("x", 8), ca.SX.sym("p", 6)
     F = ca.Function("rate_loop", [t, x, p], [-K * (x[ISD] - REF)])
     tr2 = gyro.simulate(12.0, 0.1, inputs=F, control_period=Ts)
