@@ -15,7 +15,7 @@ Python API::
 # the model, its records and the catalogue
 from .analysis.vehicle import Model
 from .analysis.eigen import Linearization
-from .analysis.simulate import Trajectory
+from .analysis.simulate import Trajectory, integration_options
 from .analysis.inputs import InputTable      # u(t) tabulated, for Model.simulate(inputs=...)
 from .app.catalogue import load, model_names
 from .app.montecarlo import montecarlo      # dispersion campaigns (dask is imported when one runs)
@@ -76,6 +76,7 @@ from .analysis.dualspin import C2Parity, gyrostat_nutation
 __all__ = [
     # model, records, catalogue
     "Model", "Option", "Linearization", "Trajectory", "load", "model_names", "__version__", "montecarlo",
+    "InputTable", "integration_options",
     # errors
     "FlexgenError", "UnknownNameError", "ValueTypeError", "DomainError", "ModelDefinitionError",
     "BudgetExceededError", "time_budget",
