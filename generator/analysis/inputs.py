@@ -342,8 +342,8 @@ class Closed(Schedule):
         self.mx = False
         try:
             self.F(ca.SX.sym("t"), ca.SX.sym("x", F.size1_in(1)), ca.SX.sym("p", F.size1_in(2)))
-        except RuntimeError:
-            self.mx = True           # not expandable (e.g. an external): keep the MX call
+        except Exception:            # not expandable (e.g. an external or a callback): keep the MX call
+            self.mx = True
 
     def u_expr(self, t, x, w, p):
         return self.F(t, x, p)

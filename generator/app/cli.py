@@ -173,7 +173,11 @@ def cmd_simulate(args):
         inputs = read_input_file(args.input_file, m.input_names, m.name,
                                  args.input_hold or "linear").with_constants(inputs)
     if args.plot_vars:
-        check_names(args.plot_vars, m.state_names + m.output_names + m.input_names, f"{m.name} (--plot-vars)")
+        units = dict(zip(m.state_names, m.state_units))
+        units.update({s.name: s.unit for s in m.inputs})
+        units.update({s.name: s.unit for s, _ in m.outputs})
+        check_names(args.plot_vars, m.state_names + m.output_names + m.input_names, units,
+                    f"{m.name} (--plot-vars)")
     params, plant = _params(m, args), None
     if args.compiled:                                 # the compiled plant of the model integrated
         from .montecarlo.plant import compiled_plant

@@ -225,3 +225,21 @@ def test_plot_file_and_figure_labels(tmp_path):
     assert np.array_equal(line.get_ydata(), tr.output("bob2_y"))
     with pytest.raises(generator.UnknownNameError, match="did you mean 'bob2_y'"):
         tr.plot(["bob2_z"])
+
+
+def test_report_runs_its_response_at_the_given_tolerances(tmp_path, monkeypatch):
+    """``report --rtol --atol --max-step``: the response simulation sees them
+    (recorded inside simulate as the defaults in force) and the report is written."""
+    from generator.analysis import simulate as sim_mod, vehicle
+    seen = []
+
+    def spy(*a, **kw):
+        seen.append((sim_mod._setting("rtol", kw.get("rtol"), sim_mod.RTOL),
+                     sim_mod._setting("atol", kw.get("atol"), sim_mod.ATOL),
+                     sim_mod._setting("max_step", kw.get("max_step"), None)))
+        return sim_mod.simulate(*a, **kw)
+    monkeypatch.setattr(vehicle, "simulate", spy)
+    status, out, err, _ = run("report", "gyrostat", "-o", tmp_path / "r", "--rtol", "1e-8", "--atol", "1e-9",
+                              "--max-step", "0.5", "--quiet")
+    assert status == 0, err
+    assert seen == [(1e-8, 1e-9, 0.5)] and (tmp_path / "r" / "index.html").exists()
