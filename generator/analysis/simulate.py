@@ -4,8 +4,17 @@ Method: Adams-Moulton (non-stiff, the default) or BDF with Newton iterations
 on the exact SX Jacobian (``method="bdf"``, the default for models flagged
 ``stiff``, e.g. continua with high modal frequencies or a deploying beam
 whose stiffness grows like L^-3).  Tolerances: relative 1e-11, absolute 1e-12
-unless given.  Energy (or the Jacobi integral) of conservative models is then
-conserved to ~1e-9 relative over tens of periods.
+and no largest step unless given (``rtol``, ``atol``, ``max_step``, or the
+defaults of :func:`integration_options`).  Energy (or the Jacobi integral)
+of conservative models is then conserved to ~1e-9 relative over tens of
+periods.
+
+Inputs may vary (:mod:`generator.analysis.inputs`: tables, callables,
+casadi.Function feedback); the integration restarts at every table row and
+control sample (and at the model's breakpoints), each segment with its own
+input parameters, so steps and kinks of u are exact.  The result
+(:class:`~generator.analysis.trajectory.Trajectory`) has the states,
+energies, named outputs and inputs at every sample, with units.
 """
 import contextlib
 import contextvars
