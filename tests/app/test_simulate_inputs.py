@@ -243,3 +243,20 @@ def test_report_runs_its_response_at_the_given_tolerances(tmp_path, monkeypatch)
                               "--max-step", "0.5", "--quiet")
     assert status == 0, err
     assert seen == [(1e-8, 1e-9, 0.5)] and (tmp_path / "r" / "index.html").exists()
+
+
+def test_compiled_plant_with_an_input_file_and_a_feedback(tmp_path):
+    """--compiled with --input-file (the ramp 0.5 t: sigma_dot = 10 + a t^2 / 4)
+    and the Python plant= with a casadi.Function loop (exponential of
+    tests/analysis/test_inputs.py, 1e-8 rad/s): the varying inputs reach the
+    compiled right-hand side too (or the virtual machine without a compiler)."""
+    import casadi as ca
+    from generator.app.montecarlo.plant import compiled_plant
+    f = write(tmp_path, "t,T_motor\n0,0\n10,5\n")
+    t, sd, _ = rates(sim("--compiled", "--input-file", f, "--t-end", "10", "--dt", "1"))
+    np.testing.assert_allclose(sd, 10 + A * 0.5 * t ** 2 / 2, rtol=0, atol=TOL)
+    m = generator.load("gyrostat")
+    tt, x, p = ca.SX.sym("t"), ca.SX.sym("x", 8), ca.SX.sym("p", 6)
+    F = ca.Function("loop", [tt, x, p], [-5.0 * (x[7] - 12.0)])
+    tr = m.simulate(20.0, 1.0, inputs=F, plant=compiled_plant(m), method="bdf")
+    np.testing.assert_allclose(tr.state("rotor_angle_dot"), 12 - 2 * np.exp(-tr.t / 4.8), rtol=0, atol=1e-8)
