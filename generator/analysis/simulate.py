@@ -350,9 +350,11 @@ def _integrate(model, eq, dae, opts, xi, grid, p, sched, progress=None):
 
 def _taus(t0, times):
     """The output times ``times`` (after ``t0``) on the normalized interval [0, 1]."""
+    if len(times) == 1:
+        return [1.0]
     t1 = times[-1]
     steps = np.diff([t0] + list(times))
-    if np.allclose(steps, steps[0], rtol=1e-9, atol=0):     # equal spacing: one integrator for all
+    if np.all(np.abs(steps - steps[0]) <= 1e-9 * abs(steps[0])):     # equal spacing: one integrator for all
         taus = [k / len(times) for k in range(1, len(times) + 1)]
     else:
         taus = [(t - t0) / (t1 - t0) for t in times]
