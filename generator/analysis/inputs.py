@@ -254,9 +254,15 @@ class Sampled(Schedule):
         return math.floor(t / self.period * (1 + 1e-12)) * self.period
 
     def params(self, t, x, p):
+        """The value held from ``t``: evaluated at a control instant (at t = 0
+        the start check has evaluated it already), the held one at any other
+        restart (a breakpoint of the model)."""
         ts = self._sample_time(t)
-        if ts not in self._held or t != 0.0:     # (at t = 0 the start check has evaluated it already)
-            self._held[ts] = _checked(lambda tt, xx: self.call(tt, xx, p), t, x, self.names, self.what)
+        instant = abs(t - ts) <= 1e-9 * self.period
+        if ts in self._held and (t == 0.0 or not instant):
+            return self._held[ts]
+        self._held[ts] = _checked(lambda tt, xx: self.call(tt, xx, p), ts if instant else t, x, self.names,
+                                  self.what)
         return self._held[ts]
 
     def u_expr(self, t, x, w, p):
