@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libcantilever_plate.a
 #   make shared    shared library build/libcantilever_plate.so
+#   make casadi    build/libcantilever_plate_casadi.so for casadi.external(): every unit and
+#                  cantilever_plate_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see cantilever_plate_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := cantilever_plate.h cantilever_plate_casadi.h
 OBJ := build/cantilever_plate.o build/cantilever_plate_casadi.o build/cantilever_plate_casadi_jac.o build/cantilever_plate_casadi_jvp.o build/cantilever_plate_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/cantilever_plate.o build/ext/cantilever_plate_casadi.o build/ext/cantilever_plate_casadi_jac.o build/ext/cantilever_plate_casadi_jvp.o build/ext/cantilever_plate_casadi_vjp.o build/ext/cantilever_plate_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libcantilever_plate.a
 
@@ -61,6 +68,35 @@ shared: build/libcantilever_plate.so
 
 build/libcantilever_plate.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libcantilever_plate_casadi.so
+
+build/libcantilever_plate_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/cantilever_plate.o: cantilever_plate.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate.c
+
+build/ext/cantilever_plate_external.o: cantilever_plate_external.c cantilever_plate.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_external.c
+
+build/ext/cantilever_plate_casadi.o: cantilever_plate_casadi.c cantilever_plate_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_casadi.c
+
+build/ext/cantilever_plate_casadi_jac.o: cantilever_plate_casadi_jac.c cantilever_plate_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_casadi_jac.c
+
+build/ext/cantilever_plate_casadi_jvp.o: cantilever_plate_casadi_jvp.c cantilever_plate_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_casadi_jvp.c
+
+build/ext/cantilever_plate_casadi_vjp.o: cantilever_plate_casadi_vjp.c cantilever_plate_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_casadi_vjp.c
 
 clean:
 	rm -rf build

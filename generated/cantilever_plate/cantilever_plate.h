@@ -9,20 +9,48 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link cantilever_plate.c and cantilever_plate_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when CANTILEVER_PLATE_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: cantilever_plate_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless CANTILEVER_PLATE_NP is 0), u (unless CANTILEVER_PLATE_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. cantilever_plate_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of CANTILEVER_PLATE_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call cantilever_plate_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call cantilever_plate_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: CANTILEVER_PLATE_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; CANTILEVER_PLATE_MODEL_HASH the sha256 of cantilever_plate.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   This model has no inertial attitude coordinates (Model.attitude); angles
+ *   among its Lagrange coordinates are described in the state table below.
+ *
+ * Angular momentum (cantilever_plate_momentum)
+ *   This model declares no angular momentum (HAS_MOMENTUM = 0): h_inertial
+ *   is written as 0.
  *
  * State x (CANTILEVER_PLATE_NX = 32: 16 coordinates q, then 16 speeds v):
  *   x[0]   plate_h1_1                   [m] plate deflection, width function 1 x length function 1
@@ -88,18 +116,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define CANTILEVER_PLATE_GENERATOR_VERSION "0.1.0"
+#define CANTILEVER_PLATE_MODEL_HASH "7be6390a11bb50ac5943584799ec58a40874218db6078879ab70f915a7ee5168"  /* sha256 of cantilever_plate.json */
 
 /* Sizes */
 #define CANTILEVER_PLATE_NX 32  /* states: coordinates then speeds */
@@ -112,7 +147,7 @@ enum flexgen_status {
 #define CANTILEVER_PLATE_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define CANTILEVER_PLATE_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define CANTILEVER_PLATE_WORK_SIZE 842
+#define CANTILEVER_PLATE_WORK_SIZE 857
 #define CANTILEVER_PLATE_HAS_MOMENTUM 0
 
 /* Jacobian layout: compressed-column (sparse) */
@@ -141,11 +176,13 @@ extern const char *const cantilever_plate_output_names[CANTILEVER_PLATE_NY];
 extern const char *const cantilever_plate_output_units[CANTILEVER_PLATE_NY];
 extern const char *const cantilever_plate_constraint_names[1];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int cantilever_plate_param_index(const char *name);
 
-/* Write the default parameters into p[CANTILEVER_PLATE_NP]. */
-void cantilever_plate_default_params(double *p);
+/* Write the default parameters into p[CANTILEVER_PLATE_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when CANTILEVER_PLATE_NP is 0). */
+int cantilever_plate_default_params(double *p);
 
 /*
  * cantilever_plate_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -160,8 +197,9 @@ void cantilever_plate_default_params(double *p);
  *   xdot     [CANTILEVER_PLATE_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int cantilever_plate_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -182,8 +220,9 @@ int cantilever_plate_rhs_w(double t, const double *x, const double *u, const dou
  *   dfdp     d(xdot)/dp: CANTILEVER_PLATE_JAC_P_NNZ values in compressed-column order (cantilever_plate_jac_p_colind, cantilever_plate_jac_p_row)
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int cantilever_plate_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -207,8 +246,9 @@ int cantilever_plate_jac_w(double t, const double *x, const double *u, const dou
  *   dxdot    [CANTILEVER_PLATE_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int cantilever_plate_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -230,8 +270,9 @@ int cantilever_plate_jvp_w(double t, const double *x, const double *u, const dou
  *   p_bar    [CANTILEVER_PLATE_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int cantilever_plate_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -239,7 +280,9 @@ int cantilever_plate_vjp_w(double t, const double *x, const double *u, const dou
 
 /*
  * cantilever_plate_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *
  * Inputs:
  *   t        time [s]
@@ -249,8 +292,9 @@ int cantilever_plate_vjp_w(double t, const double *x, const double *u, const dou
  *   M        CANTILEVER_PLATE_NV x CANTILEVER_PLATE_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int cantilever_plate_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -269,8 +313,8 @@ int cantilever_plate_mass_matrix_w(double t, const double *x, const double *p, d
  *   f        [CANTILEVER_PLATE_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int cantilever_plate_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int cantilever_plate_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -286,8 +330,8 @@ int cantilever_plate_forcing_w(double t, const double *x, const double *u, const
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int cantilever_plate_energy(double t, const double *x, const double *p, double *e);
 int cantilever_plate_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -304,8 +348,8 @@ int cantilever_plate_energy_w(double t, const double *x, const double *p, double
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int cantilever_plate_momentum(double t, const double *x, const double *p, double *h_inertial);
 int cantilever_plate_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -323,8 +367,8 @@ int cantilever_plate_momentum_w(double t, const double *x, const double *p, doub
  *   y        [CANTILEVER_PLATE_NY] outputs
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int cantilever_plate_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int cantilever_plate_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -345,40 +389,54 @@ int cantilever_plate_outputs_w(double t, const double *x, const double *u, const
  *   B        CANTILEVER_PLATE_NX x CANTILEVER_PLATE_NU column-major
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int cantilever_plate_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int cantilever_plate_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * cantilever_plate_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * cantilever_plate_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of cantilever_plate_operating_point)
+ *   passes the pivot test of FLEXGEN_PIVOT_TOL.  Python's parameter
+ *   validation (linearize, simulate, the FMU exporter) applies the same
+ *   rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [CANTILEVER_PLATE_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int cantilever_plate_check_params(const double *p);
-int cantilever_plate_check_params_w(const double *p, double *work);
+int cantilever_plate_check_params(const double *p, int *bad_index);
+int cantilever_plate_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * cantilever_plate_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs cantilever_plate_check_params first and returns its status if
+ *   that fails.
  *
  * Inputs:
- *   p        [CANTILEVER_PLATE_NP] parameters, in the order of cantilever_plate_param_names
+ *   p        [CANTILEVER_PLATE_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [CANTILEVER_PLATE_NX] state
  *   u0       [CANTILEVER_PLATE_NU] inputs
  * Scratch (_w form only):
  *   work     [CANTILEVER_PLATE_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (cantilever_plate_check_params(p) >= 0),
- *   FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of cantilever_plate_check_params
+ *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
+ *   FLEXGEN_BAD_ARG).
  */
 int cantilever_plate_operating_point(const double *p, double *x0, double *u0);
 int cantilever_plate_operating_point_w(const double *p, double *x0, double *u0, double *work);

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -58,23 +59,14 @@ extern "C" {
 #define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -3454,7 +3446,7 @@ int cantilever_plate_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* cantilever_plate_casadi_mass_matrix:(t,x[32],p[6])->(M[16x16],pivots[16],pivot_scale) */
+/* cantilever_plate_casadi_mass_matrix:(t,x[32],p[6])->(M[16x16],pivots[16],pivot_scale[16]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[2]? arg[2][5] : 0;
@@ -4317,21 +4309,23 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[15]=(w[15]-w[14]);
   if (res[1]!=0) res[1][15]=w[15];
   w[0]=casadi_fabs(w[0]);
+  if (res[2]!=0) res[2][0]=w[0];
+  if (res[2]!=0) res[2][1]=w[0];
+  if (res[2]!=0) res[2][2]=w[0];
   w[16]=casadi_fabs(w[16]);
-  w[15]=casadi_fmax(w[0],w[16]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[16]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[16]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[0]);
-  w[15]=casadi_fmax(w[15],w[16]);
-  if (res[2]!=0) res[2][0]=w[15];
+  if (res[2]!=0) res[2][3]=w[16];
+  if (res[2]!=0) res[2][4]=w[0];
+  if (res[2]!=0) res[2][5]=w[0];
+  if (res[2]!=0) res[2][6]=w[0];
+  if (res[2]!=0) res[2][7]=w[16];
+  if (res[2]!=0) res[2][8]=w[0];
+  if (res[2]!=0) res[2][9]=w[0];
+  if (res[2]!=0) res[2][10]=w[0];
+  if (res[2]!=0) res[2][11]=w[16];
+  if (res[2]!=0) res[2][12]=w[0];
+  if (res[2]!=0) res[2][13]=w[0];
+  if (res[2]!=0) res[2][14]=w[0];
+  if (res[2]!=0) res[2][15]=w[16];
   return 0;
 }
 
@@ -4393,7 +4387,7 @@ const casadi_int* cantilever_plate_casadi_mass_matrix_sparsity_out(casadi_int i)
   switch (i) {
     case 0: return casadi_s7;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -4732,7 +4726,7 @@ int cantilever_plate_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* s
   return 0;
 }
 
-/* cantilever_plate_casadi_rhs:(t,x[32],u[0],p[6])->(xdot[32],pivots[16],pivot_scale) */
+/* cantilever_plate_casadi_rhs:(t,x[32],u[0],p[6])->(xdot[32],pivots[16],pivot_scale[16]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][16] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -7062,21 +7056,23 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][14]=w[65];
   if (res[1]!=0) res[1][15]=w[130];
   w[2]=casadi_fabs(w[2]);
+  if (res[2]!=0) res[2][0]=w[2];
+  if (res[2]!=0) res[2][1]=w[2];
+  if (res[2]!=0) res[2][2]=w[2];
   w[84]=casadi_fabs(w[84]);
-  w[130]=casadi_fmax(w[2],w[84]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[84]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[84]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[2]);
-  w[130]=casadi_fmax(w[130],w[84]);
-  if (res[2]!=0) res[2][0]=w[130];
+  if (res[2]!=0) res[2][3]=w[84];
+  if (res[2]!=0) res[2][4]=w[2];
+  if (res[2]!=0) res[2][5]=w[2];
+  if (res[2]!=0) res[2][6]=w[2];
+  if (res[2]!=0) res[2][7]=w[84];
+  if (res[2]!=0) res[2][8]=w[2];
+  if (res[2]!=0) res[2][9]=w[2];
+  if (res[2]!=0) res[2][10]=w[2];
+  if (res[2]!=0) res[2][11]=w[84];
+  if (res[2]!=0) res[2][12]=w[2];
+  if (res[2]!=0) res[2][13]=w[2];
+  if (res[2]!=0) res[2][14]=w[2];
+  if (res[2]!=0) res[2][15]=w[84];
   return 0;
 }
 
@@ -7140,7 +7136,7 @@ const casadi_int* cantilever_plate_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }

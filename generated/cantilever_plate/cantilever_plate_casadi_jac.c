@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -50,23 +51,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -125,7 +117,7 @@ static const casadi_int casadi_s6[105] =
   31};
 static const casadi_int casadi_s7[3] = {16, 1, 1};
 
-/* cantilever_plate_casadi_jac:(t,x[32],u[0],p[6])->(dfdx[32x32,144nz],dfdu[32x0],dfdp[32x6,96nz],pivots[16],pivot_scale) */
+/* cantilever_plate_casadi_jac:(t,x[32],u[0],p[6])->(dfdx[32x32,144nz],dfdu[32x0],dfdp[32x6,96nz],pivots[16],pivot_scale[16]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=6.1811816841630955e+00;
   w[1]=5.0000000000000000e-01;
@@ -15372,21 +15364,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][14]=w[245];
   if (res[3]!=0) res[3][15]=w[241];
   w[26]=casadi_fabs(w[26]);
+  if (res[4]!=0) res[4][0]=w[26];
+  if (res[4]!=0) res[4][1]=w[26];
+  if (res[4]!=0) res[4][2]=w[26];
   w[64]=casadi_fabs(w[64]);
-  w[241]=casadi_fmax(w[26],w[64]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[64]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[64]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[26]);
-  w[241]=casadi_fmax(w[241],w[64]);
-  if (res[4]!=0) res[4][0]=w[241];
+  if (res[4]!=0) res[4][3]=w[64];
+  if (res[4]!=0) res[4][4]=w[26];
+  if (res[4]!=0) res[4][5]=w[26];
+  if (res[4]!=0) res[4][6]=w[26];
+  if (res[4]!=0) res[4][7]=w[64];
+  if (res[4]!=0) res[4][8]=w[26];
+  if (res[4]!=0) res[4][9]=w[26];
+  if (res[4]!=0) res[4][10]=w[26];
+  if (res[4]!=0) res[4][11]=w[64];
+  if (res[4]!=0) res[4][12]=w[26];
+  if (res[4]!=0) res[4][13]=w[26];
+  if (res[4]!=0) res[4][14]=w[26];
+  if (res[4]!=0) res[4][15]=w[64];
   return 0;
 }
 
@@ -15454,7 +15448,7 @@ const casadi_int* cantilever_plate_casadi_jac_sparsity_out(casadi_int i) {
     case 1: return casadi_s5;
     case 2: return casadi_s6;
     case 3: return casadi_s7;
-    case 4: return casadi_s0;
+    case 4: return casadi_s7;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -47,23 +48,14 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -82,7 +74,7 @@ static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {6, 1, 1};
 static const casadi_int casadi_s4[3] = {16, 1, 1};
 
-/* cantilever_plate_casadi_jvp:(t,x[32],u[0],p[6],dx[32],du[0],dp[6])->(xdot[32],dxdot[32],pivots[16],pivot_scale) */
+/* cantilever_plate_casadi_jvp:(t,x[32],u[0],p[6],dx[32],du[0],dp[6])->(xdot[32],dxdot[32],pivots[16],pivot_scale[16]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][16] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -5668,21 +5660,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][14]=w[602];
   if (res[2]!=0) res[2][15]=w[588];
   w[81]=casadi_fabs(w[81]);
+  if (res[3]!=0) res[3][0]=w[81];
+  if (res[3]!=0) res[3][1]=w[81];
+  if (res[3]!=0) res[3][2]=w[81];
   w[164]=casadi_fabs(w[164]);
-  w[588]=casadi_fmax(w[81],w[164]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[164]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[164]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[81]);
-  w[588]=casadi_fmax(w[588],w[164]);
-  if (res[3]!=0) res[3][0]=w[588];
+  if (res[3]!=0) res[3][3]=w[164];
+  if (res[3]!=0) res[3][4]=w[81];
+  if (res[3]!=0) res[3][5]=w[81];
+  if (res[3]!=0) res[3][6]=w[81];
+  if (res[3]!=0) res[3][7]=w[164];
+  if (res[3]!=0) res[3][8]=w[81];
+  if (res[3]!=0) res[3][9]=w[81];
+  if (res[3]!=0) res[3][10]=w[81];
+  if (res[3]!=0) res[3][11]=w[164];
+  if (res[3]!=0) res[3][12]=w[81];
+  if (res[3]!=0) res[3][13]=w[81];
+  if (res[3]!=0) res[3][14]=w[81];
+  if (res[3]!=0) res[3][15]=w[164];
   return 0;
 }
 
@@ -5754,7 +5748,7 @@ const casadi_int* cantilever_plate_casadi_jvp_sparsity_out(casadi_int i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s4;
-    case 3: return casadi_s0;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }

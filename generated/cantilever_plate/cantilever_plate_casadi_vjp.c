@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -47,23 +48,14 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -82,7 +74,7 @@ static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {6, 1, 1};
 static const casadi_int casadi_s4[3] = {16, 1, 1};
 
-/* cantilever_plate_casadi_vjp:(t,x[32],u[0],p[6],xdot_bar[32])->(x_bar[32],u_bar[0],p_bar[6],pivots[16],pivot_scale) */
+/* cantilever_plate_casadi_vjp:(t,x[32],u[0],p[6],xdot_bar[32])->(x_bar[32],u_bar[0],p_bar[6],pivots[16],pivot_scale[16]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=2.0213166429455235e+01;
   w[1]=5.0000000000000000e-01;
@@ -5773,21 +5765,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][14]=w[232];
   if (res[3]!=0) res[3][15]=w[234];
   w[25]=casadi_fabs(w[25]);
+  if (res[4]!=0) res[4][0]=w[25];
+  if (res[4]!=0) res[4][1]=w[25];
+  if (res[4]!=0) res[4][2]=w[25];
   w[60]=casadi_fabs(w[60]);
-  w[234]=casadi_fmax(w[25],w[60]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[60]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[60]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[25]);
-  w[234]=casadi_fmax(w[234],w[60]);
-  if (res[4]!=0) res[4][0]=w[234];
+  if (res[4]!=0) res[4][3]=w[60];
+  if (res[4]!=0) res[4][4]=w[25];
+  if (res[4]!=0) res[4][5]=w[25];
+  if (res[4]!=0) res[4][6]=w[25];
+  if (res[4]!=0) res[4][7]=w[60];
+  if (res[4]!=0) res[4][8]=w[25];
+  if (res[4]!=0) res[4][9]=w[25];
+  if (res[4]!=0) res[4][10]=w[25];
+  if (res[4]!=0) res[4][11]=w[60];
+  if (res[4]!=0) res[4][12]=w[25];
+  if (res[4]!=0) res[4][13]=w[25];
+  if (res[4]!=0) res[4][14]=w[25];
+  if (res[4]!=0) res[4][15]=w[60];
   return 0;
 }
 
@@ -5857,7 +5851,7 @@ const casadi_int* cantilever_plate_casadi_vjp_sparsity_out(casadi_int i) {
     case 1: return casadi_s2;
     case 2: return casadi_s3;
     case 3: return casadi_s4;
-    case 4: return casadi_s0;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }

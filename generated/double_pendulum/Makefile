@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libdouble_pendulum.a
 #   make shared    shared library build/libdouble_pendulum.so
+#   make casadi    build/libdouble_pendulum_casadi.so for casadi.external(): every unit and
+#                  double_pendulum_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see double_pendulum_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := double_pendulum.h double_pendulum_casadi.h
 OBJ := build/double_pendulum.o build/double_pendulum_casadi.o build/double_pendulum_casadi_jac.o build/double_pendulum_casadi_jvp.o build/double_pendulum_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/double_pendulum.o build/ext/double_pendulum_casadi.o build/ext/double_pendulum_casadi_jac.o build/ext/double_pendulum_casadi_jvp.o build/ext/double_pendulum_casadi_vjp.o build/ext/double_pendulum_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libdouble_pendulum.a
 
@@ -61,6 +68,35 @@ shared: build/libdouble_pendulum.so
 
 build/libdouble_pendulum.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libdouble_pendulum_casadi.so
+
+build/libdouble_pendulum_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/double_pendulum.o: double_pendulum.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ double_pendulum.c
+
+build/ext/double_pendulum_external.o: double_pendulum_external.c double_pendulum.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ double_pendulum_external.c
+
+build/ext/double_pendulum_casadi.o: double_pendulum_casadi.c double_pendulum_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ double_pendulum_casadi.c
+
+build/ext/double_pendulum_casadi_jac.o: double_pendulum_casadi_jac.c double_pendulum_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ double_pendulum_casadi_jac.c
+
+build/ext/double_pendulum_casadi_jvp.o: double_pendulum_casadi_jvp.c double_pendulum_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ double_pendulum_casadi_jvp.c
+
+build/ext/double_pendulum_casadi_vjp.o: double_pendulum_casadi_vjp.c double_pendulum_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ double_pendulum_casadi_vjp.c
 
 clean:
 	rm -rf build

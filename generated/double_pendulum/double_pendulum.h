@@ -9,20 +9,48 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link double_pendulum.c and double_pendulum_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when DOUBLE_PENDULUM_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: double_pendulum_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless DOUBLE_PENDULUM_NP is 0), u (unless DOUBLE_PENDULUM_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. double_pendulum_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of DOUBLE_PENDULUM_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call double_pendulum_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call double_pendulum_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: DOUBLE_PENDULUM_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; DOUBLE_PENDULUM_MODEL_HASH the sha256 of double_pendulum.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   This model has no inertial attitude coordinates (Model.attitude); angles
+ *   among its Lagrange coordinates are described in the state table below.
+ *
+ * Angular momentum (double_pendulum_momentum)
+ *   This model declares no angular momentum (HAS_MOMENTUM = 0): h_inertial
+ *   is written as 0.
  *
  * State x (DOUBLE_PENDULUM_NX = 4: 2 coordinates q, then 2 speeds v):
  *   x[0]   link1_angle                  [rad] absolute angle of link 1 from the downward vertical
@@ -58,18 +86,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define DOUBLE_PENDULUM_GENERATOR_VERSION "0.1.0"
+#define DOUBLE_PENDULUM_MODEL_HASH "00e0ee046548f98769e86fe10e7d4f1de45ca11e8c66c5ee70a4046f165e7f9b"  /* sha256 of double_pendulum.json */
 
 /* Sizes */
 #define DOUBLE_PENDULUM_NX 4  /* states: coordinates then speeds */
@@ -82,7 +117,7 @@ enum flexgen_status {
 #define DOUBLE_PENDULUM_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define DOUBLE_PENDULUM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define DOUBLE_PENDULUM_WORK_SIZE 133
+#define DOUBLE_PENDULUM_WORK_SIZE 134
 #define DOUBLE_PENDULUM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */
@@ -99,11 +134,13 @@ extern const char *const double_pendulum_output_names[DOUBLE_PENDULUM_NY];
 extern const char *const double_pendulum_output_units[DOUBLE_PENDULUM_NY];
 extern const char *const double_pendulum_constraint_names[1];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int double_pendulum_param_index(const char *name);
 
-/* Write the default parameters into p[DOUBLE_PENDULUM_NP]. */
-void double_pendulum_default_params(double *p);
+/* Write the default parameters into p[DOUBLE_PENDULUM_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when DOUBLE_PENDULUM_NP is 0). */
+int double_pendulum_default_params(double *p);
 
 /*
  * double_pendulum_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -118,8 +155,9 @@ void double_pendulum_default_params(double *p);
  *   xdot     [DOUBLE_PENDULUM_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int double_pendulum_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -140,8 +178,9 @@ int double_pendulum_rhs_w(double t, const double *x, const double *u, const doub
  *   dfdp     d(xdot)/dp: DOUBLE_PENDULUM_NX x DOUBLE_PENDULUM_NP column-major (dense)
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int double_pendulum_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -165,8 +204,9 @@ int double_pendulum_jac_w(double t, const double *x, const double *u, const doub
  *   dxdot    [DOUBLE_PENDULUM_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int double_pendulum_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -188,8 +228,9 @@ int double_pendulum_jvp_w(double t, const double *x, const double *u, const doub
  *   p_bar    [DOUBLE_PENDULUM_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int double_pendulum_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -197,7 +238,9 @@ int double_pendulum_vjp_w(double t, const double *x, const double *u, const doub
 
 /*
  * double_pendulum_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *
  * Inputs:
  *   t        time [s]
@@ -207,8 +250,9 @@ int double_pendulum_vjp_w(double t, const double *x, const double *u, const doub
  *   M        DOUBLE_PENDULUM_NV x DOUBLE_PENDULUM_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int double_pendulum_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -227,8 +271,8 @@ int double_pendulum_mass_matrix_w(double t, const double *x, const double *p, do
  *   f        [DOUBLE_PENDULUM_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int double_pendulum_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int double_pendulum_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -244,8 +288,8 @@ int double_pendulum_forcing_w(double t, const double *x, const double *u, const 
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int double_pendulum_energy(double t, const double *x, const double *p, double *e);
 int double_pendulum_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -262,8 +306,8 @@ int double_pendulum_energy_w(double t, const double *x, const double *p, double 
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int double_pendulum_momentum(double t, const double *x, const double *p, double *h_inertial);
 int double_pendulum_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -281,8 +325,8 @@ int double_pendulum_momentum_w(double t, const double *x, const double *p, doubl
  *   y        [DOUBLE_PENDULUM_NY] outputs
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int double_pendulum_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int double_pendulum_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -303,40 +347,54 @@ int double_pendulum_outputs_w(double t, const double *x, const double *u, const 
  *   B        DOUBLE_PENDULUM_NX x DOUBLE_PENDULUM_NU column-major
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int double_pendulum_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int double_pendulum_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * double_pendulum_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * double_pendulum_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of double_pendulum_operating_point)
+ *   passes the pivot test of FLEXGEN_PIVOT_TOL.  Python's parameter
+ *   validation (linearize, simulate, the FMU exporter) applies the same
+ *   rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [DOUBLE_PENDULUM_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int double_pendulum_check_params(const double *p);
-int double_pendulum_check_params_w(const double *p, double *work);
+int double_pendulum_check_params(const double *p, int *bad_index);
+int double_pendulum_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * double_pendulum_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs double_pendulum_check_params first and returns its status if
+ *   that fails.
  *
  * Inputs:
- *   p        [DOUBLE_PENDULUM_NP] parameters, in the order of double_pendulum_param_names
+ *   p        [DOUBLE_PENDULUM_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [DOUBLE_PENDULUM_NX] state
  *   u0       [DOUBLE_PENDULUM_NU] inputs
  * Scratch (_w form only):
  *   work     [DOUBLE_PENDULUM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (double_pendulum_check_params(p) >= 0),
- *   FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of double_pendulum_check_params
+ *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
+ *   FLEXGEN_BAD_ARG).
  */
 int double_pendulum_operating_point(const double *p, double *x0, double *u0);
 int double_pendulum_operating_point_w(const double *p, double *x0, double *u0, double *work);

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,7 +47,6 @@ extern "C" {
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -54,23 +55,14 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -459,7 +451,7 @@ int double_pendulum_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-/* double_pendulum_casadi_mass_matrix:(t,x[4],p[6])->(M[2x2],pivots[2],pivot_scale) */
+/* double_pendulum_casadi_mass_matrix:(t,x[4],p[6])->(M[2x2],pivots[2],pivot_scale[2]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=sin(w[0]);
@@ -520,9 +512,9 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[1]=(w[5]-w[1]);
   if (res[1]!=0) res[1][1]=w[1];
   w[6]=casadi_fabs(w[6]);
-  w[5]=casadi_fabs(w[5]);
-  w[6]=casadi_fmax(w[6],w[5]);
   if (res[2]!=0) res[2][0]=w[6];
+  w[5]=casadi_fabs(w[5]);
+  if (res[2]!=0) res[2][1]=w[5];
   return 0;
 }
 
@@ -584,7 +576,7 @@ const casadi_int* double_pendulum_casadi_mass_matrix_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s4;
     case 1: return casadi_s3;
-    case 2: return casadi_s0;
+    case 2: return casadi_s3;
     default: return 0;
   }
 }
@@ -872,7 +864,7 @@ int double_pendulum_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-/* double_pendulum_casadi_rhs:(t,x[4],u,p[6])->(xdot[4],pivots[2],pivot_scale) */
+/* double_pendulum_casadi_rhs:(t,x[4],u,p[6])->(xdot[4],pivots[2],pivot_scale[2]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -1053,9 +1045,9 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][0]=w[12];
   if (res[1]!=0) res[1][1]=w[8];
   w[12]=casadi_fabs(w[12]);
-  w[9]=casadi_fabs(w[9]);
-  w[12]=casadi_fmax(w[12],w[9]);
   if (res[2]!=0) res[2][0]=w[12];
+  w[9]=casadi_fabs(w[9]);
+  if (res[2]!=0) res[2][1]=w[9];
   return 0;
 }
 
@@ -1119,7 +1111,7 @@ const casadi_int* double_pendulum_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s3;
-    case 2: return casadi_s0;
+    case 2: return casadi_s3;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libdual_spin.a
 #   make shared    shared library build/libdual_spin.so
+#   make casadi    build/libdual_spin_casadi.so for casadi.external(): every unit and
+#                  dual_spin_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see dual_spin_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := dual_spin.h dual_spin_casadi.h
 OBJ := build/dual_spin.o build/dual_spin_casadi.o build/dual_spin_casadi_jac.o build/dual_spin_casadi_jvp.o build/dual_spin_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/dual_spin.o build/ext/dual_spin_casadi.o build/ext/dual_spin_casadi_jac.o build/ext/dual_spin_casadi_jvp.o build/ext/dual_spin_casadi_vjp.o build/ext/dual_spin_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libdual_spin.a
 
@@ -61,6 +68,35 @@ shared: build/libdual_spin.so
 
 build/libdual_spin.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libdual_spin_casadi.so
+
+build/libdual_spin_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/dual_spin.o: dual_spin.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin.c
+
+build/ext/dual_spin_external.o: dual_spin_external.c dual_spin.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_external.c
+
+build/ext/dual_spin_casadi.o: dual_spin_casadi.c dual_spin_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_casadi.c
+
+build/ext/dual_spin_casadi_jac.o: dual_spin_casadi_jac.c dual_spin_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_casadi_jac.c
+
+build/ext/dual_spin_casadi_jvp.o: dual_spin_casadi_jvp.c dual_spin_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_casadi_jvp.c
+
+build/ext/dual_spin_casadi_vjp.o: dual_spin_casadi_vjp.c dual_spin_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_casadi_vjp.c
 
 clean:
 	rm -rf build

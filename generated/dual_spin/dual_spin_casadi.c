@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -56,23 +57,14 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -513,7 +505,7 @@ int dual_spin_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
   return 0;
 }
 
-/* dual_spin_casadi_mass_matrix:(t,x[8],p[10])->(M[4x4],pivots[4],pivot_scale) */
+/* dual_spin_casadi_mass_matrix:(t,x[8],p[10])->(M[4x4],pivots[4],pivot_scale[4]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][0] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -560,13 +552,13 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][2]=w[6];
   if (res[1]!=0) res[1][3]=w[7];
   w[0]=casadi_fabs(w[0]);
-  w[4]=casadi_fabs(w[4]);
-  w[0]=casadi_fmax(w[0],w[4]);
-  w[8]=casadi_fabs(w[8]);
-  w[0]=casadi_fmax(w[0],w[8]);
-  w[7]=casadi_fabs(w[7]);
-  w[0]=casadi_fmax(w[0],w[7]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[4]=casadi_fabs(w[4]);
+  if (res[2]!=0) res[2][1]=w[4];
+  w[8]=casadi_fabs(w[8]);
+  if (res[2]!=0) res[2][2]=w[8];
+  w[7]=casadi_fabs(w[7]);
+  if (res[2]!=0) res[2][3]=w[7];
   return 0;
 }
 
@@ -628,7 +620,7 @@ const casadi_int* dual_spin_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -1004,7 +996,7 @@ int dual_spin_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
   return 0;
 }
 
-/* dual_spin_casadi_rhs:(t,x[8],u,p[10])->(xdot[8],pivots[4],pivot_scale) */
+/* dual_spin_casadi_rhs:(t,x[8],u,p[10])->(xdot[8],pivots[4],pivot_scale[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -1146,14 +1138,14 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][2]=w[20];
   if (res[1]!=0) res[1][3]=w[13];
   w[16]=casadi_fabs(w[16]);
+  if (res[2]!=0) res[2][0]=w[16];
   w[17]=casadi_fabs(w[17]);
-  w[16]=casadi_fmax(w[16],w[17]);
+  if (res[2]!=0) res[2][1]=w[17];
   w[8]=(w[8]+w[13]);
   w[8]=casadi_fabs(w[8]);
-  w[16]=casadi_fmax(w[16],w[8]);
+  if (res[2]!=0) res[2][2]=w[8];
   w[13]=casadi_fabs(w[13]);
-  w[16]=casadi_fmax(w[16],w[13]);
-  if (res[2]!=0) res[2][0]=w[16];
+  if (res[2]!=0) res[2][3]=w[13];
   return 0;
 }
 
@@ -1217,7 +1209,7 @@ const casadi_int* dual_spin_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,23 +58,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -1408,7 +1400,7 @@ int dual_spin_damperplatform_fuelrotor_casadi_forcing_work_bytes(casadi_int *sz_
   return 0;
 }
 
-/* dual_spin_damperplatform_fuelrotor_casadi_mass_matrix:(t,x[18],p[21])->(M[9x9],pivots[9],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_casadi_mass_matrix:(t,x[18],p[21])->(M[9x9],pivots[9],pivot_scale[9]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][16] : 0;
   w[1]=arg[2]? arg[2][17] : 0;
@@ -1919,23 +1911,23 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[25]=(w[25]-w[6]);
   if (res[1]!=0) res[1][8]=w[25];
   w[15]=casadi_fabs(w[15]);
-  w[21]=casadi_fabs(w[21]);
-  w[15]=casadi_fmax(w[15],w[21]);
-  w[45]=casadi_fabs(w[45]);
-  w[15]=casadi_fmax(w[15],w[45]);
-  w[44]=casadi_fabs(w[44]);
-  w[15]=casadi_fmax(w[15],w[44]);
-  w[27]=casadi_fabs(w[27]);
-  w[15]=casadi_fmax(w[15],w[27]);
-  w[18]=casadi_fabs(w[18]);
-  w[15]=casadi_fmax(w[15],w[18]);
-  w[24]=casadi_fabs(w[24]);
-  w[15]=casadi_fmax(w[15],w[24]);
-  w[48]=casadi_fabs(w[48]);
-  w[15]=casadi_fmax(w[15],w[48]);
-  w[52]=casadi_fabs(w[52]);
-  w[15]=casadi_fmax(w[15],w[52]);
   if (res[2]!=0) res[2][0]=w[15];
+  w[21]=casadi_fabs(w[21]);
+  if (res[2]!=0) res[2][1]=w[21];
+  w[45]=casadi_fabs(w[45]);
+  if (res[2]!=0) res[2][2]=w[45];
+  w[44]=casadi_fabs(w[44]);
+  if (res[2]!=0) res[2][3]=w[44];
+  w[27]=casadi_fabs(w[27]);
+  if (res[2]!=0) res[2][4]=w[27];
+  w[18]=casadi_fabs(w[18]);
+  if (res[2]!=0) res[2][5]=w[18];
+  w[24]=casadi_fabs(w[24]);
+  if (res[2]!=0) res[2][6]=w[24];
+  w[48]=casadi_fabs(w[48]);
+  if (res[2]!=0) res[2][7]=w[48];
+  w[52]=casadi_fabs(w[52]);
+  if (res[2]!=0) res[2][8]=w[52];
   return 0;
 }
 
@@ -1997,7 +1989,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_casadi_mass_matrix_sparsity
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -2545,7 +2537,7 @@ int dual_spin_damperplatform_fuelrotor_casadi_outputs_work_bytes(casadi_int *sz_
   return 0;
 }
 
-/* dual_spin_damperplatform_fuelrotor_casadi_rhs:(t,x[18],u,p[21])->(xdot[18],pivots[9],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_casadi_rhs:(t,x[18],u,p[21])->(xdot[18],pivots[9],pivot_scale[9]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -3764,24 +3756,24 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][7]=w[65];
   if (res[1]!=0) res[1][8]=w[62];
   w[42]=casadi_fabs(w[42]);
+  if (res[2]!=0) res[2][0]=w[42];
   w[39]=casadi_fabs(w[39]);
-  w[42]=casadi_fmax(w[42],w[39]);
+  if (res[2]!=0) res[2][1]=w[39];
   w[98]=(w[98]+w[89]);
   w[98]=casadi_fabs(w[98]);
-  w[42]=casadi_fmax(w[42],w[98]);
+  if (res[2]!=0) res[2][2]=w[98];
   w[89]=casadi_fabs(w[89]);
-  w[42]=casadi_fmax(w[42],w[89]);
+  if (res[2]!=0) res[2][3]=w[89];
   w[20]=casadi_fabs(w[20]);
-  w[42]=casadi_fmax(w[42],w[20]);
+  if (res[2]!=0) res[2][4]=w[20];
   w[17]=casadi_fabs(w[17]);
-  w[42]=casadi_fmax(w[42],w[17]);
+  if (res[2]!=0) res[2][5]=w[17];
   w[10]=casadi_fabs(w[10]);
-  w[42]=casadi_fmax(w[42],w[10]);
+  if (res[2]!=0) res[2][6]=w[10];
   w[46]=casadi_fabs(w[46]);
-  w[42]=casadi_fmax(w[42],w[46]);
+  if (res[2]!=0) res[2][7]=w[46];
   w[94]=casadi_fabs(w[94]);
-  w[42]=casadi_fmax(w[42],w[94]);
-  if (res[2]!=0) res[2][0]=w[42];
+  if (res[2]!=0) res[2][8]=w[94];
   return 0;
 }
 
@@ -3845,7 +3837,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_casadi_rhs_sparsity_out(cas
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {18, 1, 1};
 static const casadi_int casadi_s2[3] = {21, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 
-/* dual_spin_damperplatform_fuelrotor_casadi_jvp:(t,x[18],u,p[21],dx[18],du,dp[21])->(xdot[18],dxdot[18],pivots[9],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_casadi_jvp:(t,x[18],u,p[21],dx[18],du,dp[21])->(xdot[18],dxdot[18],pivots[9],pivot_scale[9]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -3505,24 +3497,24 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][7]=w[295];
   if (res[2]!=0) res[2][8]=w[359];
   w[89]=casadi_fabs(w[89]);
+  if (res[3]!=0) res[3][0]=w[89];
   w[212]=casadi_fabs(w[212]);
-  w[89]=casadi_fmax(w[89],w[212]);
+  if (res[3]!=0) res[3][1]=w[212];
   w[192]=(w[192]+w[143]);
   w[192]=casadi_fabs(w[192]);
-  w[89]=casadi_fmax(w[89],w[192]);
+  if (res[3]!=0) res[3][2]=w[192];
   w[143]=casadi_fabs(w[143]);
-  w[89]=casadi_fmax(w[89],w[143]);
+  if (res[3]!=0) res[3][3]=w[143];
   w[32]=casadi_fabs(w[32]);
-  w[89]=casadi_fmax(w[89],w[32]);
+  if (res[3]!=0) res[3][4]=w[32];
   w[27]=casadi_fabs(w[27]);
-  w[89]=casadi_fmax(w[89],w[27]);
+  if (res[3]!=0) res[3][5]=w[27];
   w[18]=casadi_fabs(w[18]);
-  w[89]=casadi_fmax(w[89],w[18]);
+  if (res[3]!=0) res[3][6]=w[18];
   w[240]=casadi_fabs(w[240]);
-  w[89]=casadi_fmax(w[89],w[240]);
+  if (res[3]!=0) res[3][7]=w[240];
   w[228]=casadi_fabs(w[228]);
-  w[89]=casadi_fmax(w[89],w[228]);
-  if (res[3]!=0) res[3][0]=w[89];
+  if (res[3]!=0) res[3][8]=w[228];
   return 0;
 }
 
@@ -3594,7 +3586,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_casadi_jvp_sparsity_out(cas
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s3;
-    case 3: return casadi_s0;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }

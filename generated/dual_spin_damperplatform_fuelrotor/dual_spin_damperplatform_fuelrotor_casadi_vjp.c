@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {18, 1, 1};
 static const casadi_int casadi_s2[3] = {21, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 
-/* dual_spin_damperplatform_fuelrotor_casadi_vjp:(t,x[18],u,p[21],xdot_bar[18])->(x_bar[18],u_bar,p_bar[21],pivots[9],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_casadi_vjp:(t,x[18],u,p[21],xdot_bar[18])->(x_bar[18],u_bar,p_bar[21],pivots[9],pivot_scale[9]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -3807,24 +3799,24 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][7]=w[157];
   if (res[3]!=0) res[3][8]=w[202];
   w[77]=casadi_fabs(w[77]);
+  if (res[4]!=0) res[4][0]=w[77];
   w[108]=casadi_fabs(w[108]);
-  w[77]=casadi_fmax(w[77],w[108]);
+  if (res[4]!=0) res[4][1]=w[108];
   w[105]=(w[105]+w[301]);
   w[105]=casadi_fabs(w[105]);
-  w[77]=casadi_fmax(w[77],w[105]);
+  if (res[4]!=0) res[4][2]=w[105];
   w[301]=casadi_fabs(w[301]);
-  w[77]=casadi_fmax(w[77],w[301]);
+  if (res[4]!=0) res[4][3]=w[301];
   w[47]=casadi_fabs(w[47]);
-  w[77]=casadi_fmax(w[77],w[47]);
+  if (res[4]!=0) res[4][4]=w[47];
   w[31]=casadi_fabs(w[31]);
-  w[77]=casadi_fmax(w[77],w[31]);
+  if (res[4]!=0) res[4][5]=w[31];
   w[23]=casadi_fabs(w[23]);
-  w[77]=casadi_fmax(w[77],w[23]);
+  if (res[4]!=0) res[4][6]=w[23];
   w[137]=casadi_fabs(w[137]);
-  w[77]=casadi_fmax(w[77],w[137]);
+  if (res[4]!=0) res[4][7]=w[137];
   w[126]=casadi_fabs(w[126]);
-  w[77]=casadi_fmax(w[77],w[126]);
-  if (res[4]!=0) res[4][0]=w[77];
+  if (res[4]!=0) res[4][8]=w[126];
   return 0;
 }
 
@@ -3894,7 +3886,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_casadi_vjp_sparsity_out(cas
     case 1: return casadi_s0;
     case 2: return casadi_s2;
     case 3: return casadi_s3;
-    case 4: return casadi_s0;
+    case 4: return casadi_s3;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libdual_spin_damperplatform_fuelrotor_arrays2.a
 #   make shared    shared library build/libdual_spin_damperplatform_fuelrotor_arrays2.so
+#   make casadi    build/libdual_spin_damperplatform_fuelrotor_arrays2_casadi.so for casadi.external(): every unit and
+#                  dual_spin_damperplatform_fuelrotor_arrays2_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see dual_spin_damperplatform_fuelrotor_arrays2_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := dual_spin_damperplatform_fuelrotor_arrays2.h dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
 OBJ := build/dual_spin_damperplatform_fuelrotor_arrays2.o build/dual_spin_damperplatform_fuelrotor_arrays2_casadi.o build/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.o build/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.o build/dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/dual_spin_damperplatform_fuelrotor_arrays2.o build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi.o build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.o build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.o build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp.o build/ext/dual_spin_damperplatform_fuelrotor_arrays2_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libdual_spin_damperplatform_fuelrotor_arrays2.a
 
@@ -61,6 +68,35 @@ shared: build/libdual_spin_damperplatform_fuelrotor_arrays2.so
 
 build/libdual_spin_damperplatform_fuelrotor_arrays2.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libdual_spin_damperplatform_fuelrotor_arrays2_casadi.so
+
+build/libdual_spin_damperplatform_fuelrotor_arrays2_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/dual_spin_damperplatform_fuelrotor_arrays2.o: dual_spin_damperplatform_fuelrotor_arrays2.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2.c
+
+build/ext/dual_spin_damperplatform_fuelrotor_arrays2_external.o: dual_spin_damperplatform_fuelrotor_arrays2_external.c dual_spin_damperplatform_fuelrotor_arrays2.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_external.c
+
+build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi.c
+
+build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c
+
+build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.c
+
+build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,23 +58,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -2733,7 +2725,7 @@ int dual_spin_damperplatform_fuelrotor_arrays2_casadi_forcing_work_bytes(casadi_
   return 0;
 }
 
-/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_mass_matrix:(t,x[34],p[25])->(M[17x17],pivots[17],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_mass_matrix:(t,x[34],p[25])->(M[17x17],pivots[17],pivot_scale[17]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=3.5278511974042970e+00;
   w[1]=arg[1]? arg[1][9] : 0;
@@ -3994,35 +3986,35 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][15]=w[71];
   if (res[1]!=0) res[1][16]=w[12];
   w[21]=casadi_fabs(w[21]);
-  w[88]=casadi_fabs(w[88]);
-  w[21]=casadi_fmax(w[21],w[88]);
-  w[4]=casadi_fabs(w[4]);
-  w[21]=casadi_fmax(w[21],w[4]);
-  w[74]=casadi_fabs(w[74]);
-  w[21]=casadi_fmax(w[21],w[74]);
-  w[64]=casadi_fabs(w[64]);
-  w[21]=casadi_fmax(w[21],w[64]);
-  w[28]=casadi_fabs(w[28]);
-  w[21]=casadi_fmax(w[21],w[28]);
-  w[61]=casadi_fabs(w[61]);
-  w[21]=casadi_fmax(w[21],w[61]);
-  w[67]=casadi_fabs(w[67]);
-  w[21]=casadi_fmax(w[21],w[67]);
-  w[18]=casadi_fabs(w[18]);
-  w[21]=casadi_fmax(w[21],w[18]);
-  w[16]=casadi_fabs(w[16]);
-  w[21]=casadi_fmax(w[21],w[16]);
-  w[21]=casadi_fmax(w[21],w[42]);
-  w[30]=casadi_fabs(w[30]);
-  w[21]=casadi_fmax(w[21],w[30]);
-  w[21]=casadi_fmax(w[21],w[12]);
-  w[47]=casadi_fabs(w[47]);
-  w[21]=casadi_fmax(w[21],w[47]);
-  w[21]=casadi_fmax(w[21],w[42]);
-  w[3]=casadi_fabs(w[3]);
-  w[21]=casadi_fmax(w[21],w[3]);
-  w[21]=casadi_fmax(w[21],w[12]);
   if (res[2]!=0) res[2][0]=w[21];
+  w[88]=casadi_fabs(w[88]);
+  if (res[2]!=0) res[2][1]=w[88];
+  w[4]=casadi_fabs(w[4]);
+  if (res[2]!=0) res[2][2]=w[4];
+  w[74]=casadi_fabs(w[74]);
+  if (res[2]!=0) res[2][3]=w[74];
+  w[64]=casadi_fabs(w[64]);
+  if (res[2]!=0) res[2][4]=w[64];
+  w[28]=casadi_fabs(w[28]);
+  if (res[2]!=0) res[2][5]=w[28];
+  w[61]=casadi_fabs(w[61]);
+  if (res[2]!=0) res[2][6]=w[61];
+  w[67]=casadi_fabs(w[67]);
+  if (res[2]!=0) res[2][7]=w[67];
+  w[18]=casadi_fabs(w[18]);
+  if (res[2]!=0) res[2][8]=w[18];
+  w[16]=casadi_fabs(w[16]);
+  if (res[2]!=0) res[2][9]=w[16];
+  if (res[2]!=0) res[2][10]=w[42];
+  w[30]=casadi_fabs(w[30]);
+  if (res[2]!=0) res[2][11]=w[30];
+  if (res[2]!=0) res[2][12]=w[12];
+  w[47]=casadi_fabs(w[47]);
+  if (res[2]!=0) res[2][13]=w[47];
+  if (res[2]!=0) res[2][14]=w[42];
+  w[3]=casadi_fabs(w[3]);
+  if (res[2]!=0) res[2][15]=w[3];
+  if (res[2]!=0) res[2][16]=w[12];
   return 0;
 }
 
@@ -4084,7 +4076,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_mass_matrix_
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -4988,7 +4980,7 @@ int dual_spin_damperplatform_fuelrotor_arrays2_casadi_outputs_work_bytes(casadi_
   return 0;
 }
 
-/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs:(t,x[34],u,p[25])->(xdot[34],pivots[17],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs:(t,x[34],u,p[25])->(xdot[34],pivots[17],pivot_scale[17]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -7440,36 +7432,36 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][15]=w[60];
   if (res[1]!=0) res[1][16]=w[158];
   w[165]=casadi_fabs(w[165]);
+  if (res[2]!=0) res[2][0]=w[165];
   w[178]=casadi_fabs(w[178]);
-  w[165]=casadi_fmax(w[165],w[178]);
+  if (res[2]!=0) res[2][1]=w[178];
   w[1]=(w[1]+w[134]);
   w[1]=casadi_fabs(w[1]);
-  w[165]=casadi_fmax(w[165],w[1]);
+  if (res[2]!=0) res[2][2]=w[1];
   w[134]=casadi_fabs(w[134]);
-  w[165]=casadi_fmax(w[165],w[134]);
+  if (res[2]!=0) res[2][3]=w[134];
   w[169]=casadi_fabs(w[169]);
-  w[165]=casadi_fmax(w[165],w[169]);
+  if (res[2]!=0) res[2][4]=w[169];
   w[126]=casadi_fabs(w[126]);
-  w[165]=casadi_fmax(w[165],w[126]);
+  if (res[2]!=0) res[2][5]=w[126];
   w[2]=casadi_fabs(w[2]);
-  w[165]=casadi_fmax(w[165],w[2]);
+  if (res[2]!=0) res[2][6]=w[2];
   w[64]=casadi_fabs(w[64]);
-  w[165]=casadi_fmax(w[165],w[64]);
+  if (res[2]!=0) res[2][7]=w[64];
   w[87]=casadi_fabs(w[87]);
-  w[165]=casadi_fmax(w[165],w[87]);
+  if (res[2]!=0) res[2][8]=w[87];
   w[9]=casadi_fabs(w[9]);
-  w[165]=casadi_fmax(w[165],w[9]);
-  w[165]=casadi_fmax(w[165],w[19]);
+  if (res[2]!=0) res[2][9]=w[9];
+  if (res[2]!=0) res[2][10]=w[19];
   w[11]=casadi_fabs(w[11]);
-  w[165]=casadi_fmax(w[165],w[11]);
-  w[165]=casadi_fmax(w[165],w[158]);
+  if (res[2]!=0) res[2][11]=w[11];
+  if (res[2]!=0) res[2][12]=w[158];
   w[109]=casadi_fabs(w[109]);
-  w[165]=casadi_fmax(w[165],w[109]);
-  w[165]=casadi_fmax(w[165],w[19]);
+  if (res[2]!=0) res[2][13]=w[109];
+  if (res[2]!=0) res[2][14]=w[19];
   w[59]=casadi_fabs(w[59]);
-  w[165]=casadi_fmax(w[165],w[59]);
-  w[165]=casadi_fmax(w[165],w[158]);
-  if (res[2]!=0) res[2][0]=w[165];
+  if (res[2]!=0) res[2][15]=w[59];
+  if (res[2]!=0) res[2][16]=w[158];
   return 0;
 }
 
@@ -7533,7 +7525,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_rhs_sparsity
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -49,23 +50,14 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -212,7 +204,7 @@ static const casadi_int casadi_s5[419] =
   31, 32, 33};
 static const casadi_int casadi_s6[3] = {17, 1, 1};
 
-/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac:(t,x[34],u,p[25])->(dfdx[34x34,519nz],dfdu[34x1,17nz],dfdp[34x25,391nz],pivots[17],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac:(t,x[34],u,p[25])->(dfdx[34x34,519nz],dfdu[34x1,17nz],dfdp[34x25,391nz],pivots[17],pivot_scale[17]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][18] : 0;
   w[1]=arg[1]? arg[1][2] : 0;
@@ -20153,35 +20145,35 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][15]=w[608];
   if (res[3]!=0) res[3][16]=w[67];
   w[388]=casadi_fabs(w[388]);
-  w[343]=casadi_fabs(w[343]);
-  w[388]=casadi_fmax(w[388],w[343]);
-  w[417]=casadi_fabs(w[417]);
-  w[388]=casadi_fmax(w[388],w[417]);
-  w[154]=casadi_fabs(w[154]);
-  w[388]=casadi_fmax(w[388],w[154]);
-  w[31]=casadi_fabs(w[31]);
-  w[388]=casadi_fmax(w[388],w[31]);
-  w[19]=casadi_fabs(w[19]);
-  w[388]=casadi_fmax(w[388],w[19]);
-  w[3]=casadi_fabs(w[3]);
-  w[388]=casadi_fmax(w[388],w[3]);
-  w[427]=casadi_fabs(w[427]);
-  w[388]=casadi_fmax(w[388],w[427]);
-  w[474]=casadi_fabs(w[474]);
-  w[388]=casadi_fmax(w[388],w[474]);
-  w[570]=casadi_fabs(w[570]);
-  w[388]=casadi_fmax(w[388],w[570]);
-  w[388]=casadi_fmax(w[388],w[241]);
-  w[591]=casadi_fabs(w[591]);
-  w[388]=casadi_fmax(w[388],w[591]);
-  w[388]=casadi_fmax(w[388],w[67]);
-  w[606]=casadi_fabs(w[606]);
-  w[388]=casadi_fmax(w[388],w[606]);
-  w[388]=casadi_fmax(w[388],w[241]);
-  w[626]=casadi_fabs(w[626]);
-  w[388]=casadi_fmax(w[388],w[626]);
-  w[388]=casadi_fmax(w[388],w[67]);
   if (res[4]!=0) res[4][0]=w[388];
+  w[343]=casadi_fabs(w[343]);
+  if (res[4]!=0) res[4][1]=w[343];
+  w[417]=casadi_fabs(w[417]);
+  if (res[4]!=0) res[4][2]=w[417];
+  w[154]=casadi_fabs(w[154]);
+  if (res[4]!=0) res[4][3]=w[154];
+  w[31]=casadi_fabs(w[31]);
+  if (res[4]!=0) res[4][4]=w[31];
+  w[19]=casadi_fabs(w[19]);
+  if (res[4]!=0) res[4][5]=w[19];
+  w[3]=casadi_fabs(w[3]);
+  if (res[4]!=0) res[4][6]=w[3];
+  w[427]=casadi_fabs(w[427]);
+  if (res[4]!=0) res[4][7]=w[427];
+  w[474]=casadi_fabs(w[474]);
+  if (res[4]!=0) res[4][8]=w[474];
+  w[570]=casadi_fabs(w[570]);
+  if (res[4]!=0) res[4][9]=w[570];
+  if (res[4]!=0) res[4][10]=w[241];
+  w[591]=casadi_fabs(w[591]);
+  if (res[4]!=0) res[4][11]=w[591];
+  if (res[4]!=0) res[4][12]=w[67];
+  w[606]=casadi_fabs(w[606]);
+  if (res[4]!=0) res[4][13]=w[606];
+  if (res[4]!=0) res[4][14]=w[241];
+  w[626]=casadi_fabs(w[626]);
+  if (res[4]!=0) res[4][15]=w[626];
+  if (res[4]!=0) res[4][16]=w[67];
   return 0;
 }
 
@@ -20249,7 +20241,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac_sparsity
     case 1: return casadi_s4;
     case 2: return casadi_s5;
     case 3: return casadi_s6;
-    case 4: return casadi_s0;
+    case 4: return casadi_s6;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {34, 1, 1};
 static const casadi_int casadi_s2[3] = {25, 1, 1};
 static const casadi_int casadi_s3[3] = {17, 1, 1};
 
-/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp:(t,x[34],u,p[25],dx[34],du,dp[25])->(xdot[34],dxdot[34],pivots[17],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp:(t,x[34],u,p[25],dx[34],du,dp[25])->(xdot[34],dxdot[34],pivots[17],pivot_scale[17]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -6212,36 +6204,36 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][15]=w[573];
   if (res[2]!=0) res[2][16]=w[247];
   w[358]=casadi_fabs(w[358]);
+  if (res[3]!=0) res[3][0]=w[358];
   w[306]=casadi_fabs(w[306]);
-  w[358]=casadi_fmax(w[358],w[306]);
+  if (res[3]!=0) res[3][1]=w[306];
   w[344]=(w[344]+w[165]);
   w[344]=casadi_fabs(w[344]);
-  w[358]=casadi_fmax(w[358],w[344]);
+  if (res[3]!=0) res[3][2]=w[344];
   w[165]=casadi_fabs(w[165]);
-  w[358]=casadi_fmax(w[358],w[165]);
+  if (res[3]!=0) res[3][3]=w[165];
   w[287]=casadi_fabs(w[287]);
-  w[358]=casadi_fmax(w[358],w[287]);
+  if (res[3]!=0) res[3][4]=w[287];
   w[155]=casadi_fabs(w[155]);
-  w[358]=casadi_fmax(w[358],w[155]);
+  if (res[3]!=0) res[3][5]=w[155];
   w[14]=casadi_fabs(w[14]);
-  w[358]=casadi_fmax(w[358],w[14]);
+  if (res[3]!=0) res[3][6]=w[14];
   w[362]=casadi_fabs(w[362]);
-  w[358]=casadi_fmax(w[358],w[362]);
+  if (res[3]!=0) res[3][7]=w[362];
   w[513]=casadi_fabs(w[513]);
-  w[358]=casadi_fmax(w[358],w[513]);
+  if (res[3]!=0) res[3][8]=w[513];
   w[538]=casadi_fabs(w[538]);
-  w[358]=casadi_fmax(w[358],w[538]);
-  w[358]=casadi_fmax(w[358],w[28]);
+  if (res[3]!=0) res[3][9]=w[538];
+  if (res[3]!=0) res[3][10]=w[28];
   w[558]=casadi_fabs(w[558]);
-  w[358]=casadi_fmax(w[358],w[558]);
-  w[358]=casadi_fmax(w[358],w[247]);
+  if (res[3]!=0) res[3][11]=w[558];
+  if (res[3]!=0) res[3][12]=w[247];
   w[571]=casadi_fabs(w[571]);
-  w[358]=casadi_fmax(w[358],w[571]);
-  w[358]=casadi_fmax(w[358],w[28]);
+  if (res[3]!=0) res[3][13]=w[571];
+  if (res[3]!=0) res[3][14]=w[28];
   w[588]=casadi_fabs(w[588]);
-  w[358]=casadi_fmax(w[358],w[588]);
-  w[358]=casadi_fmax(w[358],w[247]);
-  if (res[3]!=0) res[3][0]=w[358];
+  if (res[3]!=0) res[3][15]=w[588];
+  if (res[3]!=0) res[3][16]=w[247];
   return 0;
 }
 
@@ -6313,7 +6305,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp_sparsity
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s3;
-    case 3: return casadi_s0;
+    case 3: return casadi_s3;
     default: return 0;
   }
 }

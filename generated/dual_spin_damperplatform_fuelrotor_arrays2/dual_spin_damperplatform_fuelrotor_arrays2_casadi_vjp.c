@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {34, 1, 1};
 static const casadi_int casadi_s2[3] = {25, 1, 1};
 static const casadi_int casadi_s3[3] = {17, 1, 1};
 
-/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp:(t,x[34],u,p[25],xdot_bar[34])->(x_bar[34],u_bar,p_bar[25],pivots[17],pivot_scale) */
+/* dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp:(t,x[34],u,p[25],xdot_bar[34])->(x_bar[34],u_bar,p_bar[25],pivots[17],pivot_scale[17]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -6752,36 +6744,36 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][15]=w[306];
   if (res[3]!=0) res[3][16]=w[291];
   w[153]=casadi_fabs(w[153]);
+  if (res[4]!=0) res[4][0]=w[153];
   w[81]=casadi_fabs(w[81]);
-  w[153]=casadi_fmax(w[153],w[81]);
+  if (res[4]!=0) res[4][1]=w[81];
   w[200]=(w[200]+w[462]);
   w[200]=casadi_fabs(w[200]);
-  w[153]=casadi_fmax(w[153],w[200]);
+  if (res[4]!=0) res[4][2]=w[200];
   w[462]=casadi_fabs(w[462]);
-  w[153]=casadi_fmax(w[153],w[462]);
+  if (res[4]!=0) res[4][3]=w[462];
   w[47]=casadi_fabs(w[47]);
-  w[153]=casadi_fmax(w[153],w[47]);
+  if (res[4]!=0) res[4][4]=w[47];
   w[31]=casadi_fabs(w[31]);
-  w[153]=casadi_fmax(w[153],w[31]);
+  if (res[4]!=0) res[4][5]=w[31];
   w[23]=casadi_fabs(w[23]);
-  w[153]=casadi_fmax(w[153],w[23]);
+  if (res[4]!=0) res[4][6]=w[23];
   w[161]=casadi_fabs(w[161]);
-  w[153]=casadi_fmax(w[153],w[161]);
+  if (res[4]!=0) res[4][7]=w[161];
   w[256]=casadi_fabs(w[256]);
-  w[153]=casadi_fmax(w[153],w[256]);
+  if (res[4]!=0) res[4][8]=w[256];
   w[275]=casadi_fabs(w[275]);
-  w[153]=casadi_fmax(w[153],w[275]);
-  w[153]=casadi_fmax(w[153],w[142]);
+  if (res[4]!=0) res[4][9]=w[275];
+  if (res[4]!=0) res[4][10]=w[142];
   w[290]=casadi_fabs(w[290]);
-  w[153]=casadi_fmax(w[153],w[290]);
-  w[153]=casadi_fmax(w[153],w[291]);
+  if (res[4]!=0) res[4][11]=w[290];
+  if (res[4]!=0) res[4][12]=w[291];
   w[304]=casadi_fabs(w[304]);
-  w[153]=casadi_fmax(w[153],w[304]);
-  w[153]=casadi_fmax(w[153],w[142]);
+  if (res[4]!=0) res[4][13]=w[304];
+  if (res[4]!=0) res[4][14]=w[142];
   w[322]=casadi_fabs(w[322]);
-  w[153]=casadi_fmax(w[153],w[322]);
-  w[153]=casadi_fmax(w[153],w[291]);
-  if (res[4]!=0) res[4][0]=w[153];
+  if (res[4]!=0) res[4][15]=w[322];
+  if (res[4]!=0) res[4][16]=w[291];
   return 0;
 }
 
@@ -6851,7 +6843,7 @@ const casadi_int* dual_spin_damperplatform_fuelrotor_arrays2_casadi_vjp_sparsity
     case 1: return casadi_s0;
     case 2: return casadi_s2;
     case 3: return casadi_s3;
-    case 4: return casadi_s0;
+    case 4: return casadi_s3;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libgyrostat.a
 #   make shared    shared library build/libgyrostat.so
+#   make casadi    build/libgyrostat_casadi.so for casadi.external(): every unit and
+#                  gyrostat_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see gyrostat_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := gyrostat.h gyrostat_casadi.h
 OBJ := build/gyrostat.o build/gyrostat_casadi.o build/gyrostat_casadi_jac.o build/gyrostat_casadi_jvp.o build/gyrostat_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/gyrostat.o build/ext/gyrostat_casadi.o build/ext/gyrostat_casadi_jac.o build/ext/gyrostat_casadi_jvp.o build/ext/gyrostat_casadi_vjp.o build/ext/gyrostat_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libgyrostat.a
 
@@ -61,6 +68,35 @@ shared: build/libgyrostat.so
 
 build/libgyrostat.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libgyrostat_casadi.so
+
+build/libgyrostat_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/gyrostat.o: gyrostat.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ gyrostat.c
+
+build/ext/gyrostat_external.o: gyrostat_external.c gyrostat.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ gyrostat_external.c
+
+build/ext/gyrostat_casadi.o: gyrostat_casadi.c gyrostat_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ gyrostat_casadi.c
+
+build/ext/gyrostat_casadi_jac.o: gyrostat_casadi_jac.c gyrostat_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ gyrostat_casadi_jac.c
+
+build/ext/gyrostat_casadi_jvp.o: gyrostat_casadi_jvp.c gyrostat_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ gyrostat_casadi_jvp.c
+
+build/ext/gyrostat_casadi_vjp.o: gyrostat_casadi_vjp.c gyrostat_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ gyrostat_casadi_vjp.c
 
 clean:
 	rm -rf build

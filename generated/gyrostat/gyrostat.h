@@ -9,20 +9,62 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link gyrostat.c and gyrostat_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when GYROSTAT_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: gyrostat_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless GYROSTAT_NP is 0), u (unless GYROSTAT_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. gyrostat_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of GYROSTAT_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call gyrostat_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call gyrostat_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: GYROSTAT_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; GYROSTAT_MODEL_HASH the sha256 of gyrostat.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   platform: 3-2-1 Euler angles platform_th1, platform_th2, platform_th3
+ *   (radians): the body frame B is reached from the inertial frame N by a
+ *   rotation platform_th1 about axis 3, then platform_th2 about the new axis
+ *   2, then platform_th3 about the newest axis 1; C_BN = R1(platform_th3)
+ *   R2(platform_th2) R3(platform_th1), R_a(angle) the elementary passive
+ *   rotation (R3(a) = [cos a, sin a, 0; -sin a, cos a, 0; 0, 0, 1]). Body
+ *   rates platform_w1, platform_w2, platform_w3 (B components); the angle
+ *   rates th' = W(th) w are singular (gimbal lock) where cos(platform_th2) =
+ *   0.
+ *   Other angles among the Lagrange coordinates, if any, are described in
+ *   the state table below.
+ *
+ * Angular momentum (gyrostat_momentum)
+ *   h_inertial is the total angular momentum of the vehicle in inertial (N)
+ *   components, about the point its kinetic energy is written about: the
+ *   vehicle's centre of mass when translation is eliminated or not modelled
+ *   (a free vehicle), the fixed origin of a vehicle on a fixed base.
+ *   Source: H_B = dT/dw of the body rates of platform (the Euler-Poincare
+ *   momentum, Samin 1975 sec. 1), h_inertial = C_BN^T H_B with the C_BN of
+ *   platform.
  *
  * State x (GYROSTAT_NX = 8: 4 coordinates q, then 4 speeds v):
  *   x[0]   platform_th1                 [rad] attitude of platform
@@ -72,18 +114,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define GYROSTAT_GENERATOR_VERSION "0.1.0"
+#define GYROSTAT_MODEL_HASH "a6f0f1a9f06a63dd2e1df4886c761a86af3eaaaaaa512c13ad3ab2215ea1df94"  /* sha256 of gyrostat.json */
 
 /* Sizes */
 #define GYROSTAT_NX 8  /* states: coordinates then speeds */
@@ -96,7 +145,7 @@ enum flexgen_status {
 #define GYROSTAT_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define GYROSTAT_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define GYROSTAT_WORK_SIZE 45
+#define GYROSTAT_WORK_SIZE 48
 #define GYROSTAT_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -113,11 +162,13 @@ extern const char *const gyrostat_output_names[1];
 extern const char *const gyrostat_output_units[1];
 extern const char *const gyrostat_constraint_names[1];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int gyrostat_param_index(const char *name);
 
-/* Write the default parameters into p[GYROSTAT_NP]. */
-void gyrostat_default_params(double *p);
+/* Write the default parameters into p[GYROSTAT_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when GYROSTAT_NP is 0). */
+int gyrostat_default_params(double *p);
 
 /*
  * gyrostat_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -132,8 +183,9 @@ void gyrostat_default_params(double *p);
  *   xdot     [GYROSTAT_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int gyrostat_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -154,8 +206,9 @@ int gyrostat_rhs_w(double t, const double *x, const double *u, const double *p, 
  *   dfdp     d(xdot)/dp: GYROSTAT_NX x GYROSTAT_NP column-major (dense)
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int gyrostat_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -179,8 +232,9 @@ int gyrostat_jac_w(double t, const double *x, const double *u, const double *p, 
  *   dxdot    [GYROSTAT_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int gyrostat_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -202,8 +256,9 @@ int gyrostat_jvp_w(double t, const double *x, const double *u, const double *p, 
  *   p_bar    [GYROSTAT_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int gyrostat_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -211,7 +266,9 @@ int gyrostat_vjp_w(double t, const double *x, const double *u, const double *p, 
 
 /*
  * gyrostat_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *
  * Inputs:
  *   t        time [s]
@@ -221,8 +278,9 @@ int gyrostat_vjp_w(double t, const double *x, const double *u, const double *p, 
  *   M        GYROSTAT_NV x GYROSTAT_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int gyrostat_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -241,8 +299,8 @@ int gyrostat_mass_matrix_w(double t, const double *x, const double *p, double *M
  *   f        [GYROSTAT_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int gyrostat_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int gyrostat_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -258,8 +316,8 @@ int gyrostat_forcing_w(double t, const double *x, const double *u, const double 
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int gyrostat_energy(double t, const double *x, const double *p, double *e);
 int gyrostat_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -275,8 +333,8 @@ int gyrostat_energy_w(double t, const double *x, const double *p, double *e, dou
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int gyrostat_momentum(double t, const double *x, const double *p, double *h_inertial);
 int gyrostat_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -294,8 +352,8 @@ int gyrostat_momentum_w(double t, const double *x, const double *p, double *h_in
  *   y        [GYROSTAT_NY] outputs
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int gyrostat_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int gyrostat_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -316,40 +374,52 @@ int gyrostat_outputs_w(double t, const double *x, const double *u, const double 
  *   B        GYROSTAT_NX x GYROSTAT_NU column-major
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int gyrostat_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int gyrostat_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * gyrostat_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * gyrostat_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of gyrostat_operating_point) passes the
+ *   pivot test of FLEXGEN_PIVOT_TOL.  Python's parameter validation
+ *   (linearize, simulate, the FMU exporter) applies the same rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [GYROSTAT_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int gyrostat_check_params(const double *p);
-int gyrostat_check_params_w(const double *p, double *work);
+int gyrostat_check_params(const double *p, int *bad_index);
+int gyrostat_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * gyrostat_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs gyrostat_check_params first and returns its status if that
+ *   fails.
  *
  * Inputs:
- *   p        [GYROSTAT_NP] parameters, in the order of gyrostat_param_names
+ *   p        [GYROSTAT_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [GYROSTAT_NX] state
  *   u0       [GYROSTAT_NU] inputs
  * Scratch (_w form only):
  *   work     [GYROSTAT_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (gyrostat_check_params(p) >= 0),
- *   FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of gyrostat_check_params (FLEXGEN_BAD_PARAM,
+ *   FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE, FLEXGEN_BAD_ARG).
  */
 int gyrostat_operating_point(const double *p, double *x0, double *u0);
 int gyrostat_operating_point_w(const double *p, double *x0, double *u0, double *work);

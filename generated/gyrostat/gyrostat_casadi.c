@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,23 +58,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -450,7 +442,7 @@ int gyrostat_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
   return 0;
 }
 
-/* gyrostat_casadi_mass_matrix:(t,x[8],p[6])->(M[4x4],pivots[4],pivot_scale) */
+/* gyrostat_casadi_mass_matrix:(t,x[8],p[6])->(M[4x4],pivots[4],pivot_scale[4]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][0] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -483,13 +475,13 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[1]=(w[3]-w[1]);
   if (res[1]!=0) res[1][3]=w[1];
   w[0]=casadi_fabs(w[0]);
-  w[2]=casadi_fabs(w[2]);
-  w[0]=casadi_fmax(w[0],w[2]);
-  w[4]=casadi_fabs(w[4]);
-  w[0]=casadi_fmax(w[0],w[4]);
-  w[3]=casadi_fabs(w[3]);
-  w[0]=casadi_fmax(w[0],w[3]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[2]=casadi_fabs(w[2]);
+  if (res[2]!=0) res[2][1]=w[2];
+  w[4]=casadi_fabs(w[4]);
+  if (res[2]!=0) res[2][2]=w[4];
+  w[3]=casadi_fabs(w[3]);
+  if (res[2]!=0) res[2][3]=w[3];
   return 0;
 }
 
@@ -551,7 +543,7 @@ const casadi_int* gyrostat_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -892,7 +884,7 @@ int gyrostat_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
   return 0;
 }
 
-/* gyrostat_casadi_rhs:(t,x[8],u,p[6])->(xdot[8],pivots[4],pivot_scale) */
+/* gyrostat_casadi_rhs:(t,x[8],u,p[6])->(xdot[8],pivots[4],pivot_scale[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -978,13 +970,13 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][2]=w[6];
   if (res[1]!=0) res[1][3]=w[4];
   w[10]=casadi_fabs(w[10]);
-  w[9]=casadi_fabs(w[9]);
-  w[10]=casadi_fmax(w[10],w[9]);
-  w[6]=casadi_fabs(w[6]);
-  w[10]=casadi_fmax(w[10],w[6]);
-  w[3]=casadi_fabs(w[3]);
-  w[10]=casadi_fmax(w[10],w[3]);
   if (res[2]!=0) res[2][0]=w[10];
+  w[9]=casadi_fabs(w[9]);
+  if (res[2]!=0) res[2][1]=w[9];
+  w[6]=casadi_fabs(w[6]);
+  if (res[2]!=0) res[2][2]=w[6];
+  w[3]=casadi_fabs(w[3]);
+  if (res[2]!=0) res[2][3]=w[3];
   return 0;
 }
 
@@ -1048,7 +1040,7 @@ const casadi_int* gyrostat_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

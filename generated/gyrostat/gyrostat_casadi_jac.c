@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -48,23 +49,14 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -84,7 +76,7 @@ static const casadi_int casadi_s3[3] = {8, 8, 1};
 static const casadi_int casadi_s4[3] = {8, 6, 1};
 static const casadi_int casadi_s5[3] = {4, 1, 1};
 
-/* gyrostat_casadi_jac:(t,x[8],u,p[6])->(dfdx[8x8],dfdu[8],dfdp[8x6],pivots[4],pivot_scale) */
+/* gyrostat_casadi_jac:(t,x[8],u,p[6])->(dfdx[8x8],dfdu[8],dfdp[8x6],pivots[4],pivot_scale[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -387,13 +379,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][2]=w[17];
   if (res[3]!=0) res[3][3]=w[21];
   w[4]=casadi_fabs(w[4]);
-  w[16]=casadi_fabs(w[16]);
-  w[4]=casadi_fmax(w[4],w[16]);
-  w[17]=casadi_fabs(w[17]);
-  w[4]=casadi_fmax(w[4],w[17]);
-  w[15]=casadi_fabs(w[15]);
-  w[4]=casadi_fmax(w[4],w[15]);
   if (res[4]!=0) res[4][0]=w[4];
+  w[16]=casadi_fabs(w[16]);
+  if (res[4]!=0) res[4][1]=w[16];
+  w[17]=casadi_fabs(w[17]);
+  if (res[4]!=0) res[4][2]=w[17];
+  w[15]=casadi_fabs(w[15]);
+  if (res[4]!=0) res[4][3]=w[15];
   return 0;
 }
 
@@ -461,7 +453,7 @@ const casadi_int* gyrostat_casadi_jac_sparsity_out(casadi_int i) {
     case 1: return casadi_s1;
     case 2: return casadi_s4;
     case 3: return casadi_s5;
-    case 4: return casadi_s0;
+    case 4: return casadi_s5;
     default: return 0;
   }
 }

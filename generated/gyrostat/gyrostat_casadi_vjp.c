@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {8, 1, 1};
 static const casadi_int casadi_s2[3] = {6, 1, 1};
 static const casadi_int casadi_s3[3] = {4, 1, 1};
 
-/* gyrostat_casadi_vjp:(t,x[8],u,p[6],xdot_bar[8])->(x_bar[8],u_bar,p_bar[6],pivots[4],pivot_scale) */
+/* gyrostat_casadi_vjp:(t,x[8],u,p[6],xdot_bar[8])->(x_bar[8],u_bar,p_bar[6],pivots[4],pivot_scale[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -282,13 +274,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][2]=w[20];
   if (res[3]!=0) res[3][3]=w[19];
   w[30]=casadi_fabs(w[30]);
-  w[17]=casadi_fabs(w[17]);
-  w[30]=casadi_fmax(w[30],w[17]);
-  w[20]=casadi_fabs(w[20]);
-  w[30]=casadi_fmax(w[30],w[20]);
-  w[14]=casadi_fabs(w[14]);
-  w[30]=casadi_fmax(w[30],w[14]);
   if (res[4]!=0) res[4][0]=w[30];
+  w[17]=casadi_fabs(w[17]);
+  if (res[4]!=0) res[4][1]=w[17];
+  w[20]=casadi_fabs(w[20]);
+  if (res[4]!=0) res[4][2]=w[20];
+  w[14]=casadi_fabs(w[14]);
+  if (res[4]!=0) res[4][3]=w[14];
   return 0;
 }
 
@@ -358,7 +350,7 @@ const casadi_int* gyrostat_casadi_vjp_sparsity_out(casadi_int i) {
     case 1: return casadi_s0;
     case 2: return casadi_s2;
     case 3: return casadi_s3;
-    case 4: return casadi_s0;
+    case 4: return casadi_s3;
     default: return 0;
   }
 }

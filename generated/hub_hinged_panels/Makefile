@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libhub_hinged_panels.a
 #   make shared    shared library build/libhub_hinged_panels.so
+#   make casadi    build/libhub_hinged_panels_casadi.so for casadi.external(): every unit and
+#                  hub_hinged_panels_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see hub_hinged_panels_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := hub_hinged_panels.h hub_hinged_panels_casadi.h
 OBJ := build/hub_hinged_panels.o build/hub_hinged_panels_casadi.o build/hub_hinged_panels_casadi_jac.o build/hub_hinged_panels_casadi_jvp.o build/hub_hinged_panels_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/hub_hinged_panels.o build/ext/hub_hinged_panels_casadi.o build/ext/hub_hinged_panels_casadi_jac.o build/ext/hub_hinged_panels_casadi_jvp.o build/ext/hub_hinged_panels_casadi_vjp.o build/ext/hub_hinged_panels_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libhub_hinged_panels.a
 
@@ -61,6 +68,35 @@ shared: build/libhub_hinged_panels.so
 
 build/libhub_hinged_panels.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libhub_hinged_panels_casadi.so
+
+build/libhub_hinged_panels_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/hub_hinged_panels.o: hub_hinged_panels.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_hinged_panels.c
+
+build/ext/hub_hinged_panels_external.o: hub_hinged_panels_external.c hub_hinged_panels.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_hinged_panels_external.c
+
+build/ext/hub_hinged_panels_casadi.o: hub_hinged_panels_casadi.c hub_hinged_panels_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_hinged_panels_casadi.c
+
+build/ext/hub_hinged_panels_casadi_jac.o: hub_hinged_panels_casadi_jac.c hub_hinged_panels_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_hinged_panels_casadi_jac.c
+
+build/ext/hub_hinged_panels_casadi_jvp.o: hub_hinged_panels_casadi_jvp.c hub_hinged_panels_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_hinged_panels_casadi_jvp.c
+
+build/ext/hub_hinged_panels_casadi_vjp.o: hub_hinged_panels_casadi_vjp.c hub_hinged_panels_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_hinged_panels_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -9,20 +9,62 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link hub_hinged_panels.c and hub_hinged_panels_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when HUB_HINGED_PANELS_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: hub_hinged_panels_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless HUB_HINGED_PANELS_NP is 0), u (unless HUB_HINGED_PANELS_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. hub_hinged_panels_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of HUB_HINGED_PANELS_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call hub_hinged_panels_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call hub_hinged_panels_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: HUB_HINGED_PANELS_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; HUB_HINGED_PANELS_MODEL_HASH the sha256 of hub_hinged_panels.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   hub: scalar-first quaternion hub_q0, hub_q1, hub_q2, hub_q3 (hub_q0 =
+ *   cos(angle/2), (hub_q1, hub_q2, hub_q3) = sin(angle/2) times the rotation
+ *   axis, in N and B alike); C_BN = C(q) / |q|^2 with C(q) =
+ *   [q0^2+q1^2-q2^2-q3^2, 2(q1q2+q0q3), 2(q1q3-q0q2); 2(q1q2-q0q3),
+ *   q0^2-q1^2+q2^2-q3^2, 2(q2q3+q0q1); 2(q1q3+q0q2), 2(q2q3-q0q1),
+ *   q0^2-q1^2-q2^2+q3^2], exactly orthogonal for any q != 0, so |q| need not
+ *   be 1 (q' = W(q) w keeps |q| in exact arithmetic; renormalizing is
+ *   allowed). Body rates hub_w1, hub_w2, hub_w3 (B components); q' = 1/2
+ *   [-q1 -q2 -q3; q0 -q3 q2; q3 q0 -q1; -q2 q1 q0] w.
+ *   Other angles among the Lagrange coordinates, if any, are described in
+ *   the state table below.
+ *
+ * Angular momentum (hub_hinged_panels_momentum)
+ *   h_inertial is the total angular momentum of the vehicle in inertial (N)
+ *   components, about the point its kinetic energy is written about: the
+ *   vehicle's centre of mass when translation is eliminated or not modelled
+ *   (a free vehicle), the fixed origin of a vehicle on a fixed base.
+ *   Source: H_B = dT/dw of the body rates of hub (the Euler-Poincare
+ *   momentum, Samin 1975 sec. 1), h_inertial = C_BN^T H_B with the C_BN of
+ *   hub.
  *
  * State x (HUB_HINGED_PANELS_NX = 11: 6 coordinates q, then 5 speeds v):
  *   x[0]   hub_q0                       [] attitude of hub
@@ -118,18 +160,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define HUB_HINGED_PANELS_GENERATOR_VERSION "0.1.0"
+#define HUB_HINGED_PANELS_MODEL_HASH "4ae7b2ac9efee4901b6d7a9d1f78ff530a6c1631912dff526422d11ce40a2e4c"  /* sha256 of hub_hinged_panels.json */
 
 /* Sizes */
 #define HUB_HINGED_PANELS_NX 11  /* states: coordinates then speeds */
@@ -142,7 +191,7 @@ enum flexgen_status {
 #define HUB_HINGED_PANELS_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define HUB_HINGED_PANELS_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define HUB_HINGED_PANELS_WORK_SIZE 756
+#define HUB_HINGED_PANELS_WORK_SIZE 760
 #define HUB_HINGED_PANELS_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -159,11 +208,13 @@ extern const char *const hub_hinged_panels_output_names[HUB_HINGED_PANELS_NY];
 extern const char *const hub_hinged_panels_output_units[HUB_HINGED_PANELS_NY];
 extern const char *const hub_hinged_panels_constraint_names[1];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int hub_hinged_panels_param_index(const char *name);
 
-/* Write the default parameters into p[HUB_HINGED_PANELS_NP]. */
-void hub_hinged_panels_default_params(double *p);
+/* Write the default parameters into p[HUB_HINGED_PANELS_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when HUB_HINGED_PANELS_NP is 0). */
+int hub_hinged_panels_default_params(double *p);
 
 /*
  * hub_hinged_panels_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -178,8 +229,9 @@ void hub_hinged_panels_default_params(double *p);
  *   xdot     [HUB_HINGED_PANELS_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hub_hinged_panels_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -200,8 +252,9 @@ int hub_hinged_panels_rhs_w(double t, const double *x, const double *u, const do
  *   dfdp     d(xdot)/dp: HUB_HINGED_PANELS_NX x HUB_HINGED_PANELS_NP column-major (dense)
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hub_hinged_panels_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -225,8 +278,9 @@ int hub_hinged_panels_jac_w(double t, const double *x, const double *u, const do
  *   dxdot    [HUB_HINGED_PANELS_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hub_hinged_panels_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -248,8 +302,9 @@ int hub_hinged_panels_jvp_w(double t, const double *x, const double *u, const do
  *   p_bar    [HUB_HINGED_PANELS_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hub_hinged_panels_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -257,7 +312,9 @@ int hub_hinged_panels_vjp_w(double t, const double *x, const double *u, const do
 
 /*
  * hub_hinged_panels_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *
  * Inputs:
  *   t        time [s]
@@ -267,8 +324,9 @@ int hub_hinged_panels_vjp_w(double t, const double *x, const double *u, const do
  *   M        HUB_HINGED_PANELS_NV x HUB_HINGED_PANELS_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hub_hinged_panels_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -287,8 +345,8 @@ int hub_hinged_panels_mass_matrix_w(double t, const double *x, const double *p, 
  *   f        [HUB_HINGED_PANELS_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hub_hinged_panels_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int hub_hinged_panels_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -304,8 +362,8 @@ int hub_hinged_panels_forcing_w(double t, const double *x, const double *u, cons
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hub_hinged_panels_energy(double t, const double *x, const double *p, double *e);
 int hub_hinged_panels_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -321,8 +379,8 @@ int hub_hinged_panels_energy_w(double t, const double *x, const double *p, doubl
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hub_hinged_panels_momentum(double t, const double *x, const double *p, double *h_inertial);
 int hub_hinged_panels_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -340,8 +398,8 @@ int hub_hinged_panels_momentum_w(double t, const double *x, const double *p, dou
  *   y        [HUB_HINGED_PANELS_NY] outputs
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hub_hinged_panels_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int hub_hinged_panels_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -362,40 +420,54 @@ int hub_hinged_panels_outputs_w(double t, const double *x, const double *u, cons
  *   B        HUB_HINGED_PANELS_NX x HUB_HINGED_PANELS_NU column-major
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hub_hinged_panels_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int hub_hinged_panels_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * hub_hinged_panels_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * hub_hinged_panels_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of hub_hinged_panels_operating_point)
+ *   passes the pivot test of FLEXGEN_PIVOT_TOL.  Python's parameter
+ *   validation (linearize, simulate, the FMU exporter) applies the same
+ *   rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [HUB_HINGED_PANELS_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int hub_hinged_panels_check_params(const double *p);
-int hub_hinged_panels_check_params_w(const double *p, double *work);
+int hub_hinged_panels_check_params(const double *p, int *bad_index);
+int hub_hinged_panels_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * hub_hinged_panels_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs hub_hinged_panels_check_params first and returns its status if
+ *   that fails.
  *
  * Inputs:
- *   p        [HUB_HINGED_PANELS_NP] parameters, in the order of hub_hinged_panels_param_names
+ *   p        [HUB_HINGED_PANELS_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [HUB_HINGED_PANELS_NX] state
  *   u0       [HUB_HINGED_PANELS_NU] inputs
  * Scratch (_w form only):
  *   work     [HUB_HINGED_PANELS_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (hub_hinged_panels_check_params(p) >= 0),
- *   FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of hub_hinged_panels_check_params
+ *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
+ *   FLEXGEN_BAD_ARG).
  */
 int hub_hinged_panels_operating_point(const double *p, double *x0, double *u0);
 int hub_hinged_panels_operating_point_w(const double *p, double *x0, double *u0, double *work);

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,23 +58,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -2009,7 +2001,7 @@ int hub_hinged_panels_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* hub_hinged_panels_casadi_mass_matrix:(t,x[11],p[37])->(M[5x5],pivots[5],pivot_scale) */
+/* hub_hinged_panels_casadi_mass_matrix:(t,x[11],p[37])->(M[5x5],pivots[5],pivot_scale[5]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][5] : 0;
   w[1]=sin(w[0]);
@@ -2841,15 +2833,15 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[48]=(w[48]-w[21]);
   if (res[1]!=0) res[1][4]=w[48];
   w[14]=casadi_fabs(w[14]);
-  w[64]=casadi_fabs(w[64]);
-  w[14]=casadi_fmax(w[14],w[64]);
-  w[74]=casadi_fabs(w[74]);
-  w[14]=casadi_fmax(w[14],w[74]);
-  w[28]=casadi_fabs(w[28]);
-  w[14]=casadi_fmax(w[14],w[28]);
-  w[8]=casadi_fabs(w[8]);
-  w[14]=casadi_fmax(w[14],w[8]);
   if (res[2]!=0) res[2][0]=w[14];
+  w[64]=casadi_fabs(w[64]);
+  if (res[2]!=0) res[2][1]=w[64];
+  w[74]=casadi_fabs(w[74]);
+  if (res[2]!=0) res[2][2]=w[74];
+  w[28]=casadi_fabs(w[28]);
+  if (res[2]!=0) res[2][3]=w[28];
+  w[8]=casadi_fabs(w[8]);
+  if (res[2]!=0) res[2][4]=w[8];
   return 0;
 }
 
@@ -2911,7 +2903,7 @@ const casadi_int* hub_hinged_panels_casadi_mass_matrix_sparsity_out(casadi_int i
   switch (i) {
     case 0: return casadi_s6;
     case 1: return casadi_s5;
-    case 2: return casadi_s2;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -3827,7 +3819,7 @@ int hub_hinged_panels_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* hub_hinged_panels_casadi_rhs:(t,x[11],u[5],p[37])->(xdot[11],pivots[5],pivot_scale) */
+/* hub_hinged_panels_casadi_rhs:(t,x[11],u[5],p[37])->(xdot[11],pivots[5],pivot_scale[5]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[1]? arg[1][1] : 0;
@@ -5562,15 +5554,15 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=w[57];
   if (res[1]!=0) res[1][4]=w[15];
   w[110]=casadi_fabs(w[110]);
-  w[140]=casadi_fabs(w[140]);
-  w[110]=casadi_fmax(w[110],w[140]);
-  w[150]=casadi_fabs(w[150]);
-  w[110]=casadi_fmax(w[110],w[150]);
-  w[37]=casadi_fabs(w[37]);
-  w[110]=casadi_fmax(w[110],w[37]);
-  w[9]=casadi_fabs(w[9]);
-  w[110]=casadi_fmax(w[110],w[9]);
   if (res[2]!=0) res[2][0]=w[110];
+  w[140]=casadi_fabs(w[140]);
+  if (res[2]!=0) res[2][1]=w[140];
+  w[150]=casadi_fabs(w[150]);
+  if (res[2]!=0) res[2][2]=w[150];
+  w[37]=casadi_fabs(w[37]);
+  if (res[2]!=0) res[2][3]=w[37];
+  w[9]=casadi_fabs(w[9]);
+  if (res[2]!=0) res[2][4]=w[9];
   return 0;
 }
 
@@ -5634,7 +5626,7 @@ const casadi_int* hub_hinged_panels_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s5;
-    case 2: return casadi_s2;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }

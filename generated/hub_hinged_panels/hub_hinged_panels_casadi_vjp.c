@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {11, 1, 1};
 static const casadi_int casadi_s2[3] = {5, 1, 1};
 static const casadi_int casadi_s3[3] = {37, 1, 1};
 
-/* hub_hinged_panels_casadi_vjp:(t,x[11],u[5],p[37],xdot_bar[11])->(x_bar[11],u_bar[5],p_bar[37],pivots[5],pivot_scale) */
+/* hub_hinged_panels_casadi_vjp:(t,x[11],u[5],p[37],xdot_bar[11])->(x_bar[11],u_bar[5],p_bar[37],pivots[5],pivot_scale[5]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[1]? arg[1][8] : 0;
@@ -5365,15 +5357,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][3]=w[285];
   if (res[3]!=0) res[3][4]=w[338];
   w[157]=casadi_fabs(w[157]);
-  w[224]=casadi_fabs(w[224]);
-  w[157]=casadi_fmax(w[157],w[224]);
-  w[272]=casadi_fabs(w[272]);
-  w[157]=casadi_fmax(w[157],w[272]);
-  w[276]=casadi_fabs(w[276]);
-  w[157]=casadi_fmax(w[157],w[276]);
-  w[128]=casadi_fabs(w[128]);
-  w[157]=casadi_fmax(w[157],w[128]);
   if (res[4]!=0) res[4][0]=w[157];
+  w[224]=casadi_fabs(w[224]);
+  if (res[4]!=0) res[4][1]=w[224];
+  w[272]=casadi_fabs(w[272]);
+  if (res[4]!=0) res[4][2]=w[272];
+  w[276]=casadi_fabs(w[276]);
+  if (res[4]!=0) res[4][3]=w[276];
+  w[128]=casadi_fabs(w[128]);
+  if (res[4]!=0) res[4][4]=w[128];
   return 0;
 }
 
@@ -5443,7 +5435,7 @@ const casadi_int* hub_hinged_panels_casadi_vjp_sparsity_out(casadi_int i) {
     case 1: return casadi_s2;
     case 2: return casadi_s3;
     case 3: return casadi_s2;
-    case 4: return casadi_s0;
+    case 4: return casadi_s2;
     default: return 0;
   }
 }

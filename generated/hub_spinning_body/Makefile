@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libhub_spinning_body.a
 #   make shared    shared library build/libhub_spinning_body.so
+#   make casadi    build/libhub_spinning_body_casadi.so for casadi.external(): every unit and
+#                  hub_spinning_body_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see hub_spinning_body_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := hub_spinning_body.h hub_spinning_body_casadi.h
 OBJ := build/hub_spinning_body.o build/hub_spinning_body_casadi.o build/hub_spinning_body_casadi_jac.o build/hub_spinning_body_casadi_jvp.o build/hub_spinning_body_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/hub_spinning_body.o build/ext/hub_spinning_body_casadi.o build/ext/hub_spinning_body_casadi_jac.o build/ext/hub_spinning_body_casadi_jvp.o build/ext/hub_spinning_body_casadi_vjp.o build/ext/hub_spinning_body_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libhub_spinning_body.a
 
@@ -61,6 +68,35 @@ shared: build/libhub_spinning_body.so
 
 build/libhub_spinning_body.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libhub_spinning_body_casadi.so
+
+build/libhub_spinning_body_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/hub_spinning_body.o: hub_spinning_body.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_spinning_body.c
+
+build/ext/hub_spinning_body_external.o: hub_spinning_body_external.c hub_spinning_body.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_spinning_body_external.c
+
+build/ext/hub_spinning_body_casadi.o: hub_spinning_body_casadi.c hub_spinning_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_spinning_body_casadi.c
+
+build/ext/hub_spinning_body_casadi_jac.o: hub_spinning_body_casadi_jac.c hub_spinning_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_spinning_body_casadi_jac.c
+
+build/ext/hub_spinning_body_casadi_jvp.o: hub_spinning_body_casadi_jvp.c hub_spinning_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_spinning_body_casadi_jvp.c
+
+build/ext/hub_spinning_body_casadi_vjp.o: hub_spinning_body_casadi_vjp.c hub_spinning_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hub_spinning_body_casadi_vjp.c
 
 clean:
 	rm -rf build

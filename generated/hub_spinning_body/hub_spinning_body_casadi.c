@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -56,23 +57,14 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -1592,7 +1584,7 @@ int hub_spinning_body_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* hub_spinning_body_casadi_mass_matrix:(t,x[9],p[30])->(M[4x4],pivots[4],pivot_scale) */
+/* hub_spinning_body_casadi_mass_matrix:(t,x[9],p[30])->(M[4x4],pivots[4],pivot_scale[4]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][25] : 0;
   w[1]=cos(w[0]);
@@ -2196,13 +2188,13 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[15]=(w[15]-w[20]);
   if (res[1]!=0) res[1][3]=w[15];
   w[16]=casadi_fabs(w[16]);
-  w[39]=casadi_fabs(w[39]);
-  w[16]=casadi_fmax(w[16],w[39]);
-  w[47]=casadi_fabs(w[47]);
-  w[16]=casadi_fmax(w[16],w[47]);
-  w[1]=casadi_fabs(w[1]);
-  w[16]=casadi_fmax(w[16],w[1]);
   if (res[2]!=0) res[2][0]=w[16];
+  w[39]=casadi_fabs(w[39]);
+  if (res[2]!=0) res[2][1]=w[39];
+  w[47]=casadi_fabs(w[47]);
+  if (res[2]!=0) res[2][2]=w[47];
+  w[1]=casadi_fabs(w[1]);
+  if (res[2]!=0) res[2][3]=w[1];
   return 0;
 }
 
@@ -2264,7 +2256,7 @@ const casadi_int* hub_spinning_body_casadi_mass_matrix_sparsity_out(casadi_int i
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -3041,7 +3033,7 @@ int hub_spinning_body_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* hub_spinning_body_casadi_rhs:(t,x[9],u[4],p[30])->(xdot[9],pivots[4],pivot_scale) */
+/* hub_spinning_body_casadi_rhs:(t,x[9],u[4],p[30])->(xdot[9],pivots[4],pivot_scale[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[1]? arg[1][1] : 0;
@@ -4299,13 +4291,13 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][2]=w[62];
   if (res[1]!=0) res[1][3]=w[13];
   w[74]=casadi_fabs(w[74]);
-  w[67]=casadi_fabs(w[67]);
-  w[74]=casadi_fmax(w[74],w[67]);
-  w[97]=casadi_fabs(w[97]);
-  w[74]=casadi_fmax(w[74],w[97]);
-  w[10]=casadi_fabs(w[10]);
-  w[74]=casadi_fmax(w[74],w[10]);
   if (res[2]!=0) res[2][0]=w[74];
+  w[67]=casadi_fabs(w[67]);
+  if (res[2]!=0) res[2][1]=w[67];
+  w[97]=casadi_fabs(w[97]);
+  if (res[2]!=0) res[2][2]=w[97];
+  w[10]=casadi_fabs(w[10]);
+  if (res[2]!=0) res[2][3]=w[10];
   return 0;
 }
 
@@ -4369,7 +4361,7 @@ const casadi_int* hub_spinning_body_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -49,23 +50,14 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -86,7 +78,7 @@ static const casadi_int casadi_s4[3] = {9, 9, 1};
 static const casadi_int casadi_s5[3] = {9, 4, 1};
 static const casadi_int casadi_s6[3] = {9, 30, 1};
 
-/* hub_spinning_body_casadi_jac:(t,x[9],u[4],p[30])->(dfdx[9x9],dfdu[9x4],dfdp[9x30],pivots[4],pivot_scale) */
+/* hub_spinning_body_casadi_jac:(t,x[9],u[4],p[30])->(dfdx[9x9],dfdu[9x4],dfdp[9x30],pivots[4],pivot_scale[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -9174,13 +9166,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][2]=w[57];
   if (res[3]!=0) res[3][3]=w[361];
   w[144]=casadi_fabs(w[144]);
-  w[155]=casadi_fabs(w[155]);
-  w[144]=casadi_fmax(w[144],w[155]);
-  w[239]=casadi_fabs(w[239]);
-  w[144]=casadi_fmax(w[144],w[239]);
-  w[238]=casadi_fabs(w[238]);
-  w[144]=casadi_fmax(w[144],w[238]);
   if (res[4]!=0) res[4][0]=w[144];
+  w[155]=casadi_fabs(w[155]);
+  if (res[4]!=0) res[4][1]=w[155];
+  w[239]=casadi_fabs(w[239]);
+  if (res[4]!=0) res[4][2]=w[239];
+  w[238]=casadi_fabs(w[238]);
+  if (res[4]!=0) res[4][3]=w[238];
   return 0;
 }
 
@@ -9248,7 +9240,7 @@ const casadi_int* hub_spinning_body_casadi_jac_sparsity_out(casadi_int i) {
     case 1: return casadi_s5;
     case 2: return casadi_s6;
     case 3: return casadi_s2;
-    case 4: return casadi_s0;
+    case 4: return casadi_s2;
     default: return 0;
   }
 }

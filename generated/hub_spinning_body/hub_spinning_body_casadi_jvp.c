@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,30 +41,20 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -80,7 +72,7 @@ static const casadi_int casadi_s1[3] = {9, 1, 1};
 static const casadi_int casadi_s2[3] = {4, 1, 1};
 static const casadi_int casadi_s3[3] = {30, 1, 1};
 
-/* hub_spinning_body_casadi_jvp:(t,x[9],u[4],p[30],dx[9],du[4],dp[30])->(xdot[9],dxdot[9],pivots[4],pivot_scale) */
+/* hub_spinning_body_casadi_jvp:(t,x[9],u[4],p[30],dx[9],du[4],dp[30])->(xdot[9],dxdot[9],pivots[4],pivot_scale[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[1]? arg[1][1] : 0;
@@ -3744,13 +3736,13 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][2]=w[213];
   if (res[2]!=0) res[2][3]=w[302];
   w[141]=casadi_fabs(w[141]);
-  w[173]=casadi_fabs(w[173]);
-  w[141]=casadi_fmax(w[141],w[173]);
-  w[211]=casadi_fabs(w[211]);
-  w[141]=casadi_fmax(w[141],w[211]);
-  w[210]=casadi_fabs(w[210]);
-  w[141]=casadi_fmax(w[141],w[210]);
   if (res[3]!=0) res[3][0]=w[141];
+  w[173]=casadi_fabs(w[173]);
+  if (res[3]!=0) res[3][1]=w[173];
+  w[211]=casadi_fabs(w[211]);
+  if (res[3]!=0) res[3][2]=w[211];
+  w[210]=casadi_fabs(w[210]);
+  if (res[3]!=0) res[3][3]=w[210];
   return 0;
 }
 
@@ -3822,7 +3814,7 @@ const casadi_int* hub_spinning_body_casadi_jvp_sparsity_out(casadi_int i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s2;
-    case 3: return casadi_s0;
+    case 3: return casadi_s2;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libhybrid_beam.a
 #   make shared    shared library build/libhybrid_beam.so
+#   make casadi    build/libhybrid_beam_casadi.so for casadi.external(): every unit and
+#                  hybrid_beam_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see hybrid_beam_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := hybrid_beam.h hybrid_beam_casadi.h
 OBJ := build/hybrid_beam.o build/hybrid_beam_casadi.o build/hybrid_beam_casadi_jac.o build/hybrid_beam_casadi_jvp.o build/hybrid_beam_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/hybrid_beam.o build/ext/hybrid_beam_casadi.o build/ext/hybrid_beam_casadi_jac.o build/ext/hybrid_beam_casadi_jvp.o build/ext/hybrid_beam_casadi_vjp.o build/ext/hybrid_beam_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libhybrid_beam.a
 
@@ -61,6 +68,35 @@ shared: build/libhybrid_beam.so
 
 build/libhybrid_beam.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libhybrid_beam_casadi.so
+
+build/libhybrid_beam_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/hybrid_beam.o: hybrid_beam.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hybrid_beam.c
+
+build/ext/hybrid_beam_external.o: hybrid_beam_external.c hybrid_beam.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hybrid_beam_external.c
+
+build/ext/hybrid_beam_casadi.o: hybrid_beam_casadi.c hybrid_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hybrid_beam_casadi.c
+
+build/ext/hybrid_beam_casadi_jac.o: hybrid_beam_casadi_jac.c hybrid_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hybrid_beam_casadi_jac.c
+
+build/ext/hybrid_beam_casadi_jvp.o: hybrid_beam_casadi_jvp.c hybrid_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hybrid_beam_casadi_jvp.c
+
+build/ext/hybrid_beam_casadi_vjp.o: hybrid_beam_casadi_vjp.c hybrid_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ hybrid_beam_casadi_vjp.c
 
 clean:
 	rm -rf build

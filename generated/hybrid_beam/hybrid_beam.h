@@ -9,20 +9,48 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link hybrid_beam.c and hybrid_beam_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when HYBRID_BEAM_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: hybrid_beam_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless HYBRID_BEAM_NP is 0), u (unless HYBRID_BEAM_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. hybrid_beam_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of HYBRID_BEAM_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call hybrid_beam_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call hybrid_beam_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: HYBRID_BEAM_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; HYBRID_BEAM_MODEL_HASH the sha256 of hybrid_beam.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   This model has no inertial attitude coordinates (Model.attitude); angles
+ *   among its Lagrange coordinates are described in the state table below.
+ *
+ * Angular momentum (hybrid_beam_momentum)
+ *   This model declares no angular momentum (HAS_MOMENTUM = 0): h_inertial
+ *   is written as 0.
  *
  * State x (HYBRID_BEAM_NX = 10: 5 coordinates q, then 5 speeds v):
  *   x[0]   frame_alpha                  [rad] rotation of the reference frame about x (at the system centre of mass)
@@ -63,18 +91,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define HYBRID_BEAM_GENERATOR_VERSION "0.1.0"
+#define HYBRID_BEAM_MODEL_HASH "07e17a0bc0dbe023ed9779d08927147ff62e72a32159a23187ba7a889bf83d77"  /* sha256 of hybrid_beam.json */
 
 /* Sizes */
 #define HYBRID_BEAM_NX 10  /* states: coordinates then speeds */
@@ -87,7 +122,7 @@ enum flexgen_status {
 #define HYBRID_BEAM_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define HYBRID_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define HYBRID_BEAM_WORK_SIZE 312
+#define HYBRID_BEAM_WORK_SIZE 316
 #define HYBRID_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */
@@ -104,11 +139,13 @@ extern const char *const hybrid_beam_output_names[HYBRID_BEAM_NY];
 extern const char *const hybrid_beam_output_units[HYBRID_BEAM_NY];
 extern const char *const hybrid_beam_constraint_names[1];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int hybrid_beam_param_index(const char *name);
 
-/* Write the default parameters into p[HYBRID_BEAM_NP]. */
-void hybrid_beam_default_params(double *p);
+/* Write the default parameters into p[HYBRID_BEAM_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when HYBRID_BEAM_NP is 0). */
+int hybrid_beam_default_params(double *p);
 
 /*
  * hybrid_beam_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -123,8 +160,9 @@ void hybrid_beam_default_params(double *p);
  *   xdot     [HYBRID_BEAM_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hybrid_beam_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -145,8 +183,9 @@ int hybrid_beam_rhs_w(double t, const double *x, const double *u, const double *
  *   dfdp     d(xdot)/dp: HYBRID_BEAM_NX x HYBRID_BEAM_NP column-major (dense)
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hybrid_beam_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -170,8 +209,9 @@ int hybrid_beam_jac_w(double t, const double *x, const double *u, const double *
  *   dxdot    [HYBRID_BEAM_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hybrid_beam_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -193,8 +233,9 @@ int hybrid_beam_jvp_w(double t, const double *x, const double *u, const double *
  *   p_bar    [HYBRID_BEAM_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hybrid_beam_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -202,7 +243,9 @@ int hybrid_beam_vjp_w(double t, const double *x, const double *u, const double *
 
 /*
  * hybrid_beam_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *
  * Inputs:
  *   t        time [s]
@@ -212,8 +255,9 @@ int hybrid_beam_vjp_w(double t, const double *x, const double *u, const double *
  *   M        HYBRID_BEAM_NV x HYBRID_BEAM_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hybrid_beam_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -232,8 +276,8 @@ int hybrid_beam_mass_matrix_w(double t, const double *x, const double *p, double
  *   f        [HYBRID_BEAM_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hybrid_beam_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int hybrid_beam_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -249,8 +293,8 @@ int hybrid_beam_forcing_w(double t, const double *x, const double *u, const doub
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hybrid_beam_energy(double t, const double *x, const double *p, double *e);
 int hybrid_beam_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -267,8 +311,8 @@ int hybrid_beam_energy_w(double t, const double *x, const double *p, double *e, 
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hybrid_beam_momentum(double t, const double *x, const double *p, double *h_inertial);
 int hybrid_beam_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -285,8 +329,8 @@ int hybrid_beam_momentum_w(double t, const double *x, const double *p, double *h
  *   y        [HYBRID_BEAM_NY] outputs
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int hybrid_beam_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int hybrid_beam_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -307,40 +351,53 @@ int hybrid_beam_outputs_w(double t, const double *x, const double *u, const doub
  *   B        HYBRID_BEAM_NX x HYBRID_BEAM_NU column-major
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int hybrid_beam_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int hybrid_beam_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * hybrid_beam_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * hybrid_beam_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of hybrid_beam_operating_point) passes
+ *   the pivot test of FLEXGEN_PIVOT_TOL.  Python's parameter validation
+ *   (linearize, simulate, the FMU exporter) applies the same rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [HYBRID_BEAM_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int hybrid_beam_check_params(const double *p);
-int hybrid_beam_check_params_w(const double *p, double *work);
+int hybrid_beam_check_params(const double *p, int *bad_index);
+int hybrid_beam_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * hybrid_beam_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs hybrid_beam_check_params first and returns its status if that
+ *   fails.
  *
  * Inputs:
- *   p        [HYBRID_BEAM_NP] parameters, in the order of hybrid_beam_param_names
+ *   p        [HYBRID_BEAM_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [HYBRID_BEAM_NX] state
  *   u0       [HYBRID_BEAM_NU] inputs
  * Scratch (_w form only):
  *   work     [HYBRID_BEAM_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (hybrid_beam_check_params(p) >= 0),
- *   FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of hybrid_beam_check_params
+ *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
+ *   FLEXGEN_BAD_ARG).
  */
 int hybrid_beam_operating_point(const double *p, double *x0, double *u0);
 int hybrid_beam_operating_point_w(const double *p, double *x0, double *u0, double *work);

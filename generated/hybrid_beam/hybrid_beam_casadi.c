@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,7 +47,6 @@ extern "C" {
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -55,23 +56,14 @@ extern "C" {
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -2980,7 +2972,7 @@ int hybrid_beam_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
   return 0;
 }
 
-/* hybrid_beam_casadi_mass_matrix:(t,x[10],p[2])->(M[5x5],pivots[5],pivot_scale) */
+/* hybrid_beam_casadi_mass_matrix:(t,x[10],p[2])->(M[5x5],pivots[5],pivot_scale[5]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=2500.;
   w[1]=3000.;
@@ -3448,11 +3440,11 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[16]=(w[16]-w[12]);
   if (res[1]!=0) res[1][4]=w[16];
   w[0]=casadi_fabs(w[0]);
-  w[0]=casadi_fmax(w[0],w[3]);
-  w[0]=casadi_fmax(w[0],w[20]);
-  w[0]=casadi_fmax(w[0],w[9]);
-  w[0]=casadi_fmax(w[0],w[9]);
   if (res[2]!=0) res[2][0]=w[0];
+  if (res[2]!=0) res[2][1]=w[3];
+  if (res[2]!=0) res[2][2]=w[20];
+  if (res[2]!=0) res[2][3]=w[9];
+  if (res[2]!=0) res[2][4]=w[9];
   return 0;
 }
 
@@ -3514,7 +3506,7 @@ const casadi_int* hybrid_beam_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s0;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -4039,7 +4031,7 @@ int hybrid_beam_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
   return 0;
 }
 
-/* hybrid_beam_casadi_rhs:(t,x[10],u[2],p[2])->(xdot[10],pivots[5],pivot_scale) */
+/* hybrid_beam_casadi_rhs:(t,x[10],u[2],p[2])->(xdot[10],pivots[5],pivot_scale[5]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][5] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -5345,11 +5337,11 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=w[29];
   if (res[1]!=0) res[1][4]=w[14];
   w[85]=casadi_fabs(w[85]);
-  w[85]=casadi_fmax(w[85],w[1]);
-  w[85]=casadi_fmax(w[85],w[13]);
-  w[85]=casadi_fmax(w[85],w[2]);
-  w[85]=casadi_fmax(w[85],w[2]);
   if (res[2]!=0) res[2][0]=w[85];
+  if (res[2]!=0) res[2][1]=w[1];
+  if (res[2]!=0) res[2][2]=w[13];
+  if (res[2]!=0) res[2][3]=w[2];
+  if (res[2]!=0) res[2][4]=w[2];
   return 0;
 }
 
@@ -5413,7 +5405,7 @@ const casadi_int* hybrid_beam_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s4;
-    case 2: return casadi_s0;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

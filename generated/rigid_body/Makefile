@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/librigid_body.a
 #   make shared    shared library build/librigid_body.so
+#   make casadi    build/librigid_body_casadi.so for casadi.external(): every unit and
+#                  rigid_body_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see rigid_body_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := rigid_body.h rigid_body_casadi.h
 OBJ := build/rigid_body.o build/rigid_body_casadi.o build/rigid_body_casadi_jac.o build/rigid_body_casadi_jvp.o build/rigid_body_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/rigid_body.o build/ext/rigid_body_casadi.o build/ext/rigid_body_casadi_jac.o build/ext/rigid_body_casadi_jvp.o build/ext/rigid_body_casadi_vjp.o build/ext/rigid_body_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/librigid_body.a
 
@@ -61,6 +68,35 @@ shared: build/librigid_body.so
 
 build/librigid_body.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/librigid_body_casadi.so
+
+build/librigid_body_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/rigid_body.o: rigid_body.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_body.c
+
+build/ext/rigid_body_external.o: rigid_body_external.c rigid_body.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_body_external.c
+
+build/ext/rigid_body_casadi.o: rigid_body_casadi.c rigid_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_body_casadi.c
+
+build/ext/rigid_body_casadi_jac.o: rigid_body_casadi_jac.c rigid_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_body_casadi_jac.c
+
+build/ext/rigid_body_casadi_jvp.o: rigid_body_casadi_jvp.c rigid_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_body_casadi_jvp.c
+
+build/ext/rigid_body_casadi_vjp.o: rigid_body_casadi_vjp.c rigid_body_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_body_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -55,23 +56,14 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -411,7 +403,7 @@ int rigid_body_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   return 0;
 }
 
-/* rigid_body_casadi_mass_matrix:(t,x[6],p[4])->(M[3x3],pivots[3],pivot_scale) */
+/* rigid_body_casadi_mass_matrix:(t,x[6],p[4])->(M[3x3],pivots[3],pivot_scale[3]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][0] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -430,11 +422,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][1]=w[2];
   if (res[1]!=0) res[1][2]=w[1];
   w[0]=casadi_fabs(w[0]);
-  w[2]=casadi_fabs(w[2]);
-  w[0]=casadi_fmax(w[0],w[2]);
-  w[1]=casadi_fabs(w[1]);
-  w[0]=casadi_fmax(w[0],w[1]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[2]=casadi_fabs(w[2]);
+  if (res[2]!=0) res[2][1]=w[2];
+  w[1]=casadi_fabs(w[1]);
+  if (res[2]!=0) res[2][2]=w[1];
   return 0;
 }
 
@@ -496,7 +488,7 @@ const casadi_int* rigid_body_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     case 1: return casadi_s1;
-    case 2: return casadi_s2;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }
@@ -829,7 +821,7 @@ int rigid_body_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   return 0;
 }
 
-/* rigid_body_casadi_rhs:(t,x[6],u[3],p[4])->(xdot[6],pivots[3],pivot_scale) */
+/* rigid_body_casadi_rhs:(t,x[6],u[3],p[4])->(xdot[6],pivots[3],pivot_scale[3]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -897,11 +889,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][1]=w[9];
   if (res[1]!=0) res[1][2]=w[2];
   w[6]=casadi_fabs(w[6]);
-  w[9]=casadi_fabs(w[9]);
-  w[6]=casadi_fmax(w[6],w[9]);
-  w[2]=casadi_fabs(w[2]);
-  w[6]=casadi_fmax(w[6],w[2]);
   if (res[2]!=0) res[2][0]=w[6];
+  w[9]=casadi_fabs(w[9]);
+  if (res[2]!=0) res[2][1]=w[9];
+  w[2]=casadi_fabs(w[2]);
+  if (res[2]!=0) res[2][2]=w[2];
   return 0;
 }
 
@@ -965,7 +957,7 @@ const casadi_int* rigid_body_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s1;
-    case 2: return casadi_s2;
+    case 2: return casadi_s1;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,27 +41,17 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -77,7 +69,7 @@ static const casadi_int casadi_s1[3] = {6, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 static const casadi_int casadi_s3[3] = {4, 1, 1};
 
-/* rigid_body_casadi_jvp:(t,x[6],u[3],p[4],dx[6],du[3],dp[4])->(xdot[6],dxdot[6],pivots[3],pivot_scale) */
+/* rigid_body_casadi_jvp:(t,x[6],u[3],p[4],dx[6],du[3],dp[4])->(xdot[6],dxdot[6],pivots[3],pivot_scale[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -261,11 +253,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][1]=w[19];
   if (res[2]!=0) res[2][2]=w[14];
   w[17]=casadi_fabs(w[17]);
-  w[19]=casadi_fabs(w[19]);
-  w[17]=casadi_fmax(w[17],w[19]);
-  w[14]=casadi_fabs(w[14]);
-  w[17]=casadi_fmax(w[17],w[14]);
   if (res[3]!=0) res[3][0]=w[17];
+  w[19]=casadi_fabs(w[19]);
+  if (res[3]!=0) res[3][1]=w[19];
+  w[14]=casadi_fabs(w[14]);
+  if (res[3]!=0) res[3][2]=w[14];
   return 0;
 }
 
@@ -337,7 +329,7 @@ const casadi_int* rigid_body_casadi_jvp_sparsity_out(casadi_int i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s2;
-    case 3: return casadi_s0;
+    case 3: return casadi_s2;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/librigid_libration.a
 #   make shared    shared library build/librigid_libration.so
+#   make casadi    build/librigid_libration_casadi.so for casadi.external(): every unit and
+#                  rigid_libration_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see rigid_libration_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := rigid_libration.h rigid_libration_casadi.h
 OBJ := build/rigid_libration.o build/rigid_libration_casadi.o build/rigid_libration_casadi_jac.o build/rigid_libration_casadi_jvp.o build/rigid_libration_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/rigid_libration.o build/ext/rigid_libration_casadi.o build/ext/rigid_libration_casadi_jac.o build/ext/rigid_libration_casadi_jvp.o build/ext/rigid_libration_casadi_vjp.o build/ext/rigid_libration_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/librigid_libration.a
 
@@ -61,6 +68,35 @@ shared: build/librigid_libration.so
 
 build/librigid_libration.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/librigid_libration_casadi.so
+
+build/librigid_libration_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/rigid_libration.o: rigid_libration.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_libration.c
+
+build/ext/rigid_libration_external.o: rigid_libration_external.c rigid_libration.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_libration_external.c
+
+build/ext/rigid_libration_casadi.o: rigid_libration_casadi.c rigid_libration_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_libration_casadi.c
+
+build/ext/rigid_libration_casadi_jac.o: rigid_libration_casadi_jac.c rigid_libration_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_libration_casadi_jac.c
+
+build/ext/rigid_libration_casadi_jvp.o: rigid_libration_casadi_jvp.c rigid_libration_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_libration_casadi_jvp.c
+
+build/ext/rigid_libration_casadi_vjp.o: rigid_libration_casadi_vjp.c rigid_libration_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ rigid_libration_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -56,18 +56,24 @@ int main(int argc, char **argv)
   long n, every, step;
   int a, j, pass, status;
 
-  rigid_libration_default_params(p);
+  (void)rigid_libration_default_params(p);
   u[0] = 0.0;
   /* pass 0: options and parameters; pass 1: states and inputs */
   for (pass = 0; pass < 2; ++pass) {
     if (pass == 1) {
-      int bad = rigid_libration_check_params_w(p, work);
-      if (bad >= 0) {
+      int bad = -1;
+      status = rigid_libration_check_params_w(p, &bad, work);
+      if (status == FLEXGEN_BAD_PARAM && bad >= 0) {
         fprintf(stderr, "demo: parameter %s = %g is invalid (see rigid_libration.h)\n",
                 rigid_libration_param_names[bad], p[bad]);
         return 2;
       }
-      if (rigid_libration_operating_point_w(p, x, u, work) != FLEXGEN_OK) {
+      if (status == FLEXGEN_MASS_NOT_PD) {
+        fprintf(stderr, "demo: with these parameters the mass matrix is not positive definite "
+                "at the operating point (see FLEXGEN_PIVOT_TOL in rigid_libration.h)\n");
+        return 2;
+      }
+      if (status != FLEXGEN_OK || rigid_libration_operating_point_w(p, x, u, work) != FLEXGEN_OK) {
         fprintf(stderr, "demo: the operating point cannot be evaluated\n");
         return 2;
       }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -56,25 +57,16 @@ extern "C" {
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+static casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -1166,7 +1158,7 @@ int rigid_libration_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-/* rigid_libration_casadi_mass_matrix:(t,x[6],p[6])->(M[3x3],pivots[3],pivot_scale) */
+/* rigid_libration_casadi_mass_matrix:(t,x[6],p[6])->(M[3x3],pivots[3],pivot_scale[3]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=cos(w[0]);
@@ -1239,11 +1231,11 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[10]=(w[3]-w[10]);
   if (res[1]!=0) res[1][2]=w[10];
   w[4]=casadi_fabs(w[4]);
-  w[1]=casadi_fabs(w[1]);
-  w[4]=casadi_fmax(w[4],w[1]);
-  w[3]=casadi_fabs(w[3]);
-  w[4]=casadi_fmax(w[4],w[3]);
   if (res[2]!=0) res[2][0]=w[4];
+  w[1]=casadi_fabs(w[1]);
+  if (res[2]!=0) res[2][1]=w[1];
+  w[3]=casadi_fabs(w[3]);
+  if (res[2]!=0) res[2][2]=w[3];
   return 0;
 }
 
@@ -1305,7 +1297,7 @@ const casadi_int* rigid_libration_casadi_mass_matrix_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s5;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }
@@ -1977,7 +1969,7 @@ int rigid_libration_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-/* rigid_libration_casadi_rhs:(t,x[6],u[0],p[6])->(xdot[6],pivots[3],pivot_scale) */
+/* rigid_libration_casadi_rhs:(t,x[6],u[0],p[6])->(xdot[6],pivots[3],pivot_scale[3]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][3] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -2595,11 +2587,11 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][1]=w[88];
   if (res[1]!=0) res[1][2]=w[76];
   w[74]=casadi_fabs(w[74]);
-  w[88]=casadi_fabs(w[88]);
-  w[74]=casadi_fmax(w[74],w[88]);
-  w[82]=casadi_fabs(w[82]);
-  w[74]=casadi_fmax(w[74],w[82]);
   if (res[2]!=0) res[2][0]=w[74];
+  w[88]=casadi_fabs(w[88]);
+  if (res[2]!=0) res[2][1]=w[88];
+  w[82]=casadi_fabs(w[82]);
+  if (res[2]!=0) res[2][2]=w[82];
   return 0;
 }
 
@@ -2663,7 +2655,7 @@ const casadi_int* rigid_libration_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s4;
-    case 2: return casadi_s2;
+    case 2: return casadi_s4;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,23 +58,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -885,7 +877,7 @@ int samin_flap_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   return 0;
 }
 
-/* samin_flap_casadi_mass_matrix:(t,x[10],p[10])->(M[5x5],pivots[5],pivot_scale) */
+/* samin_flap_casadi_mass_matrix:(t,x[10],p[10])->(M[5x5],pivots[5],pivot_scale[5]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -1079,15 +1071,15 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[12]=(w[21]-w[12]);
   if (res[1]!=0) res[1][4]=w[12];
   w[7]=casadi_fabs(w[7]);
-  w[18]=casadi_fabs(w[18]);
-  w[7]=casadi_fmax(w[7],w[18]);
-  w[13]=casadi_fabs(w[13]);
-  w[7]=casadi_fmax(w[7],w[13]);
-  w[24]=casadi_fabs(w[24]);
-  w[7]=casadi_fmax(w[7],w[24]);
-  w[21]=casadi_fabs(w[21]);
-  w[7]=casadi_fmax(w[7],w[21]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[18]=casadi_fabs(w[18]);
+  if (res[2]!=0) res[2][1]=w[18];
+  w[13]=casadi_fabs(w[13]);
+  if (res[2]!=0) res[2][2]=w[13];
+  w[24]=casadi_fabs(w[24]);
+  if (res[2]!=0) res[2][3]=w[24];
+  w[21]=casadi_fabs(w[21]);
+  if (res[2]!=0) res[2][4]=w[21];
   return 0;
 }
 
@@ -1149,7 +1141,7 @@ const casadi_int* samin_flap_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s6;
     case 1: return casadi_s5;
-    case 2: return casadi_s2;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -1603,7 +1595,7 @@ int samin_flap_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   return 0;
 }
 
-/* samin_flap_casadi_rhs:(t,x[10],u[0],p[10])->(xdot[10],pivots[5],pivot_scale) */
+/* samin_flap_casadi_rhs:(t,x[10],u[0],p[10])->(xdot[10],pivots[5],pivot_scale[5]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][5] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -2134,15 +2126,15 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=w[13];
   if (res[1]!=0) res[1][4]=w[23];
   w[0]=casadi_fabs(w[0]);
-  w[42]=casadi_fabs(w[42]);
-  w[0]=casadi_fmax(w[0],w[42]);
-  w[25]=casadi_fabs(w[25]);
-  w[0]=casadi_fmax(w[0],w[25]);
-  w[52]=casadi_fabs(w[52]);
-  w[0]=casadi_fmax(w[0],w[52]);
-  w[54]=casadi_fabs(w[54]);
-  w[0]=casadi_fmax(w[0],w[54]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[42]=casadi_fabs(w[42]);
+  if (res[2]!=0) res[2][1]=w[42];
+  w[25]=casadi_fabs(w[25]);
+  if (res[2]!=0) res[2][2]=w[25];
+  w[52]=casadi_fabs(w[52]);
+  if (res[2]!=0) res[2][3]=w[52];
+  w[54]=casadi_fabs(w[54]);
+  if (res[2]!=0) res[2][4]=w[54];
   return 0;
 }
 
@@ -2206,7 +2198,7 @@ const casadi_int* samin_flap_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s5;
-    case 2: return casadi_s2;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }

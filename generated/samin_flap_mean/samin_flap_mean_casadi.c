@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -2815,7 +2817,7 @@ int samin_flap_mean_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-/* samin_flap_mean_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_flap_mean_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -3644,21 +3646,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[21]=(w[21]-w[41]);
   if (res[1]!=0) res[1][7]=w[21];
   w[7]=casadi_fabs(w[7]);
-  w[11]=casadi_fabs(w[11]);
-  w[7]=casadi_fmax(w[7],w[11]);
-  w[53]=casadi_fabs(w[53]);
-  w[7]=casadi_fmax(w[7],w[53]);
-  w[34]=casadi_fabs(w[34]);
-  w[7]=casadi_fmax(w[7],w[34]);
-  w[29]=casadi_fabs(w[29]);
-  w[7]=casadi_fmax(w[7],w[29]);
-  w[55]=casadi_fabs(w[55]);
-  w[7]=casadi_fmax(w[7],w[55]);
-  w[44]=casadi_fabs(w[44]);
-  w[7]=casadi_fmax(w[7],w[44]);
-  w[25]=casadi_fabs(w[25]);
-  w[7]=casadi_fmax(w[7],w[25]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[11]=casadi_fabs(w[11]);
+  if (res[2]!=0) res[2][1]=w[11];
+  w[53]=casadi_fabs(w[53]);
+  if (res[2]!=0) res[2][2]=w[53];
+  w[34]=casadi_fabs(w[34]);
+  if (res[2]!=0) res[2][3]=w[34];
+  w[29]=casadi_fabs(w[29]);
+  if (res[2]!=0) res[2][4]=w[29];
+  w[55]=casadi_fabs(w[55]);
+  if (res[2]!=0) res[2][5]=w[55];
+  w[44]=casadi_fabs(w[44]);
+  if (res[2]!=0) res[2][6]=w[44];
+  w[25]=casadi_fabs(w[25]);
+  if (res[2]!=0) res[2][7]=w[25];
   return 0;
 }
 
@@ -3720,7 +3722,7 @@ const casadi_int* samin_flap_mean_casadi_mass_matrix_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -4251,7 +4253,7 @@ int samin_flap_mean_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz
   return 0;
 }
 
-/* samin_flap_mean_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_flap_mean_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -6122,30 +6124,30 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[74];
   if (res[1]!=0) res[1][10]=w[68];
   w[0]=casadi_fabs(w[0]);
-  w[42]=casadi_fabs(w[42]);
-  w[0]=casadi_fmax(w[0],w[42]);
-  w[132]=casadi_fabs(w[132]);
-  w[0]=casadi_fmax(w[0],w[132]);
-  w[106]=casadi_fabs(w[106]);
-  w[0]=casadi_fmax(w[0],w[106]);
-  w[111]=casadi_fabs(w[111]);
-  w[0]=casadi_fmax(w[0],w[111]);
-  w[95]=casadi_fabs(w[95]);
-  w[0]=casadi_fmax(w[0],w[95]);
-  w[118]=casadi_fabs(w[118]);
-  w[0]=casadi_fmax(w[0],w[118]);
-  w[125]=casadi_fabs(w[125]);
-  w[0]=casadi_fmax(w[0],w[125]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[42]=casadi_fabs(w[42]);
+  if (res[2]!=0) res[2][1]=w[42];
+  w[132]=casadi_fabs(w[132]);
+  if (res[2]!=0) res[2][2]=w[132];
+  w[106]=casadi_fabs(w[106]);
+  if (res[2]!=0) res[2][3]=w[106];
+  w[111]=casadi_fabs(w[111]);
+  if (res[2]!=0) res[2][4]=w[111];
+  w[95]=casadi_fabs(w[95]);
+  if (res[2]!=0) res[2][5]=w[95];
+  w[118]=casadi_fabs(w[118]);
+  if (res[2]!=0) res[2][6]=w[118];
+  w[125]=casadi_fabs(w[125]);
+  if (res[2]!=0) res[2][7]=w[125];
   w[65]=casadi_fabs(w[65]);
+  if (res[2]!=0) res[2][8]=w[65];
   w[124]=(w[124]*w[59]);
   w[58]=(w[58]-w[124]);
   w[58]=(w[58]+w[123]);
   w[58]=casadi_fabs(w[58]);
-  w[65]=casadi_fmax(w[65],w[58]);
+  if (res[2]!=0) res[2][9]=w[58];
   w[133]=casadi_fabs(w[133]);
-  w[65]=casadi_fmax(w[65],w[133]);
-  if (res[2]!=0) res[2][1]=w[65];
+  if (res[2]!=0) res[2][10]=w[133];
   w[82]=(-w[82]);
   if (res[3]!=0) res[3][0]=w[82];
   w[127]=(-w[127]);
@@ -6216,7 +6218,7 @@ const casadi_int* samin_flap_mean_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

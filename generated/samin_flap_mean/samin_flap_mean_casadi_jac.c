@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -48,12 +50,11 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -62,7 +63,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -88,9 +89,8 @@ static const casadi_int casadi_s4[3] = {16, 16, 1};
 static const casadi_int casadi_s5[3] = {16, 0, 1};
 static const casadi_int casadi_s6[3] = {16, 10, 1};
 static const casadi_int casadi_s7[3] = {11, 1, 1};
-static const casadi_int casadi_s8[3] = {2, 1, 1};
 
-/* samin_flap_mean_casadi_jac:(t,x[16],u[0],p[10])->(dfdx[16x16],dfdu[16x0],dfdp[16x10],pivots[11],pivot_scale[2]) */
+/* samin_flap_mean_casadi_jac:(t,x[16],u[0],p[10])->(dfdx[16x16],dfdu[16x0],dfdp[16x10],pivots[11],pivot_scale[11]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -16504,30 +16504,30 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][9]=w[435];
   if (res[3]!=0) res[3][10]=w[457];
   w[138]=casadi_fabs(w[138]);
-  w[154]=casadi_fabs(w[154]);
-  w[138]=casadi_fmax(w[138],w[154]);
-  w[282]=casadi_fabs(w[282]);
-  w[138]=casadi_fmax(w[138],w[282]);
-  w[204]=casadi_fabs(w[204]);
-  w[138]=casadi_fmax(w[138],w[204]);
-  w[220]=casadi_fabs(w[220]);
-  w[138]=casadi_fmax(w[138],w[220]);
-  w[171]=casadi_fabs(w[171]);
-  w[138]=casadi_fmax(w[138],w[171]);
-  w[243]=casadi_fabs(w[243]);
-  w[138]=casadi_fmax(w[138],w[243]);
-  w[258]=casadi_fabs(w[258]);
-  w[138]=casadi_fmax(w[138],w[258]);
   if (res[4]!=0) res[4][0]=w[138];
+  w[154]=casadi_fabs(w[154]);
+  if (res[4]!=0) res[4][1]=w[154];
+  w[282]=casadi_fabs(w[282]);
+  if (res[4]!=0) res[4][2]=w[282];
+  w[204]=casadi_fabs(w[204]);
+  if (res[4]!=0) res[4][3]=w[204];
+  w[220]=casadi_fabs(w[220]);
+  if (res[4]!=0) res[4][4]=w[220];
+  w[171]=casadi_fabs(w[171]);
+  if (res[4]!=0) res[4][5]=w[171];
+  w[243]=casadi_fabs(w[243]);
+  if (res[4]!=0) res[4][6]=w[243];
+  w[258]=casadi_fabs(w[258]);
+  if (res[4]!=0) res[4][7]=w[258];
   w[430]=casadi_fabs(w[430]);
+  if (res[4]!=0) res[4][8]=w[430];
   w[279]=(w[279]*w[437]);
   w[434]=(w[434]-w[279]);
   w[434]=(w[434]+w[443]);
   w[434]=casadi_fabs(w[434]);
-  w[430]=casadi_fmax(w[430],w[434]);
+  if (res[4]!=0) res[4][9]=w[434];
   w[429]=casadi_fabs(w[429]);
-  w[430]=casadi_fmax(w[430],w[429]);
-  if (res[4]!=0) res[4][1]=w[430];
+  if (res[4]!=0) res[4][10]=w[429];
   return 0;
 }
 
@@ -16595,7 +16595,7 @@ const casadi_int* samin_flap_mean_casadi_jac_sparsity_out(casadi_int i) {
     case 1: return casadi_s5;
     case 2: return casadi_s6;
     case 3: return casadi_s7;
-    case 4: return casadi_s8;
+    case 4: return casadi_s7;
     default: return 0;
   }
 }

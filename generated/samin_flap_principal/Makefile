@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libsamin_flap_principal.a
 #   make shared    shared library build/libsamin_flap_principal.so
+#   make casadi    build/libsamin_flap_principal_casadi.so for casadi.external(): every unit and
+#                  samin_flap_principal_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see samin_flap_principal_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := samin_flap_principal.h samin_flap_principal_casadi.h
 OBJ := build/samin_flap_principal.o build/samin_flap_principal_casadi.o build/samin_flap_principal_casadi_jac.o build/samin_flap_principal_casadi_jvp.o build/samin_flap_principal_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/samin_flap_principal.o build/ext/samin_flap_principal_casadi.o build/ext/samin_flap_principal_casadi_jac.o build/ext/samin_flap_principal_casadi_jvp.o build/ext/samin_flap_principal_casadi_vjp.o build/ext/samin_flap_principal_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libsamin_flap_principal.a
 
@@ -61,6 +68,35 @@ shared: build/libsamin_flap_principal.so
 
 build/libsamin_flap_principal.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libsamin_flap_principal_casadi.so
+
+build/libsamin_flap_principal_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/samin_flap_principal.o: samin_flap_principal.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_flap_principal.c
+
+build/ext/samin_flap_principal_external.o: samin_flap_principal_external.c samin_flap_principal.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_flap_principal_external.c
+
+build/ext/samin_flap_principal_casadi.o: samin_flap_principal_casadi.c samin_flap_principal_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_flap_principal_casadi.c
+
+build/ext/samin_flap_principal_casadi_jac.o: samin_flap_principal_casadi_jac.c samin_flap_principal_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_flap_principal_casadi_jac.c
+
+build/ext/samin_flap_principal_casadi_jvp.o: samin_flap_principal_casadi_jvp.c samin_flap_principal_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_flap_principal_casadi_jvp.c
+
+build/ext/samin_flap_principal_casadi_vjp.o: samin_flap_principal_casadi_vjp.c samin_flap_principal_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_flap_principal_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -4572,7 +4574,7 @@ int samin_flap_principal_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* samin_flap_principal_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_flap_principal_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -6228,21 +6230,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[27]=(w[27]-w[99]);
   if (res[1]!=0) res[1][7]=w[27];
   w[7]=casadi_fabs(w[7]);
-  w[12]=casadi_fabs(w[12]);
-  w[7]=casadi_fmax(w[7],w[12]);
-  w[81]=casadi_fabs(w[81]);
-  w[7]=casadi_fmax(w[7],w[81]);
-  w[38]=casadi_fabs(w[38]);
-  w[7]=casadi_fmax(w[7],w[38]);
-  w[41]=casadi_fabs(w[41]);
-  w[7]=casadi_fmax(w[7],w[41]);
-  w[64]=casadi_fabs(w[64]);
-  w[7]=casadi_fmax(w[7],w[64]);
-  w[97]=casadi_fabs(w[97]);
-  w[7]=casadi_fmax(w[7],w[97]);
-  w[100]=casadi_fabs(w[100]);
-  w[7]=casadi_fmax(w[7],w[100]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[12]=casadi_fabs(w[12]);
+  if (res[2]!=0) res[2][1]=w[12];
+  w[81]=casadi_fabs(w[81]);
+  if (res[2]!=0) res[2][2]=w[81];
+  w[38]=casadi_fabs(w[38]);
+  if (res[2]!=0) res[2][3]=w[38];
+  w[41]=casadi_fabs(w[41]);
+  if (res[2]!=0) res[2][4]=w[41];
+  w[64]=casadi_fabs(w[64]);
+  if (res[2]!=0) res[2][5]=w[64];
+  w[97]=casadi_fabs(w[97]);
+  if (res[2]!=0) res[2][6]=w[97];
+  w[100]=casadi_fabs(w[100]);
+  if (res[2]!=0) res[2][7]=w[100];
   return 0;
 }
 
@@ -6304,7 +6306,7 @@ const casadi_int* samin_flap_principal_casadi_mass_matrix_sparsity_out(casadi_in
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -6835,7 +6837,7 @@ int samin_flap_principal_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* samin_flap_principal_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_flap_principal_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -10633,27 +10635,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[123];
   if (res[1]!=0) res[1][10]=w[25];
   w[0]=casadi_fabs(w[0]);
-  w[98]=casadi_fabs(w[98]);
-  w[0]=casadi_fmax(w[0],w[98]);
-  w[144]=casadi_fabs(w[144]);
-  w[0]=casadi_fmax(w[0],w[144]);
-  w[119]=casadi_fabs(w[119]);
-  w[0]=casadi_fmax(w[0],w[119]);
-  w[124]=casadi_fabs(w[124]);
-  w[0]=casadi_fmax(w[0],w[124]);
-  w[108]=casadi_fabs(w[108]);
-  w[0]=casadi_fmax(w[0],w[108]);
-  w[138]=casadi_fabs(w[138]);
-  w[0]=casadi_fmax(w[0],w[138]);
-  w[150]=casadi_fabs(w[150]);
-  w[0]=casadi_fmax(w[0],w[150]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[98]=casadi_fabs(w[98]);
+  if (res[2]!=0) res[2][1]=w[98];
+  w[144]=casadi_fabs(w[144]);
+  if (res[2]!=0) res[2][2]=w[144];
+  w[119]=casadi_fabs(w[119]);
+  if (res[2]!=0) res[2][3]=w[119];
+  w[124]=casadi_fabs(w[124]);
+  if (res[2]!=0) res[2][4]=w[124];
+  w[108]=casadi_fabs(w[108]);
+  if (res[2]!=0) res[2][5]=w[108];
+  w[138]=casadi_fabs(w[138]);
+  if (res[2]!=0) res[2][6]=w[138];
+  w[150]=casadi_fabs(w[150]);
+  if (res[2]!=0) res[2][7]=w[150];
   w[56]=casadi_fabs(w[56]);
+  if (res[2]!=0) res[2][8]=w[56];
   w[179]=casadi_fabs(w[179]);
-  w[56]=casadi_fmax(w[56],w[179]);
+  if (res[2]!=0) res[2][9]=w[179];
   w[173]=casadi_fabs(w[173]);
-  w[56]=casadi_fmax(w[56],w[173]);
-  if (res[2]!=0) res[2][1]=w[56];
+  if (res[2]!=0) res[2][10]=w[173];
   w[64]=(-w[64]);
   if (res[3]!=0) res[3][0]=w[64];
   w[10]=(-w[10]);
@@ -10724,7 +10726,7 @@ const casadi_int* samin_flap_principal_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

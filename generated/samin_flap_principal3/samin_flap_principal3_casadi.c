@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -3755,7 +3757,7 @@ int samin_flap_principal3_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* samin_flap_principal3_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_flap_principal3_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -5036,21 +5038,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[47]=(w[47]-w[75]);
   if (res[1]!=0) res[1][7]=w[47];
   w[7]=casadi_fabs(w[7]);
-  w[12]=casadi_fabs(w[12]);
-  w[7]=casadi_fmax(w[7],w[12]);
-  w[79]=casadi_fabs(w[79]);
-  w[7]=casadi_fmax(w[7],w[79]);
-  w[38]=casadi_fabs(w[38]);
-  w[7]=casadi_fmax(w[7],w[38]);
-  w[41]=casadi_fabs(w[41]);
-  w[7]=casadi_fmax(w[7],w[41]);
-  w[60]=casadi_fabs(w[60]);
-  w[7]=casadi_fmax(w[7],w[60]);
-  w[74]=casadi_fabs(w[74]);
-  w[7]=casadi_fmax(w[7],w[74]);
-  w[76]=casadi_fabs(w[76]);
-  w[7]=casadi_fmax(w[7],w[76]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[12]=casadi_fabs(w[12]);
+  if (res[2]!=0) res[2][1]=w[12];
+  w[79]=casadi_fabs(w[79]);
+  if (res[2]!=0) res[2][2]=w[79];
+  w[38]=casadi_fabs(w[38]);
+  if (res[2]!=0) res[2][3]=w[38];
+  w[41]=casadi_fabs(w[41]);
+  if (res[2]!=0) res[2][4]=w[41];
+  w[60]=casadi_fabs(w[60]);
+  if (res[2]!=0) res[2][5]=w[60];
+  w[74]=casadi_fabs(w[74]);
+  if (res[2]!=0) res[2][6]=w[74];
+  w[76]=casadi_fabs(w[76]);
+  if (res[2]!=0) res[2][7]=w[76];
   return 0;
 }
 
@@ -5112,7 +5114,7 @@ const casadi_int* samin_flap_principal3_casadi_mass_matrix_sparsity_out(casadi_i
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -5643,7 +5645,7 @@ int samin_flap_principal3_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_i
   return 0;
 }
 
-/* samin_flap_principal3_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_flap_principal3_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -8595,27 +8597,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[123];
   if (res[1]!=0) res[1][10]=w[21];
   w[0]=casadi_fabs(w[0]);
-  w[98]=casadi_fabs(w[98]);
-  w[0]=casadi_fmax(w[0],w[98]);
-  w[42]=casadi_fabs(w[42]);
-  w[0]=casadi_fmax(w[0],w[42]);
-  w[119]=casadi_fabs(w[119]);
-  w[0]=casadi_fmax(w[0],w[119]);
-  w[124]=casadi_fabs(w[124]);
-  w[0]=casadi_fmax(w[0],w[124]);
-  w[108]=casadi_fabs(w[108]);
-  w[0]=casadi_fmax(w[0],w[108]);
-  w[136]=casadi_fabs(w[136]);
-  w[0]=casadi_fmax(w[0],w[136]);
-  w[140]=casadi_fabs(w[140]);
-  w[0]=casadi_fmax(w[0],w[140]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[98]=casadi_fabs(w[98]);
+  if (res[2]!=0) res[2][1]=w[98];
+  w[42]=casadi_fabs(w[42]);
+  if (res[2]!=0) res[2][2]=w[42];
+  w[119]=casadi_fabs(w[119]);
+  if (res[2]!=0) res[2][3]=w[119];
+  w[124]=casadi_fabs(w[124]);
+  if (res[2]!=0) res[2][4]=w[124];
+  w[108]=casadi_fabs(w[108]);
+  if (res[2]!=0) res[2][5]=w[108];
+  w[136]=casadi_fabs(w[136]);
+  if (res[2]!=0) res[2][6]=w[136];
+  w[140]=casadi_fabs(w[140]);
+  if (res[2]!=0) res[2][7]=w[140];
   w[158]=casadi_fabs(w[158]);
+  if (res[2]!=0) res[2][8]=w[158];
   w[181]=casadi_fabs(w[181]);
-  w[158]=casadi_fmax(w[158],w[181]);
+  if (res[2]!=0) res[2][9]=w[181];
   w[18]=casadi_fabs(w[18]);
-  w[158]=casadi_fmax(w[158],w[18]);
-  if (res[2]!=0) res[2][1]=w[158];
+  if (res[2]!=0) res[2][10]=w[18];
   w[64]=(-w[64]);
   if (res[3]!=0) res[3][0]=w[64];
   w[10]=(-w[10]);
@@ -8686,7 +8688,7 @@ const casadi_int* samin_flap_principal3_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

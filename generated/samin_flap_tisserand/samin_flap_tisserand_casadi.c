@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -3256,7 +3258,7 @@ int samin_flap_tisserand_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* samin_flap_tisserand_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_flap_tisserand_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -4272,21 +4274,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[58]=(w[58]-w[60]);
   if (res[1]!=0) res[1][7]=w[58];
   w[10]=casadi_fabs(w[10]);
-  w[14]=casadi_fabs(w[14]);
-  w[10]=casadi_fmax(w[10],w[14]);
-  w[9]=casadi_fabs(w[9]);
-  w[10]=casadi_fmax(w[10],w[9]);
-  w[55]=casadi_fabs(w[55]);
-  w[10]=casadi_fmax(w[10],w[55]);
-  w[25]=casadi_fabs(w[25]);
-  w[10]=casadi_fmax(w[10],w[25]);
-  w[57]=casadi_fabs(w[57]);
-  w[10]=casadi_fmax(w[10],w[57]);
-  w[47]=casadi_fabs(w[47]);
-  w[10]=casadi_fmax(w[10],w[47]);
-  w[22]=casadi_fabs(w[22]);
-  w[10]=casadi_fmax(w[10],w[22]);
   if (res[2]!=0) res[2][0]=w[10];
+  w[14]=casadi_fabs(w[14]);
+  if (res[2]!=0) res[2][1]=w[14];
+  w[9]=casadi_fabs(w[9]);
+  if (res[2]!=0) res[2][2]=w[9];
+  w[55]=casadi_fabs(w[55]);
+  if (res[2]!=0) res[2][3]=w[55];
+  w[25]=casadi_fabs(w[25]);
+  if (res[2]!=0) res[2][4]=w[25];
+  w[57]=casadi_fabs(w[57]);
+  if (res[2]!=0) res[2][5]=w[57];
+  w[47]=casadi_fabs(w[47]);
+  if (res[2]!=0) res[2][6]=w[47];
+  w[22]=casadi_fabs(w[22]);
+  if (res[2]!=0) res[2][7]=w[22];
   return 0;
 }
 
@@ -4348,7 +4350,7 @@ const casadi_int* samin_flap_tisserand_casadi_mass_matrix_sparsity_out(casadi_in
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -4879,7 +4881,7 @@ int samin_flap_tisserand_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* samin_flap_tisserand_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_flap_tisserand_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -7411,27 +7413,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[92];
   if (res[1]!=0) res[1][10]=w[113];
   w[43]=casadi_fabs(w[43]);
-  w[97]=casadi_fabs(w[97]);
-  w[43]=casadi_fmax(w[43],w[97]);
-  w[144]=casadi_fabs(w[144]);
-  w[43]=casadi_fmax(w[43],w[144]);
-  w[117]=casadi_fabs(w[117]);
-  w[43]=casadi_fmax(w[43],w[117]);
-  w[123]=casadi_fabs(w[123]);
-  w[43]=casadi_fmax(w[43],w[123]);
-  w[106]=casadi_fabs(w[106]);
-  w[43]=casadi_fmax(w[43],w[106]);
-  w[131]=casadi_fabs(w[131]);
-  w[43]=casadi_fmax(w[43],w[131]);
-  w[138]=casadi_fabs(w[138]);
-  w[43]=casadi_fmax(w[43],w[138]);
   if (res[2]!=0) res[2][0]=w[43];
+  w[97]=casadi_fabs(w[97]);
+  if (res[2]!=0) res[2][1]=w[97];
+  w[144]=casadi_fabs(w[144]);
+  if (res[2]!=0) res[2][2]=w[144];
+  w[117]=casadi_fabs(w[117]);
+  if (res[2]!=0) res[2][3]=w[117];
+  w[123]=casadi_fabs(w[123]);
+  if (res[2]!=0) res[2][4]=w[123];
+  w[106]=casadi_fabs(w[106]);
+  if (res[2]!=0) res[2][5]=w[106];
+  w[131]=casadi_fabs(w[131]);
+  if (res[2]!=0) res[2][6]=w[131];
+  w[138]=casadi_fabs(w[138]);
+  if (res[2]!=0) res[2][7]=w[138];
   w[76]=casadi_fabs(w[76]);
+  if (res[2]!=0) res[2][8]=w[76];
   w[151]=casadi_fabs(w[151]);
-  w[76]=casadi_fmax(w[76],w[151]);
+  if (res[2]!=0) res[2][9]=w[151];
   w[49]=casadi_fabs(w[49]);
-  w[76]=casadi_fmax(w[76],w[49]);
-  if (res[2]!=0) res[2][1]=w[76];
+  if (res[2]!=0) res[2][10]=w[49];
   w[107]=(-w[107]);
   if (res[3]!=0) res[3][0]=w[107];
   w[72]=(-w[72]);
@@ -7502,7 +7504,7 @@ const casadi_int* samin_flap_tisserand_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

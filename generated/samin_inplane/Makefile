@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libsamin_inplane.a
 #   make shared    shared library build/libsamin_inplane.so
+#   make casadi    build/libsamin_inplane_casadi.so for casadi.external(): every unit and
+#                  samin_inplane_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see samin_inplane_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := samin_inplane.h samin_inplane_casadi.h
 OBJ := build/samin_inplane.o build/samin_inplane_casadi.o build/samin_inplane_casadi_jac.o build/samin_inplane_casadi_jvp.o build/samin_inplane_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/samin_inplane.o build/ext/samin_inplane_casadi.o build/ext/samin_inplane_casadi_jac.o build/ext/samin_inplane_casadi_jvp.o build/ext/samin_inplane_casadi_vjp.o build/ext/samin_inplane_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libsamin_inplane.a
 
@@ -61,6 +68,35 @@ shared: build/libsamin_inplane.so
 
 build/libsamin_inplane.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libsamin_inplane_casadi.so
+
+build/libsamin_inplane_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/samin_inplane.o: samin_inplane.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane.c
+
+build/ext/samin_inplane_external.o: samin_inplane_external.c samin_inplane.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_external.c
+
+build/ext/samin_inplane_casadi.o: samin_inplane_casadi.c samin_inplane_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_casadi.c
+
+build/ext/samin_inplane_casadi_jac.o: samin_inplane_casadi_jac.c samin_inplane_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_casadi_jac.c
+
+build/ext/samin_inplane_casadi_jvp.o: samin_inplane_casadi_jvp.c samin_inplane_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_casadi_jvp.c
+
+build/ext/samin_inplane_casadi_vjp.o: samin_inplane_casadi_vjp.c samin_inplane_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -67,18 +67,24 @@ int main(int argc, char **argv)
   int a, j, pass, status;
   double cmax = 0.0;
 
-  samin_inplane_mean_default_params(p);
+  (void)samin_inplane_mean_default_params(p);
   u[0] = 0.0;
   /* pass 0: options and parameters; pass 1: states and inputs */
   for (pass = 0; pass < 2; ++pass) {
     if (pass == 1) {
-      int bad = samin_inplane_mean_check_params_w(p, work);
-      if (bad >= 0) {
+      int bad = -1;
+      status = samin_inplane_mean_check_params_w(p, &bad, work);
+      if (status == FLEXGEN_BAD_PARAM && bad >= 0) {
         fprintf(stderr, "demo: parameter %s = %g is invalid (see samin_inplane_mean.h)\n",
                 samin_inplane_mean_param_names[bad], p[bad]);
         return 2;
       }
-      if (samin_inplane_mean_operating_point_w(p, x, u, work) != FLEXGEN_OK) {
+      if (status == FLEXGEN_MASS_NOT_PD) {
+        fprintf(stderr, "demo: with these parameters the mass matrix is not positive definite "
+                "at the operating point (see FLEXGEN_PIVOT_TOL in samin_inplane_mean.h)\n");
+        return 2;
+      }
+      if (status != FLEXGEN_OK || samin_inplane_mean_operating_point_w(p, x, u, work) != FLEXGEN_OK) {
         fprintf(stderr, "demo: the operating point cannot be evaluated\n");
         return 2;
       }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -2783,7 +2785,7 @@ int samin_inplane_mean_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* samin_inplane_mean_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_inplane_mean_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -3576,21 +3578,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[30]=(w[30]-w[17]);
   if (res[1]!=0) res[1][7]=w[30];
   w[7]=casadi_fabs(w[7]);
-  w[21]=casadi_fabs(w[21]);
-  w[7]=casadi_fmax(w[7],w[21]);
-  w[34]=casadi_fabs(w[34]);
-  w[7]=casadi_fmax(w[7],w[34]);
-  w[26]=casadi_fabs(w[26]);
-  w[7]=casadi_fmax(w[7],w[26]);
-  w[36]=casadi_fabs(w[36]);
-  w[7]=casadi_fmax(w[7],w[36]);
-  w[15]=casadi_fabs(w[15]);
-  w[7]=casadi_fmax(w[7],w[15]);
-  w[52]=casadi_fabs(w[52]);
-  w[7]=casadi_fmax(w[7],w[52]);
-  w[45]=casadi_fabs(w[45]);
-  w[7]=casadi_fmax(w[7],w[45]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[21]=casadi_fabs(w[21]);
+  if (res[2]!=0) res[2][1]=w[21];
+  w[34]=casadi_fabs(w[34]);
+  if (res[2]!=0) res[2][2]=w[34];
+  w[26]=casadi_fabs(w[26]);
+  if (res[2]!=0) res[2][3]=w[26];
+  w[36]=casadi_fabs(w[36]);
+  if (res[2]!=0) res[2][4]=w[36];
+  w[15]=casadi_fabs(w[15]);
+  if (res[2]!=0) res[2][5]=w[15];
+  w[52]=casadi_fabs(w[52]);
+  if (res[2]!=0) res[2][6]=w[52];
+  w[45]=casadi_fabs(w[45]);
+  if (res[2]!=0) res[2][7]=w[45];
   return 0;
 }
 
@@ -3652,7 +3654,7 @@ const casadi_int* samin_inplane_mean_casadi_mass_matrix_sparsity_out(casadi_int 
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -4177,7 +4179,7 @@ int samin_inplane_mean_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int*
   return 0;
 }
 
-/* samin_inplane_mean_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_inplane_mean_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -5995,27 +5997,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[124];
   if (res[1]!=0) res[1][10]=w[127];
   w[0]=casadi_fabs(w[0]);
-  w[45]=casadi_fabs(w[45]);
-  w[0]=casadi_fmax(w[0],w[45]);
-  w[126]=casadi_fabs(w[126]);
-  w[0]=casadi_fmax(w[0],w[126]);
-  w[100]=casadi_fabs(w[100]);
-  w[0]=casadi_fmax(w[0],w[100]);
-  w[88]=casadi_fabs(w[88]);
-  w[0]=casadi_fmax(w[0],w[88]);
-  w[90]=casadi_fabs(w[90]);
-  w[0]=casadi_fmax(w[0],w[90]);
-  w[111]=casadi_fabs(w[111]);
-  w[0]=casadi_fmax(w[0],w[111]);
-  w[120]=casadi_fabs(w[120]);
-  w[0]=casadi_fmax(w[0],w[120]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[45]=casadi_fabs(w[45]);
+  if (res[2]!=0) res[2][1]=w[45];
+  w[126]=casadi_fabs(w[126]);
+  if (res[2]!=0) res[2][2]=w[126];
+  w[100]=casadi_fabs(w[100]);
+  if (res[2]!=0) res[2][3]=w[100];
+  w[88]=casadi_fabs(w[88]);
+  if (res[2]!=0) res[2][4]=w[88];
+  w[90]=casadi_fabs(w[90]);
+  if (res[2]!=0) res[2][5]=w[90];
+  w[111]=casadi_fabs(w[111]);
+  if (res[2]!=0) res[2][6]=w[111];
+  w[120]=casadi_fabs(w[120]);
+  if (res[2]!=0) res[2][7]=w[120];
   w[71]=casadi_fabs(w[71]);
+  if (res[2]!=0) res[2][8]=w[71];
   w[49]=casadi_fabs(w[49]);
-  w[71]=casadi_fmax(w[71],w[49]);
+  if (res[2]!=0) res[2][9]=w[49];
   w[5]=casadi_fabs(w[5]);
-  w[71]=casadi_fmax(w[71],w[5]);
-  if (res[2]!=0) res[2][1]=w[71];
+  if (res[2]!=0) res[2][10]=w[5];
   w[76]=(-w[76]);
   if (res[3]!=0) res[3][0]=w[76];
   w[62]=(-w[62]);
@@ -6086,7 +6088,7 @@ const casadi_int* samin_inplane_mean_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

@@ -9,20 +9,59 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link samin_inplane_principal.c and samin_inplane_principal_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when SAMIN_INPLANE_PRINCIPAL_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: samin_inplane_principal_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless SAMIN_INPLANE_PRINCIPAL_NP is 0), u (unless SAMIN_INPLANE_PRINCIPAL_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. samin_inplane_principal_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_INPLANE_PRINCIPAL_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call samin_inplane_principal_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call samin_inplane_principal_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: SAMIN_INPLANE_PRINCIPAL_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; SAMIN_INPLANE_PRINCIPAL_MODEL_HASH the sha256 of samin_inplane_principal.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   frame: 3-2-1 Euler angles frame_th1, frame_th2, frame_th3 (radians): the
+ *   body frame B is reached from the inertial frame N by a rotation
+ *   frame_th1 about axis 3, then frame_th2 about the new axis 2, then
+ *   frame_th3 about the newest axis 1; C_BN = R1(frame_th3) R2(frame_th2)
+ *   R3(frame_th1), R_a(angle) the elementary passive rotation (R3(a) = [cos
+ *   a, sin a, 0; -sin a, cos a, 0; 0, 0, 1]). Body rates frame_w1, frame_w2,
+ *   frame_w3 (B components); the angle rates th' = W(th) w are singular
+ *   (gimbal lock) where cos(frame_th2) = 0.
+ *   Other angles among the Lagrange coordinates, if any, are described in
+ *   the state table below.
+ *
+ * Angular momentum (samin_inplane_principal_momentum)
+ *   h_inertial is the total angular momentum of the vehicle in inertial (N)
+ *   components, about the point its kinetic energy is written about: the
+ *   vehicle's centre of mass when translation is eliminated or not modelled
+ *   (a free vehicle), the fixed origin of a vehicle on a fixed base.
+ *   Source: declared by the model (Model.set_angular_momentum).
  *
  * State x (SAMIN_INPLANE_PRINCIPAL_NX = 16: 8 coordinates q, then 8 speeds v):
  *   x[0]   arm1_beta                    [rad] arm 1 swing angle in the spin plane (+axis-3 sense)
@@ -89,18 +128,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define SAMIN_INPLANE_PRINCIPAL_GENERATOR_VERSION "0.1.0"
+#define SAMIN_INPLANE_PRINCIPAL_MODEL_HASH "87a660a4ef01ea79e7858a99fbe69bdcd761b7cb613b410f6644d7694af0f2ec"  /* sha256 of samin_inplane_principal.json */
 
 /* Sizes */
 #define SAMIN_INPLANE_PRINCIPAL_NX 16  /* states: coordinates then speeds */
@@ -113,7 +159,7 @@ enum flexgen_status {
 #define SAMIN_INPLANE_PRINCIPAL_NZ 3  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define SAMIN_INPLANE_PRINCIPAL_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define SAMIN_INPLANE_PRINCIPAL_WORK_SIZE 1363
+#define SAMIN_INPLANE_PRINCIPAL_WORK_SIZE 1372
 #define SAMIN_INPLANE_PRINCIPAL_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -130,11 +176,13 @@ extern const char *const samin_inplane_principal_output_names[SAMIN_INPLANE_PRIN
 extern const char *const samin_inplane_principal_output_units[SAMIN_INPLANE_PRINCIPAL_NY];
 extern const char *const samin_inplane_principal_constraint_names[SAMIN_INPLANE_PRINCIPAL_NZ];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int samin_inplane_principal_param_index(const char *name);
 
-/* Write the default parameters into p[SAMIN_INPLANE_PRINCIPAL_NP]. */
-void samin_inplane_principal_default_params(double *p);
+/* Write the default parameters into p[SAMIN_INPLANE_PRINCIPAL_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when SAMIN_INPLANE_PRINCIPAL_NP is 0). */
+int samin_inplane_principal_default_params(double *p);
 
 /*
  * samin_inplane_principal_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -149,8 +197,9 @@ void samin_inplane_principal_default_params(double *p);
  *   xdot     [SAMIN_INPLANE_PRINCIPAL_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -171,8 +220,9 @@ int samin_inplane_principal_rhs_w(double t, const double *x, const double *u, co
  *   dfdp     d(xdot)/dp: SAMIN_INPLANE_PRINCIPAL_NX x SAMIN_INPLANE_PRINCIPAL_NP column-major (dense)
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -196,8 +246,9 @@ int samin_inplane_principal_jac_w(double t, const double *x, const double *u, co
  *   dxdot    [SAMIN_INPLANE_PRINCIPAL_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -219,8 +270,9 @@ int samin_inplane_principal_jvp_w(double t, const double *x, const double *u, co
  *   p_bar    [SAMIN_INPLANE_PRINCIPAL_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -228,7 +280,9 @@ int samin_inplane_principal_vjp_w(double t, const double *x, const double *u, co
 
 /*
  * samin_inplane_principal_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *   With constraints M itself may be singular (e.g. redundant frame angles,
  *   Samin 1975 sec. 3); the status tests the pivots of Mt = M + rho A^T A,
  *   the matrix samin_inplane_principal_rhs factors (see FLEXGEN_PIVOT_TOL).
@@ -241,8 +295,9 @@ int samin_inplane_principal_vjp_w(double t, const double *x, const double *u, co
  *   M        SAMIN_INPLANE_PRINCIPAL_NV x SAMIN_INPLANE_PRINCIPAL_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -261,8 +316,8 @@ int samin_inplane_principal_mass_matrix_w(double t, const double *x, const doubl
  *   f        [SAMIN_INPLANE_PRINCIPAL_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int samin_inplane_principal_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int samin_inplane_principal_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -278,8 +333,8 @@ int samin_inplane_principal_forcing_w(double t, const double *x, const double *u
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int samin_inplane_principal_energy(double t, const double *x, const double *p, double *e);
 int samin_inplane_principal_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -295,8 +350,8 @@ int samin_inplane_principal_energy_w(double t, const double *x, const double *p,
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int samin_inplane_principal_momentum(double t, const double *x, const double *p, double *h_inertial);
 int samin_inplane_principal_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -314,8 +369,8 @@ int samin_inplane_principal_momentum_w(double t, const double *x, const double *
  *   y        [SAMIN_INPLANE_PRINCIPAL_NY] outputs
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int samin_inplane_principal_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int samin_inplane_principal_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -340,8 +395,8 @@ int samin_inplane_principal_outputs_w(double t, const double *x, const double *u
  *   res      [SAMIN_INPLANE_PRINCIPAL_NX + SAMIN_INPLANE_PRINCIPAL_NZ] res[0..SAMIN_INPLANE_PRINCIPAL_NQ-1] = q' - K(q) v (kinematics, in the order of the coordinates); res[SAMIN_INPLANE_PRINCIPAL_NQ..SAMIN_INPLANE_PRINCIPAL_NX-1] = M v' - f - A^T z (dynamics, in the order of the speeds); res[SAMIN_INPLANE_PRINCIPAL_NX..SAMIN_INPLANE_PRINCIPAL_NX+SAMIN_INPLANE_PRINCIPAL_NZ-1] = A v' - r (the rows at acceleration level: g differentiated twice, a once, no Baumgarte terms), in the order of samin_inplane_principal_constraint_names
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int samin_inplane_principal_dae_residual(double t, const double *x, const double *xdot, const double *z, const double *u, const double *p, double *res);
 int samin_inplane_principal_dae_residual_w(double t, const double *x, const double *xdot, const double *z, const double *u, const double *p, double *res, double *work);
@@ -360,8 +415,9 @@ int samin_inplane_principal_dae_residual_w(double t, const double *x, const doub
  *   z        [SAMIN_INPLANE_PRINCIPAL_NZ] lambda, in the order of samin_inplane_principal_constraint_names
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_multipliers(double t, const double *x, const double *u, const double *p, double *z);
@@ -380,8 +436,8 @@ int samin_inplane_principal_multipliers_w(double t, const double *x, const doubl
  *   c        [SAMIN_INPLANE_PRINCIPAL_NZ] residuals, in the order of samin_inplane_principal_constraint_names
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int samin_inplane_principal_constraints(double t, const double *x, const double *p, double *c);
 int samin_inplane_principal_constraints_w(double t, const double *x, const double *p, double *c, double *work);
@@ -402,40 +458,54 @@ int samin_inplane_principal_constraints_w(double t, const double *x, const doubl
  *   B        SAMIN_INPLANE_PRINCIPAL_NX x SAMIN_INPLANE_PRINCIPAL_NU column-major
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int samin_inplane_principal_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int samin_inplane_principal_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * samin_inplane_principal_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * samin_inplane_principal_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of
+ *   samin_inplane_principal_operating_point) passes the pivot test of
+ *   FLEXGEN_PIVOT_TOL.  Python's parameter validation (linearize, simulate,
+ *   the FMU exporter) applies the same rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [SAMIN_INPLANE_PRINCIPAL_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int samin_inplane_principal_check_params(const double *p);
-int samin_inplane_principal_check_params_w(const double *p, double *work);
+int samin_inplane_principal_check_params(const double *p, int *bad_index);
+int samin_inplane_principal_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * samin_inplane_principal_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs samin_inplane_principal_check_params first and returns its
+ *   status if that fails.
  *
  * Inputs:
- *   p        [SAMIN_INPLANE_PRINCIPAL_NP] parameters, in the order of samin_inplane_principal_param_names
+ *   p        [SAMIN_INPLANE_PRINCIPAL_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [SAMIN_INPLANE_PRINCIPAL_NX] state
  *   u0       [SAMIN_INPLANE_PRINCIPAL_NU] inputs
  * Scratch (_w form only):
  *   work     [SAMIN_INPLANE_PRINCIPAL_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (samin_inplane_principal_check_params(p)
- *   >= 0), FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of samin_inplane_principal_check_params
+ *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
+ *   FLEXGEN_BAD_ARG).
  */
 int samin_inplane_principal_operating_point(const double *p, double *x0, double *u0);
 int samin_inplane_principal_operating_point_w(const double *p, double *x0, double *u0, double *work);

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -4483,7 +4485,7 @@ int samin_inplane_principal_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* samin_inplane_principal_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_inplane_principal_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -6063,21 +6065,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[34]=(w[34]-w[99]);
   if (res[1]!=0) res[1][7]=w[34];
   w[7]=casadi_fabs(w[7]);
-  w[23]=casadi_fabs(w[23]);
-  w[7]=casadi_fmax(w[7],w[23]);
-  w[76]=casadi_fabs(w[76]);
-  w[7]=casadi_fmax(w[7],w[76]);
-  w[93]=casadi_fabs(w[93]);
-  w[7]=casadi_fmax(w[7],w[93]);
-  w[40]=casadi_fabs(w[40]);
-  w[7]=casadi_fmax(w[7],w[40]);
-  w[33]=casadi_fabs(w[33]);
-  w[7]=casadi_fmax(w[7],w[33]);
-  w[97]=casadi_fabs(w[97]);
-  w[7]=casadi_fmax(w[7],w[97]);
-  w[100]=casadi_fabs(w[100]);
-  w[7]=casadi_fmax(w[7],w[100]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[23]=casadi_fabs(w[23]);
+  if (res[2]!=0) res[2][1]=w[23];
+  w[76]=casadi_fabs(w[76]);
+  if (res[2]!=0) res[2][2]=w[76];
+  w[93]=casadi_fabs(w[93]);
+  if (res[2]!=0) res[2][3]=w[93];
+  w[40]=casadi_fabs(w[40]);
+  if (res[2]!=0) res[2][4]=w[40];
+  w[33]=casadi_fabs(w[33]);
+  if (res[2]!=0) res[2][5]=w[33];
+  w[97]=casadi_fabs(w[97]);
+  if (res[2]!=0) res[2][6]=w[97];
+  w[100]=casadi_fabs(w[100]);
+  if (res[2]!=0) res[2][7]=w[100];
   return 0;
 }
 
@@ -6139,7 +6141,7 @@ const casadi_int* samin_inplane_principal_casadi_mass_matrix_sparsity_out(casadi
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -6664,7 +6666,7 @@ int samin_inplane_principal_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* samin_inplane_principal_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_inplane_principal_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -10384,27 +10386,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[61];
   if (res[1]!=0) res[1][10]=w[144];
   w[0]=casadi_fabs(w[0]);
-  w[95]=casadi_fabs(w[95]);
-  w[0]=casadi_fmax(w[0],w[95]);
-  w[147]=casadi_fabs(w[147]);
-  w[0]=casadi_fmax(w[0],w[147]);
-  w[111]=casadi_fabs(w[111]);
-  w[0]=casadi_fmax(w[0],w[111]);
-  w[99]=casadi_fabs(w[99]);
-  w[0]=casadi_fmax(w[0],w[99]);
-  w[101]=casadi_fabs(w[101]);
-  w[0]=casadi_fmax(w[0],w[101]);
-  w[130]=casadi_fabs(w[130]);
-  w[0]=casadi_fmax(w[0],w[130]);
-  w[148]=casadi_fabs(w[148]);
-  w[0]=casadi_fmax(w[0],w[148]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[95]=casadi_fabs(w[95]);
+  if (res[2]!=0) res[2][1]=w[95];
+  w[147]=casadi_fabs(w[147]);
+  if (res[2]!=0) res[2][2]=w[147];
+  w[111]=casadi_fabs(w[111]);
+  if (res[2]!=0) res[2][3]=w[111];
+  w[99]=casadi_fabs(w[99]);
+  if (res[2]!=0) res[2][4]=w[99];
+  w[101]=casadi_fabs(w[101]);
+  if (res[2]!=0) res[2][5]=w[101];
+  w[130]=casadi_fabs(w[130]);
+  if (res[2]!=0) res[2][6]=w[130];
+  w[148]=casadi_fabs(w[148]);
+  if (res[2]!=0) res[2][7]=w[148];
   w[138]=casadi_fabs(w[138]);
+  if (res[2]!=0) res[2][8]=w[138];
   w[173]=casadi_fabs(w[173]);
-  w[138]=casadi_fmax(w[138],w[173]);
+  if (res[2]!=0) res[2][9]=w[173];
   w[164]=casadi_fabs(w[164]);
-  w[138]=casadi_fmax(w[138],w[164]);
-  if (res[2]!=0) res[2][1]=w[138];
+  if (res[2]!=0) res[2][10]=w[164];
   w[74]=(-w[74]);
   if (res[3]!=0) res[3][0]=w[74];
   w[10]=(-w[10]);
@@ -10475,7 +10477,7 @@ const casadi_int* samin_inplane_principal_casadi_rhs_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -48,12 +50,11 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -62,7 +63,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -88,9 +89,8 @@ static const casadi_int casadi_s4[3] = {16, 16, 1};
 static const casadi_int casadi_s5[3] = {16, 0, 1};
 static const casadi_int casadi_s6[3] = {16, 10, 1};
 static const casadi_int casadi_s7[3] = {11, 1, 1};
-static const casadi_int casadi_s8[3] = {2, 1, 1};
 
-/* samin_inplane_principal_casadi_jac:(t,x[16],u[0],p[10])->(dfdx[16x16],dfdu[16x0],dfdp[16x10],pivots[11],pivot_scale[2]) */
+/* samin_inplane_principal_casadi_jac:(t,x[16],u[0],p[10])->(dfdx[16x16],dfdu[16x0],dfdp[16x10],pivots[11],pivot_scale[11]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -28104,27 +28104,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][9]=w[902];
   if (res[3]!=0) res[3][10]=w[889];
   w[139]=casadi_fabs(w[139]);
-  w[153]=casadi_fabs(w[153]);
-  w[139]=casadi_fmax(w[139],w[153]);
-  w[441]=casadi_fabs(w[441]);
-  w[139]=casadi_fmax(w[139],w[441]);
-  w[209]=casadi_fabs(w[209]);
-  w[139]=casadi_fmax(w[139],w[209]);
-  w[543]=casadi_fabs(w[543]);
-  w[139]=casadi_fmax(w[139],w[543]);
-  w[181]=casadi_fabs(w[181]);
-  w[139]=casadi_fmax(w[139],w[181]);
-  w[261]=casadi_fabs(w[261]);
-  w[139]=casadi_fmax(w[139],w[261]);
-  w[291]=casadi_fabs(w[291]);
-  w[139]=casadi_fmax(w[139],w[291]);
   if (res[4]!=0) res[4][0]=w[139];
+  w[153]=casadi_fabs(w[153]);
+  if (res[4]!=0) res[4][1]=w[153];
+  w[441]=casadi_fabs(w[441]);
+  if (res[4]!=0) res[4][2]=w[441];
+  w[209]=casadi_fabs(w[209]);
+  if (res[4]!=0) res[4][3]=w[209];
+  w[543]=casadi_fabs(w[543]);
+  if (res[4]!=0) res[4][4]=w[543];
+  w[181]=casadi_fabs(w[181]);
+  if (res[4]!=0) res[4][5]=w[181];
+  w[261]=casadi_fabs(w[261]);
+  if (res[4]!=0) res[4][6]=w[261];
+  w[291]=casadi_fabs(w[291]);
+  if (res[4]!=0) res[4][7]=w[291];
   w[592]=casadi_fabs(w[592]);
+  if (res[4]!=0) res[4][8]=w[592];
   w[693]=casadi_fabs(w[693]);
-  w[592]=casadi_fmax(w[592],w[693]);
+  if (res[4]!=0) res[4][9]=w[693];
   w[900]=casadi_fabs(w[900]);
-  w[592]=casadi_fmax(w[592],w[900]);
-  if (res[4]!=0) res[4][1]=w[592];
+  if (res[4]!=0) res[4][10]=w[900];
   return 0;
 }
 
@@ -28192,7 +28192,7 @@ const casadi_int* samin_inplane_principal_casadi_jac_sparsity_out(casadi_int i) 
     case 1: return casadi_s5;
     case 2: return casadi_s6;
     case 3: return casadi_s7;
-    case 4: return casadi_s8;
+    case 4: return casadi_s7;
     default: return 0;
   }
 }

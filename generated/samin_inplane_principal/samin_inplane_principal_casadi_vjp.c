@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,12 +47,11 @@ extern "C" {
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -59,7 +60,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -82,9 +83,8 @@ static const casadi_int casadi_s1[3] = {16, 1, 1};
 static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {10, 1, 1};
 static const casadi_int casadi_s4[3] = {11, 1, 1};
-static const casadi_int casadi_s5[3] = {2, 1, 1};
 
-/* samin_inplane_principal_casadi_vjp:(t,x[16],u[0],p[10],xdot_bar[16])->(x_bar[16],u_bar[0],p_bar[10],pivots[11],pivot_scale[2]) */
+/* samin_inplane_principal_casadi_vjp:(t,x[16],u[0],p[10],xdot_bar[16])->(x_bar[16],u_bar[0],p_bar[10],pivots[11],pivot_scale[11]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -12754,27 +12754,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][9]=w[443];
   if (res[3]!=0) res[3][10]=w[431];
   w[73]=casadi_fabs(w[73]);
-  w[88]=casadi_fabs(w[88]);
-  w[73]=casadi_fmax(w[73],w[88]);
-  w[279]=casadi_fabs(w[279]);
-  w[73]=casadi_fmax(w[73],w[279]);
-  w[133]=casadi_fabs(w[133]);
-  w[73]=casadi_fmax(w[73],w[133]);
-  w[352]=casadi_fabs(w[352]);
-  w[73]=casadi_fmax(w[73],w[352]);
-  w[112]=casadi_fabs(w[112]);
-  w[73]=casadi_fmax(w[73],w[112]);
-  w[171]=casadi_fabs(w[171]);
-  w[73]=casadi_fmax(w[73],w[171]);
-  w[185]=casadi_fabs(w[185]);
-  w[73]=casadi_fmax(w[73],w[185]);
   if (res[4]!=0) res[4][0]=w[73];
+  w[88]=casadi_fabs(w[88]);
+  if (res[4]!=0) res[4][1]=w[88];
+  w[279]=casadi_fabs(w[279]);
+  if (res[4]!=0) res[4][2]=w[279];
+  w[133]=casadi_fabs(w[133]);
+  if (res[4]!=0) res[4][3]=w[133];
+  w[352]=casadi_fabs(w[352]);
+  if (res[4]!=0) res[4][4]=w[352];
+  w[112]=casadi_fabs(w[112]);
+  if (res[4]!=0) res[4][5]=w[112];
+  w[171]=casadi_fabs(w[171]);
+  if (res[4]!=0) res[4][6]=w[171];
+  w[185]=casadi_fabs(w[185]);
+  if (res[4]!=0) res[4][7]=w[185];
   w[433]=casadi_fabs(w[433]);
+  if (res[4]!=0) res[4][8]=w[433];
   w[449]=casadi_fabs(w[449]);
-  w[433]=casadi_fmax(w[433],w[449]);
+  if (res[4]!=0) res[4][9]=w[449];
   w[447]=casadi_fabs(w[447]);
-  w[433]=casadi_fmax(w[433],w[447]);
-  if (res[4]!=0) res[4][1]=w[433];
+  if (res[4]!=0) res[4][10]=w[447];
   return 0;
 }
 
@@ -12844,7 +12844,7 @@ const casadi_int* samin_inplane_principal_casadi_vjp_sparsity_out(casadi_int i) 
     case 1: return casadi_s2;
     case 2: return casadi_s3;
     case 3: return casadi_s4;
-    case 4: return casadi_s5;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -3699,7 +3701,7 @@ int samin_inplane_principal3_casadi_forcing_work_bytes(casadi_int *sz_arg, casad
   return 0;
 }
 
-/* samin_inplane_principal3_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_inplane_principal3_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -4937,21 +4939,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[34]=(w[34]-w[2]);
   if (res[1]!=0) res[1][7]=w[34];
   w[7]=casadi_fabs(w[7]);
-  w[23]=casadi_fabs(w[23]);
-  w[7]=casadi_fmax(w[7],w[23]);
-  w[68]=casadi_fabs(w[68]);
-  w[7]=casadi_fmax(w[7],w[68]);
-  w[71]=casadi_fabs(w[71]);
-  w[7]=casadi_fmax(w[7],w[71]);
-  w[40]=casadi_fabs(w[40]);
-  w[7]=casadi_fmax(w[7],w[40]);
-  w[33]=casadi_fabs(w[33]);
-  w[7]=casadi_fmax(w[7],w[33]);
-  w[72]=casadi_fabs(w[72]);
-  w[7]=casadi_fmax(w[7],w[72]);
-  w[75]=casadi_fabs(w[75]);
-  w[7]=casadi_fmax(w[7],w[75]);
   if (res[2]!=0) res[2][0]=w[7];
+  w[23]=casadi_fabs(w[23]);
+  if (res[2]!=0) res[2][1]=w[23];
+  w[68]=casadi_fabs(w[68]);
+  if (res[2]!=0) res[2][2]=w[68];
+  w[71]=casadi_fabs(w[71]);
+  if (res[2]!=0) res[2][3]=w[71];
+  w[40]=casadi_fabs(w[40]);
+  if (res[2]!=0) res[2][4]=w[40];
+  w[33]=casadi_fabs(w[33]);
+  if (res[2]!=0) res[2][5]=w[33];
+  w[72]=casadi_fabs(w[72]);
+  if (res[2]!=0) res[2][6]=w[72];
+  w[75]=casadi_fabs(w[75]);
+  if (res[2]!=0) res[2][7]=w[75];
   return 0;
 }
 
@@ -5013,7 +5015,7 @@ const casadi_int* samin_inplane_principal3_casadi_mass_matrix_sparsity_out(casad
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -5538,7 +5540,7 @@ int samin_inplane_principal3_casadi_outputs_work_bytes(casadi_int *sz_arg, casad
   return 0;
 }
 
-/* samin_inplane_principal3_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_inplane_principal3_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -8445,27 +8447,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[61];
   if (res[1]!=0) res[1][10]=w[140];
   w[0]=casadi_fabs(w[0]);
-  w[95]=casadi_fabs(w[95]);
-  w[0]=casadi_fmax(w[0],w[95]);
-  w[42]=casadi_fabs(w[42]);
-  w[0]=casadi_fmax(w[0],w[42]);
-  w[111]=casadi_fabs(w[111]);
-  w[0]=casadi_fmax(w[0],w[111]);
-  w[99]=casadi_fabs(w[99]);
-  w[0]=casadi_fmax(w[0],w[99]);
-  w[101]=casadi_fabs(w[101]);
-  w[0]=casadi_fmax(w[0],w[101]);
-  w[128]=casadi_fabs(w[128]);
-  w[0]=casadi_fmax(w[0],w[128]);
-  w[135]=casadi_fabs(w[135]);
-  w[0]=casadi_fmax(w[0],w[135]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[95]=casadi_fabs(w[95]);
+  if (res[2]!=0) res[2][1]=w[95];
+  w[42]=casadi_fabs(w[42]);
+  if (res[2]!=0) res[2][2]=w[42];
+  w[111]=casadi_fabs(w[111]);
+  if (res[2]!=0) res[2][3]=w[111];
+  w[99]=casadi_fabs(w[99]);
+  if (res[2]!=0) res[2][4]=w[99];
+  w[101]=casadi_fabs(w[101]);
+  if (res[2]!=0) res[2][5]=w[101];
+  w[128]=casadi_fabs(w[128]);
+  if (res[2]!=0) res[2][6]=w[128];
+  w[135]=casadi_fabs(w[135]);
+  if (res[2]!=0) res[2][7]=w[135];
   w[150]=casadi_fabs(w[150]);
+  if (res[2]!=0) res[2][8]=w[150];
   w[162]=casadi_fabs(w[162]);
-  w[150]=casadi_fmax(w[150],w[162]);
+  if (res[2]!=0) res[2][9]=w[162];
   w[21]=casadi_fabs(w[21]);
-  w[150]=casadi_fmax(w[150],w[21]);
-  if (res[2]!=0) res[2][1]=w[150];
+  if (res[2]!=0) res[2][10]=w[21];
   w[74]=(-w[74]);
   if (res[3]!=0) res[3][0]=w[74];
   w[10]=(-w[10]);
@@ -8536,7 +8538,7 @@ const casadi_int* samin_inplane_principal3_casadi_rhs_sparsity_out(casadi_int i)
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -3206,7 +3208,7 @@ int samin_inplane_tisserand_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* samin_inplane_tisserand_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_inplane_tisserand_casadi_mass_matrix:(t,x[16],p[10])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
@@ -4189,21 +4191,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[32]=(w[32]-w[58]);
   if (res[1]!=0) res[1][7]=w[32];
   w[10]=casadi_fabs(w[10]);
-  w[24]=casadi_fabs(w[24]);
-  w[10]=casadi_fmax(w[10],w[24]);
-  w[9]=casadi_fabs(w[9]);
-  w[10]=casadi_fmax(w[10],w[9]);
-  w[55]=casadi_fabs(w[55]);
-  w[10]=casadi_fmax(w[10],w[55]);
-  w[38]=casadi_fabs(w[38]);
-  w[10]=casadi_fmax(w[10],w[38]);
-  w[28]=casadi_fabs(w[28]);
-  w[10]=casadi_fmax(w[10],w[28]);
-  w[56]=casadi_fabs(w[56]);
-  w[10]=casadi_fmax(w[10],w[56]);
-  w[51]=casadi_fabs(w[51]);
-  w[10]=casadi_fmax(w[10],w[51]);
   if (res[2]!=0) res[2][0]=w[10];
+  w[24]=casadi_fabs(w[24]);
+  if (res[2]!=0) res[2][1]=w[24];
+  w[9]=casadi_fabs(w[9]);
+  if (res[2]!=0) res[2][2]=w[9];
+  w[55]=casadi_fabs(w[55]);
+  if (res[2]!=0) res[2][3]=w[55];
+  w[38]=casadi_fabs(w[38]);
+  if (res[2]!=0) res[2][4]=w[38];
+  w[28]=casadi_fabs(w[28]);
+  if (res[2]!=0) res[2][5]=w[28];
+  w[56]=casadi_fabs(w[56]);
+  if (res[2]!=0) res[2][6]=w[56];
+  w[51]=casadi_fabs(w[51]);
+  if (res[2]!=0) res[2][7]=w[51];
   return 0;
 }
 
@@ -4265,7 +4267,7 @@ const casadi_int* samin_inplane_tisserand_casadi_mass_matrix_sparsity_out(casadi
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -4790,7 +4792,7 @@ int samin_inplane_tisserand_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* samin_inplane_tisserand_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_inplane_tisserand_casadi_rhs:(t,x[16],u[0],p[10])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -7285,27 +7287,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[33];
   if (res[1]!=0) res[1][10]=w[144];
   w[39]=casadi_fabs(w[39]);
-  w[95]=casadi_fabs(w[95]);
-  w[39]=casadi_fmax(w[39],w[95]);
-  w[136]=casadi_fabs(w[136]);
-  w[39]=casadi_fmax(w[39],w[136]);
-  w[114]=casadi_fabs(w[114]);
-  w[39]=casadi_fmax(w[39],w[114]);
-  w[112]=casadi_fabs(w[112]);
-  w[39]=casadi_fmax(w[39],w[112]);
-  w[105]=casadi_fabs(w[105]);
-  w[39]=casadi_fmax(w[39],w[105]);
-  w[124]=casadi_fabs(w[124]);
-  w[39]=casadi_fmax(w[39],w[124]);
-  w[133]=casadi_fabs(w[133]);
-  w[39]=casadi_fmax(w[39],w[133]);
   if (res[2]!=0) res[2][0]=w[39];
+  w[95]=casadi_fabs(w[95]);
+  if (res[2]!=0) res[2][1]=w[95];
+  w[136]=casadi_fabs(w[136]);
+  if (res[2]!=0) res[2][2]=w[136];
+  w[114]=casadi_fabs(w[114]);
+  if (res[2]!=0) res[2][3]=w[114];
+  w[112]=casadi_fabs(w[112]);
+  if (res[2]!=0) res[2][4]=w[112];
+  w[105]=casadi_fabs(w[105]);
+  if (res[2]!=0) res[2][5]=w[105];
+  w[124]=casadi_fabs(w[124]);
+  if (res[2]!=0) res[2][6]=w[124];
+  w[133]=casadi_fabs(w[133]);
+  if (res[2]!=0) res[2][7]=w[133];
   w[134]=casadi_fabs(w[134]);
+  if (res[2]!=0) res[2][8]=w[134];
   w[154]=casadi_fabs(w[154]);
-  w[134]=casadi_fmax(w[134],w[154]);
+  if (res[2]!=0) res[2][9]=w[154];
   w[29]=casadi_fabs(w[29]);
-  w[134]=casadi_fmax(w[134],w[29]);
-  if (res[2]!=0) res[2][1]=w[134];
+  if (res[2]!=0) res[2][10]=w[29];
   w[75]=(-w[75]);
   if (res[3]!=0) res[3][0]=w[75];
   w[36]=(-w[36]);
@@ -7376,7 +7378,7 @@ const casadi_int* samin_inplane_tisserand_casadi_rhs_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -58,23 +59,14 @@ extern "C" {
 #define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -650,7 +642,7 @@ int samin_slider_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
   return 0;
 }
 
-/* samin_slider_casadi_mass_matrix:(t,x[10],p[9])->(M[5x5],pivots[5],pivot_scale) */
+/* samin_slider_casadi_mass_matrix:(t,x[10],p[9])->(M[5x5],pivots[5],pivot_scale[5]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][4] : 0;
   w[1]=5.0000000000000000e-01;
@@ -733,15 +725,15 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=w[10];
   if (res[1]!=0) res[1][4]=w[11];
   w[3]=casadi_fabs(w[3]);
-  w[5]=casadi_fabs(w[5]);
-  w[3]=casadi_fmax(w[3],w[5]);
-  w[7]=casadi_fabs(w[7]);
-  w[3]=casadi_fmax(w[3],w[7]);
-  w[10]=casadi_fabs(w[10]);
-  w[3]=casadi_fmax(w[3],w[10]);
-  w[11]=casadi_fabs(w[11]);
-  w[3]=casadi_fmax(w[3],w[11]);
   if (res[2]!=0) res[2][0]=w[3];
+  w[5]=casadi_fabs(w[5]);
+  if (res[2]!=0) res[2][1]=w[5];
+  w[7]=casadi_fabs(w[7]);
+  if (res[2]!=0) res[2][2]=w[7];
+  w[10]=casadi_fabs(w[10]);
+  if (res[2]!=0) res[2][3]=w[10];
+  w[11]=casadi_fabs(w[11]);
+  if (res[2]!=0) res[2][4]=w[11];
   return 0;
 }
 
@@ -803,7 +795,7 @@ const casadi_int* samin_slider_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s7;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -1190,7 +1182,7 @@ int samin_slider_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
   return 0;
 }
 
-/* samin_slider_casadi_rhs:(t,x[10],u[0],p[9])->(xdot[10],pivots[5],pivot_scale) */
+/* samin_slider_casadi_rhs:(t,x[10],u[0],p[9])->(xdot[10],pivots[5],pivot_scale[5]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][5] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -1428,15 +1420,15 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][3]=w[4];
   if (res[1]!=0) res[1][4]=w[26];
   w[2]=casadi_fabs(w[2]);
-  w[24]=casadi_fabs(w[24]);
-  w[2]=casadi_fmax(w[2],w[24]);
-  w[14]=casadi_fabs(w[14]);
-  w[2]=casadi_fmax(w[2],w[14]);
-  w[4]=casadi_fabs(w[4]);
-  w[2]=casadi_fmax(w[2],w[4]);
-  w[26]=casadi_fabs(w[26]);
-  w[2]=casadi_fmax(w[2],w[26]);
   if (res[2]!=0) res[2][0]=w[2];
+  w[24]=casadi_fabs(w[24]);
+  if (res[2]!=0) res[2][1]=w[24];
+  w[14]=casadi_fabs(w[14]);
+  if (res[2]!=0) res[2][2]=w[14];
+  w[4]=casadi_fabs(w[4]);
+  if (res[2]!=0) res[2][3]=w[4];
+  w[26]=casadi_fabs(w[26]);
+  if (res[2]!=0) res[2][4]=w[26];
   return 0;
 }
 
@@ -1500,7 +1492,7 @@ const casadi_int* samin_slider_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -50,23 +51,14 @@ extern "C" {
 #define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -88,7 +80,7 @@ static const casadi_int casadi_s5[3] = {10, 0, 1};
 static const casadi_int casadi_s6[3] = {10, 9, 1};
 static const casadi_int casadi_s7[3] = {5, 1, 1};
 
-/* samin_slider_casadi_jac:(t,x[10],u[0],p[9])->(dfdx[10x10],dfdu[10x0],dfdp[10x9],pivots[5],pivot_scale) */
+/* samin_slider_casadi_jac:(t,x[10],u[0],p[9])->(dfdx[10x10],dfdu[10x0],dfdp[10x9],pivots[5],pivot_scale[5]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
@@ -1022,15 +1014,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][3]=w[72];
   if (res[3]!=0) res[3][4]=w[67];
   w[21]=casadi_fabs(w[21]);
-  w[25]=casadi_fabs(w[25]);
-  w[21]=casadi_fmax(w[21],w[25]);
-  w[46]=casadi_fabs(w[46]);
-  w[21]=casadi_fmax(w[21],w[46]);
-  w[72]=casadi_fabs(w[72]);
-  w[21]=casadi_fmax(w[21],w[72]);
-  w[67]=casadi_fabs(w[67]);
-  w[21]=casadi_fmax(w[21],w[67]);
   if (res[4]!=0) res[4][0]=w[21];
+  w[25]=casadi_fabs(w[25]);
+  if (res[4]!=0) res[4][1]=w[25];
+  w[46]=casadi_fabs(w[46]);
+  if (res[4]!=0) res[4][2]=w[46];
+  w[72]=casadi_fabs(w[72]);
+  if (res[4]!=0) res[4][3]=w[72];
+  w[67]=casadi_fabs(w[67]);
+  if (res[4]!=0) res[4][4]=w[67];
   return 0;
 }
 
@@ -1098,7 +1090,7 @@ const casadi_int* samin_slider_casadi_jac_sparsity_out(casadi_int i) {
     case 1: return casadi_s5;
     case 2: return casadi_s6;
     case 3: return casadi_s7;
-    case 4: return casadi_s0;
+    case 4: return casadi_s7;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -47,23 +48,14 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -82,7 +74,7 @@ static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 static const casadi_int casadi_s4[3] = {5, 1, 1};
 
-/* samin_slider_casadi_jvp:(t,x[10],u[0],p[9],dx[10],du[0],dp[9])->(xdot[10],dxdot[10],pivots[5],pivot_scale) */
+/* samin_slider_casadi_jvp:(t,x[10],u[0],p[9],dx[10],du[0],dp[9])->(xdot[10],dxdot[10],pivots[5],pivot_scale[5]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][5] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -753,15 +745,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][3]=w[80];
   if (res[2]!=0) res[2][4]=w[74];
   w[44]=casadi_fabs(w[44]);
-  w[48]=casadi_fabs(w[48]);
-  w[44]=casadi_fmax(w[44],w[48]);
-  w[61]=casadi_fabs(w[61]);
-  w[44]=casadi_fmax(w[44],w[61]);
-  w[80]=casadi_fabs(w[80]);
-  w[44]=casadi_fmax(w[44],w[80]);
-  w[74]=casadi_fabs(w[74]);
-  w[44]=casadi_fmax(w[44],w[74]);
   if (res[3]!=0) res[3][0]=w[44];
+  w[48]=casadi_fabs(w[48]);
+  if (res[3]!=0) res[3][1]=w[48];
+  w[61]=casadi_fabs(w[61]);
+  if (res[3]!=0) res[3][2]=w[61];
+  w[80]=casadi_fabs(w[80]);
+  if (res[3]!=0) res[3][3]=w[80];
+  w[74]=casadi_fabs(w[74]);
+  if (res[3]!=0) res[3][4]=w[74];
   return 0;
 }
 
@@ -833,7 +825,7 @@ const casadi_int* samin_slider_casadi_jvp_sparsity_out(casadi_int i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s4;
-    case 3: return casadi_s0;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }

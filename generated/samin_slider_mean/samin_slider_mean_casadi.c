@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -2085,7 +2087,7 @@ int samin_slider_mean_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* samin_slider_mean_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_slider_mean_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][4] : 0;
   w[1]=5.0000000000000000e-01;
@@ -2564,21 +2566,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[32]=(w[32]-w[28]);
   if (res[1]!=0) res[1][7]=w[32];
   w[3]=casadi_fabs(w[3]);
-  w[5]=casadi_fabs(w[5]);
-  w[3]=casadi_fmax(w[3],w[5]);
-  w[22]=casadi_fabs(w[22]);
-  w[3]=casadi_fmax(w[3],w[22]);
-  w[21]=casadi_fabs(w[21]);
-  w[3]=casadi_fmax(w[3],w[21]);
-  w[10]=casadi_fabs(w[10]);
-  w[3]=casadi_fmax(w[3],w[10]);
-  w[15]=casadi_fabs(w[15]);
-  w[3]=casadi_fmax(w[3],w[15]);
-  w[30]=casadi_fabs(w[30]);
-  w[3]=casadi_fmax(w[3],w[30]);
-  w[7]=casadi_fabs(w[7]);
-  w[3]=casadi_fmax(w[3],w[7]);
   if (res[2]!=0) res[2][0]=w[3];
+  w[5]=casadi_fabs(w[5]);
+  if (res[2]!=0) res[2][1]=w[5];
+  w[22]=casadi_fabs(w[22]);
+  if (res[2]!=0) res[2][2]=w[22];
+  w[21]=casadi_fabs(w[21]);
+  if (res[2]!=0) res[2][3]=w[21];
+  w[10]=casadi_fabs(w[10]);
+  if (res[2]!=0) res[2][4]=w[10];
+  w[15]=casadi_fabs(w[15]);
+  if (res[2]!=0) res[2][5]=w[15];
+  w[30]=casadi_fabs(w[30]);
+  if (res[2]!=0) res[2][6]=w[30];
+  w[7]=casadi_fabs(w[7]);
+  if (res[2]!=0) res[2][7]=w[7];
   return 0;
 }
 
@@ -2640,7 +2642,7 @@ const casadi_int* samin_slider_mean_casadi_mass_matrix_sparsity_out(casadi_int i
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -3104,7 +3106,7 @@ int samin_slider_mean_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* samin_slider_mean_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_slider_mean_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -4272,27 +4274,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[21];
   if (res[1]!=0) res[1][10]=w[46];
   w[20]=casadi_fabs(w[20]);
-  w[42]=casadi_fabs(w[42]);
-  w[20]=casadi_fmax(w[20],w[42]);
-  w[27]=casadi_fabs(w[27]);
-  w[20]=casadi_fmax(w[20],w[27]);
-  w[63]=casadi_fabs(w[63]);
-  w[20]=casadi_fmax(w[20],w[63]);
-  w[51]=casadi_fabs(w[51]);
-  w[20]=casadi_fmax(w[20],w[51]);
-  w[16]=casadi_fabs(w[16]);
-  w[20]=casadi_fmax(w[20],w[16]);
-  w[24]=casadi_fabs(w[24]);
-  w[20]=casadi_fmax(w[20],w[24]);
-  w[28]=casadi_fabs(w[28]);
-  w[20]=casadi_fmax(w[20],w[28]);
   if (res[2]!=0) res[2][0]=w[20];
+  w[42]=casadi_fabs(w[42]);
+  if (res[2]!=0) res[2][1]=w[42];
+  w[27]=casadi_fabs(w[27]);
+  if (res[2]!=0) res[2][2]=w[27];
+  w[63]=casadi_fabs(w[63]);
+  if (res[2]!=0) res[2][3]=w[63];
+  w[51]=casadi_fabs(w[51]);
+  if (res[2]!=0) res[2][4]=w[51];
+  w[16]=casadi_fabs(w[16]);
+  if (res[2]!=0) res[2][5]=w[16];
+  w[24]=casadi_fabs(w[24]);
+  if (res[2]!=0) res[2][6]=w[24];
+  w[28]=casadi_fabs(w[28]);
+  if (res[2]!=0) res[2][7]=w[28];
   w[35]=casadi_fabs(w[35]);
+  if (res[2]!=0) res[2][8]=w[35];
   w[40]=casadi_fabs(w[40]);
-  w[35]=casadi_fmax(w[35],w[40]);
+  if (res[2]!=0) res[2][9]=w[40];
   w[19]=casadi_fabs(w[19]);
-  w[35]=casadi_fmax(w[35],w[19]);
-  if (res[2]!=0) res[2][1]=w[35];
+  if (res[2]!=0) res[2][10]=w[19];
   w[61]=(-w[61]);
   if (res[3]!=0) res[3][0]=w[61];
   w[17]=(-w[17]);
@@ -4363,7 +4365,7 @@ const casadi_int* samin_slider_mean_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

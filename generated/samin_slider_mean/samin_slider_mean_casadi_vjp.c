@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,12 +47,11 @@ extern "C" {
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -59,7 +60,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -82,9 +83,8 @@ static const casadi_int casadi_s1[3] = {16, 1, 1};
 static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 static const casadi_int casadi_s4[3] = {11, 1, 1};
-static const casadi_int casadi_s5[3] = {2, 1, 1};
 
-/* samin_slider_mean_casadi_vjp:(t,x[16],u[0],p[9],xdot_bar[16])->(x_bar[16],u_bar[0],p_bar[9],pivots[11],pivot_scale[2]) */
+/* samin_slider_mean_casadi_vjp:(t,x[16],u[0],p[9],xdot_bar[16])->(x_bar[16],u_bar[0],p_bar[9],pivots[11],pivot_scale[11]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[3]? arg[3][7] : 0;
@@ -3274,27 +3274,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][9]=w[255];
   if (res[3]!=0) res[3][10]=w[266];
   w[8]=casadi_fabs(w[8]);
-  w[12]=casadi_fabs(w[12]);
-  w[8]=casadi_fmax(w[8],w[12]);
-  w[177]=casadi_fabs(w[177]);
-  w[8]=casadi_fmax(w[8],w[177]);
-  w[130]=casadi_fabs(w[130]);
-  w[8]=casadi_fmax(w[8],w[130]);
-  w[135]=casadi_fabs(w[135]);
-  w[8]=casadi_fmax(w[8],w[135]);
-  w[110]=casadi_fabs(w[110]);
-  w[8]=casadi_fmax(w[8],w[110]);
-  w[147]=casadi_fabs(w[147]);
-  w[8]=casadi_fmax(w[8],w[147]);
-  w[166]=casadi_fabs(w[166]);
-  w[8]=casadi_fmax(w[8],w[166]);
   if (res[4]!=0) res[4][0]=w[8];
+  w[12]=casadi_fabs(w[12]);
+  if (res[4]!=0) res[4][1]=w[12];
+  w[177]=casadi_fabs(w[177]);
+  if (res[4]!=0) res[4][2]=w[177];
+  w[130]=casadi_fabs(w[130]);
+  if (res[4]!=0) res[4][3]=w[130];
+  w[135]=casadi_fabs(w[135]);
+  if (res[4]!=0) res[4][4]=w[135];
+  w[110]=casadi_fabs(w[110]);
+  if (res[4]!=0) res[4][5]=w[110];
+  w[147]=casadi_fabs(w[147]);
+  if (res[4]!=0) res[4][6]=w[147];
+  w[166]=casadi_fabs(w[166]);
+  if (res[4]!=0) res[4][7]=w[166];
   w[251]=casadi_fabs(w[251]);
+  if (res[4]!=0) res[4][8]=w[251];
   w[254]=casadi_fabs(w[254]);
-  w[251]=casadi_fmax(w[251],w[254]);
+  if (res[4]!=0) res[4][9]=w[254];
   w[243]=casadi_fabs(w[243]);
-  w[251]=casadi_fmax(w[251],w[243]);
-  if (res[4]!=0) res[4][1]=w[251];
+  if (res[4]!=0) res[4][10]=w[243];
   return 0;
 }
 
@@ -3364,7 +3364,7 @@ const casadi_int* samin_slider_mean_casadi_vjp_sparsity_out(casadi_int i) {
     case 1: return casadi_s2;
     case 2: return casadi_s3;
     case 3: return casadi_s4;
-    case 4: return casadi_s5;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }

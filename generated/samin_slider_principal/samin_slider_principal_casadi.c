@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -3140,7 +3142,7 @@ int samin_slider_principal_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* samin_slider_principal_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_slider_principal_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][4] : 0;
   w[1]=5.0000000000000000e-01;
@@ -4151,21 +4153,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[25]=(w[25]-w[73]);
   if (res[1]!=0) res[1][7]=w[25];
   w[3]=casadi_fabs(w[3]);
-  w[5]=casadi_fabs(w[5]);
-  w[3]=casadi_fmax(w[3],w[5]);
-  w[61]=casadi_fabs(w[61]);
-  w[3]=casadi_fmax(w[3],w[61]);
-  w[65]=casadi_fabs(w[65]);
-  w[3]=casadi_fmax(w[3],w[65]);
-  w[68]=casadi_fabs(w[68]);
-  w[3]=casadi_fmax(w[3],w[68]);
-  w[15]=casadi_fabs(w[15]);
-  w[3]=casadi_fmax(w[3],w[15]);
-  w[71]=casadi_fabs(w[71]);
-  w[3]=casadi_fmax(w[3],w[71]);
-  w[6]=casadi_fabs(w[6]);
-  w[3]=casadi_fmax(w[3],w[6]);
   if (res[2]!=0) res[2][0]=w[3];
+  w[5]=casadi_fabs(w[5]);
+  if (res[2]!=0) res[2][1]=w[5];
+  w[61]=casadi_fabs(w[61]);
+  if (res[2]!=0) res[2][2]=w[61];
+  w[65]=casadi_fabs(w[65]);
+  if (res[2]!=0) res[2][3]=w[65];
+  w[68]=casadi_fabs(w[68]);
+  if (res[2]!=0) res[2][4]=w[68];
+  w[15]=casadi_fabs(w[15]);
+  if (res[2]!=0) res[2][5]=w[15];
+  w[71]=casadi_fabs(w[71]);
+  if (res[2]!=0) res[2][6]=w[71];
+  w[6]=casadi_fabs(w[6]);
+  if (res[2]!=0) res[2][7]=w[6];
   return 0;
 }
 
@@ -4227,7 +4229,7 @@ const casadi_int* samin_slider_principal_casadi_mass_matrix_sparsity_out(casadi_
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -4691,7 +4693,7 @@ int samin_slider_principal_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* samin_slider_principal_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_slider_principal_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -7214,27 +7216,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[117];
   if (res[1]!=0) res[1][10]=w[67];
   w[20]=casadi_fabs(w[20]);
-  w[41]=casadi_fabs(w[41]);
-  w[20]=casadi_fmax(w[20],w[41]);
-  w[87]=casadi_fabs(w[87]);
-  w[20]=casadi_fmax(w[20],w[87]);
-  w[51]=casadi_fabs(w[51]);
-  w[20]=casadi_fmax(w[20],w[51]);
-  w[52]=casadi_fabs(w[52]);
-  w[20]=casadi_fmax(w[20],w[52]);
-  w[45]=casadi_fabs(w[45]);
-  w[20]=casadi_fmax(w[20],w[45]);
-  w[63]=casadi_fabs(w[63]);
-  w[20]=casadi_fmax(w[20],w[63]);
-  w[77]=casadi_fabs(w[77]);
-  w[20]=casadi_fmax(w[20],w[77]);
   if (res[2]!=0) res[2][0]=w[20];
+  w[41]=casadi_fabs(w[41]);
+  if (res[2]!=0) res[2][1]=w[41];
+  w[87]=casadi_fabs(w[87]);
+  if (res[2]!=0) res[2][2]=w[87];
+  w[51]=casadi_fabs(w[51]);
+  if (res[2]!=0) res[2][3]=w[51];
+  w[52]=casadi_fabs(w[52]);
+  if (res[2]!=0) res[2][4]=w[52];
+  w[45]=casadi_fabs(w[45]);
+  if (res[2]!=0) res[2][5]=w[45];
+  w[63]=casadi_fabs(w[63]);
+  if (res[2]!=0) res[2][6]=w[63];
+  w[77]=casadi_fabs(w[77]);
+  if (res[2]!=0) res[2][7]=w[77];
   w[61]=casadi_fabs(w[61]);
+  if (res[2]!=0) res[2][8]=w[61];
   w[74]=casadi_fabs(w[74]);
-  w[61]=casadi_fmax(w[61],w[74]);
+  if (res[2]!=0) res[2][9]=w[74];
   w[105]=casadi_fabs(w[105]);
-  w[61]=casadi_fmax(w[61],w[105]);
-  if (res[2]!=0) res[2][1]=w[61];
+  if (res[2]!=0) res[2][10]=w[105];
   w[111]=(-w[111]);
   if (res[3]!=0) res[3][0]=w[111];
   w[13]=(-w[13]);
@@ -7305,7 +7307,7 @@ const casadi_int* samin_slider_principal_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

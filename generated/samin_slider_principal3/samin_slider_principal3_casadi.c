@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -2693,7 +2695,7 @@ int samin_slider_principal3_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* samin_slider_principal3_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_slider_principal3_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][4] : 0;
   w[1]=5.0000000000000000e-01;
@@ -3495,21 +3497,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[21]=(w[21]-w[55]);
   if (res[1]!=0) res[1][7]=w[21];
   w[3]=casadi_fabs(w[3]);
-  w[5]=casadi_fabs(w[5]);
-  w[3]=casadi_fmax(w[3],w[5]);
-  w[43]=casadi_fabs(w[43]);
-  w[3]=casadi_fmax(w[3],w[43]);
-  w[49]=casadi_fabs(w[49]);
-  w[3]=casadi_fmax(w[3],w[49]);
-  w[52]=casadi_fabs(w[52]);
-  w[3]=casadi_fmax(w[3],w[52]);
-  w[15]=casadi_fabs(w[15]);
-  w[3]=casadi_fmax(w[3],w[15]);
-  w[54]=casadi_fabs(w[54]);
-  w[3]=casadi_fmax(w[3],w[54]);
-  w[6]=casadi_fabs(w[6]);
-  w[3]=casadi_fmax(w[3],w[6]);
   if (res[2]!=0) res[2][0]=w[3];
+  w[5]=casadi_fabs(w[5]);
+  if (res[2]!=0) res[2][1]=w[5];
+  w[43]=casadi_fabs(w[43]);
+  if (res[2]!=0) res[2][2]=w[43];
+  w[49]=casadi_fabs(w[49]);
+  if (res[2]!=0) res[2][3]=w[49];
+  w[52]=casadi_fabs(w[52]);
+  if (res[2]!=0) res[2][4]=w[52];
+  w[15]=casadi_fabs(w[15]);
+  if (res[2]!=0) res[2][5]=w[15];
+  w[54]=casadi_fabs(w[54]);
+  if (res[2]!=0) res[2][6]=w[54];
+  w[6]=casadi_fabs(w[6]);
+  if (res[2]!=0) res[2][7]=w[6];
   return 0;
 }
 
@@ -3571,7 +3573,7 @@ const casadi_int* samin_slider_principal3_casadi_mass_matrix_sparsity_out(casadi
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -4035,7 +4037,7 @@ int samin_slider_principal3_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
-/* samin_slider_principal3_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_slider_principal3_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -6065,27 +6067,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[56];
   if (res[1]!=0) res[1][10]=w[68];
   w[20]=casadi_fabs(w[20]);
-  w[41]=casadi_fabs(w[41]);
-  w[20]=casadi_fmax(w[20],w[41]);
-  w[77]=casadi_fabs(w[77]);
-  w[20]=casadi_fmax(w[20],w[77]);
-  w[51]=casadi_fabs(w[51]);
-  w[20]=casadi_fmax(w[20],w[51]);
-  w[52]=casadi_fabs(w[52]);
-  w[20]=casadi_fmax(w[20],w[52]);
-  w[45]=casadi_fabs(w[45]);
-  w[20]=casadi_fmax(w[20],w[45]);
-  w[57]=casadi_fabs(w[57]);
-  w[20]=casadi_fmax(w[20],w[57]);
-  w[66]=casadi_fabs(w[66]);
-  w[20]=casadi_fmax(w[20],w[66]);
   if (res[2]!=0) res[2][0]=w[20];
+  w[41]=casadi_fabs(w[41]);
+  if (res[2]!=0) res[2][1]=w[41];
+  w[77]=casadi_fabs(w[77]);
+  if (res[2]!=0) res[2][2]=w[77];
+  w[51]=casadi_fabs(w[51]);
+  if (res[2]!=0) res[2][3]=w[51];
+  w[52]=casadi_fabs(w[52]);
+  if (res[2]!=0) res[2][4]=w[52];
+  w[45]=casadi_fabs(w[45]);
+  if (res[2]!=0) res[2][5]=w[45];
+  w[57]=casadi_fabs(w[57]);
+  if (res[2]!=0) res[2][6]=w[57];
+  w[66]=casadi_fabs(w[66]);
+  if (res[2]!=0) res[2][7]=w[66];
   w[65]=casadi_fabs(w[65]);
+  if (res[2]!=0) res[2][8]=w[65];
   w[102]=casadi_fabs(w[102]);
-  w[65]=casadi_fmax(w[65],w[102]);
+  if (res[2]!=0) res[2][9]=w[102];
   w[14]=casadi_fabs(w[14]);
-  w[65]=casadi_fmax(w[65],w[14]);
-  if (res[2]!=0) res[2][1]=w[65];
+  if (res[2]!=0) res[2][10]=w[14];
   w[106]=(-w[106]);
   if (res[3]!=0) res[3][0]=w[106];
   w[13]=(-w[13]);
@@ -6156,7 +6158,7 @@ const casadi_int* samin_slider_principal3_casadi_rhs_sparsity_out(casadi_int i) 
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,12 +47,11 @@ extern "C" {
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -59,7 +60,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -82,9 +83,8 @@ static const casadi_int casadi_s1[3] = {16, 1, 1};
 static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 static const casadi_int casadi_s4[3] = {11, 1, 1};
-static const casadi_int casadi_s5[3] = {2, 1, 1};
 
-/* samin_slider_principal3_casadi_jvp:(t,x[16],u[0],p[9],dx[16],du[0],dp[9])->(xdot[16],dxdot[16],pivots[11],pivot_scale[2]) */
+/* samin_slider_principal3_casadi_jvp:(t,x[16],u[0],p[9],dx[16],du[0],dp[9])->(xdot[16],dxdot[16],pivots[11],pivot_scale[11]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -4886,27 +4886,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][9]=w[395];
   if (res[2]!=0) res[2][10]=w[402];
   w[61]=casadi_fabs(w[61]);
-  w[65]=casadi_fabs(w[65]);
-  w[61]=casadi_fmax(w[61],w[65]);
-  w[178]=casadi_fabs(w[178]);
-  w[61]=casadi_fmax(w[61],w[178]);
-  w[98]=casadi_fabs(w[98]);
-  w[61]=casadi_fmax(w[61],w[98]);
-  w[103]=casadi_fabs(w[103]);
-  w[61]=casadi_fmax(w[61],w[103]);
-  w[76]=casadi_fabs(w[76]);
-  w[61]=casadi_fmax(w[61],w[76]);
-  w[126]=casadi_fabs(w[126]);
-  w[61]=casadi_fmax(w[61],w[126]);
-  w[140]=casadi_fabs(w[140]);
-  w[61]=casadi_fmax(w[61],w[140]);
   if (res[3]!=0) res[3][0]=w[61];
+  w[65]=casadi_fabs(w[65]);
+  if (res[3]!=0) res[3][1]=w[65];
+  w[178]=casadi_fabs(w[178]);
+  if (res[3]!=0) res[3][2]=w[178];
+  w[98]=casadi_fabs(w[98]);
+  if (res[3]!=0) res[3][3]=w[98];
+  w[103]=casadi_fabs(w[103]);
+  if (res[3]!=0) res[3][4]=w[103];
+  w[76]=casadi_fabs(w[76]);
+  if (res[3]!=0) res[3][5]=w[76];
+  w[126]=casadi_fabs(w[126]);
+  if (res[3]!=0) res[3][6]=w[126];
+  w[140]=casadi_fabs(w[140]);
+  if (res[3]!=0) res[3][7]=w[140];
   w[236]=casadi_fabs(w[236]);
+  if (res[3]!=0) res[3][8]=w[236];
   w[287]=casadi_fabs(w[287]);
-  w[236]=casadi_fmax(w[236],w[287]);
+  if (res[3]!=0) res[3][9]=w[287];
   w[408]=casadi_fabs(w[408]);
-  w[236]=casadi_fmax(w[236],w[408]);
-  if (res[3]!=0) res[3][1]=w[236];
+  if (res[3]!=0) res[3][10]=w[408];
   return 0;
 }
 
@@ -4978,7 +4978,7 @@ const casadi_int* samin_slider_principal3_casadi_jvp_sparsity_out(casadi_int i) 
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s4;
-    case 3: return casadi_s5;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libsamin_slider_tisserand.a
 #   make shared    shared library build/libsamin_slider_tisserand.so
+#   make casadi    build/libsamin_slider_tisserand_casadi.so for casadi.external(): every unit and
+#                  samin_slider_tisserand_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see samin_slider_tisserand_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := samin_slider_tisserand.h samin_slider_tisserand_casadi.h
 OBJ := build/samin_slider_tisserand.o build/samin_slider_tisserand_casadi.o build/samin_slider_tisserand_casadi_jac.o build/samin_slider_tisserand_casadi_jvp.o build/samin_slider_tisserand_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/samin_slider_tisserand.o build/ext/samin_slider_tisserand_casadi.o build/ext/samin_slider_tisserand_casadi_jac.o build/ext/samin_slider_tisserand_casadi_jvp.o build/ext/samin_slider_tisserand_casadi_vjp.o build/ext/samin_slider_tisserand_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libsamin_slider_tisserand.a
 
@@ -61,6 +68,35 @@ shared: build/libsamin_slider_tisserand.so
 
 build/libsamin_slider_tisserand.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libsamin_slider_tisserand_casadi.so
+
+build/libsamin_slider_tisserand_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/samin_slider_tisserand.o: samin_slider_tisserand.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand.c
+
+build/ext/samin_slider_tisserand_external.o: samin_slider_tisserand_external.c samin_slider_tisserand.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_external.c
+
+build/ext/samin_slider_tisserand_casadi.o: samin_slider_tisserand_casadi.c samin_slider_tisserand_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_casadi.c
+
+build/ext/samin_slider_tisserand_casadi_jac.o: samin_slider_tisserand_casadi_jac.c samin_slider_tisserand_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_casadi_jac.c
+
+build/ext/samin_slider_tisserand_casadi_jvp.o: samin_slider_tisserand_casadi_jvp.c samin_slider_tisserand_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_casadi_jvp.c
+
+build/ext/samin_slider_tisserand_casadi_vjp.o: samin_slider_tisserand_casadi_vjp.c samin_slider_tisserand_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -62,9 +64,9 @@ extern "C" {
 #define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -73,7 +75,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -2364,7 +2366,7 @@ int samin_slider_tisserand_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* samin_slider_tisserand_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale) */
+/* samin_slider_tisserand_casadi_mass_matrix:(t,x[16],p[9])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][4] : 0;
   w[1]=5.0000000000000000e-01;
@@ -2916,21 +2918,21 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[20]=(w[20]-w[34]);
   if (res[1]!=0) res[1][7]=w[20];
   w[3]=casadi_fabs(w[3]);
-  w[5]=casadi_fabs(w[5]);
-  w[3]=casadi_fmax(w[3],w[5]);
-  w[33]=casadi_fabs(w[33]);
-  w[3]=casadi_fmax(w[3],w[33]);
-  w[19]=casadi_fabs(w[19]);
-  w[3]=casadi_fmax(w[3],w[19]);
-  w[10]=casadi_fabs(w[10]);
-  w[3]=casadi_fmax(w[3],w[10]);
-  w[14]=casadi_fabs(w[14]);
-  w[3]=casadi_fmax(w[3],w[14]);
-  w[31]=casadi_fabs(w[31]);
-  w[3]=casadi_fmax(w[3],w[31]);
-  w[6]=casadi_fabs(w[6]);
-  w[3]=casadi_fmax(w[3],w[6]);
   if (res[2]!=0) res[2][0]=w[3];
+  w[5]=casadi_fabs(w[5]);
+  if (res[2]!=0) res[2][1]=w[5];
+  w[33]=casadi_fabs(w[33]);
+  if (res[2]!=0) res[2][2]=w[33];
+  w[19]=casadi_fabs(w[19]);
+  if (res[2]!=0) res[2][3]=w[19];
+  w[10]=casadi_fabs(w[10]);
+  if (res[2]!=0) res[2][4]=w[10];
+  w[14]=casadi_fabs(w[14]);
+  if (res[2]!=0) res[2][5]=w[14];
+  w[31]=casadi_fabs(w[31]);
+  if (res[2]!=0) res[2][6]=w[31];
+  w[6]=casadi_fabs(w[6]);
+  if (res[2]!=0) res[2][7]=w[6];
   return 0;
 }
 
@@ -2992,7 +2994,7 @@ const casadi_int* samin_slider_tisserand_casadi_mass_matrix_sparsity_out(casadi_
   switch (i) {
     case 0: return casadi_s8;
     case 1: return casadi_s7;
-    case 2: return casadi_s2;
+    case 2: return casadi_s7;
     default: return 0;
   }
 }
@@ -3456,7 +3458,7 @@ int samin_slider_tisserand_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_
   return 0;
 }
 
-/* samin_slider_tisserand_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[2],z[3]) */
+/* samin_slider_tisserand_casadi_rhs:(t,x[16],u[0],p[9])->(xdot[16],pivots[11],pivot_scale[11],z[3]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -4966,27 +4968,27 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][9]=w[64];
   if (res[1]!=0) res[1][10]=w[91];
   w[21]=casadi_fabs(w[21]);
-  w[43]=casadi_fabs(w[43]);
-  w[21]=casadi_fmax(w[21],w[43]);
-  w[82]=casadi_fabs(w[82]);
-  w[21]=casadi_fmax(w[21],w[82]);
-  w[71]=casadi_fabs(w[71]);
-  w[21]=casadi_fmax(w[21],w[71]);
-  w[73]=casadi_fabs(w[73]);
-  w[21]=casadi_fmax(w[21],w[73]);
-  w[61]=casadi_fabs(w[61]);
-  w[21]=casadi_fmax(w[21],w[61]);
-  w[75]=casadi_fabs(w[75]);
-  w[21]=casadi_fmax(w[21],w[75]);
-  w[79]=casadi_fabs(w[79]);
-  w[21]=casadi_fmax(w[21],w[79]);
   if (res[2]!=0) res[2][0]=w[21];
+  w[43]=casadi_fabs(w[43]);
+  if (res[2]!=0) res[2][1]=w[43];
+  w[82]=casadi_fabs(w[82]);
+  if (res[2]!=0) res[2][2]=w[82];
+  w[71]=casadi_fabs(w[71]);
+  if (res[2]!=0) res[2][3]=w[71];
+  w[73]=casadi_fabs(w[73]);
+  if (res[2]!=0) res[2][4]=w[73];
+  w[61]=casadi_fabs(w[61]);
+  if (res[2]!=0) res[2][5]=w[61];
+  w[75]=casadi_fabs(w[75]);
+  if (res[2]!=0) res[2][6]=w[75];
+  w[79]=casadi_fabs(w[79]);
+  if (res[2]!=0) res[2][7]=w[79];
   w[58]=casadi_fabs(w[58]);
+  if (res[2]!=0) res[2][8]=w[58];
   w[31]=casadi_fabs(w[31]);
-  w[58]=casadi_fmax(w[58],w[31]);
+  if (res[2]!=0) res[2][9]=w[31];
   w[84]=casadi_fabs(w[84]);
-  w[58]=casadi_fmax(w[58],w[84]);
-  if (res[2]!=0) res[2][1]=w[58];
+  if (res[2]!=0) res[2][10]=w[84];
   w[42]=(-w[42]);
   if (res[3]!=0) res[3][0]=w[42];
   w[92]=(-w[92]);
@@ -5057,7 +5059,7 @@ const casadi_int* samin_slider_tisserand_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s10;
-    case 2: return casadi_s9;
+    case 2: return casadi_s10;
     case 3: return casadi_s1;
     default: return 0;
   }

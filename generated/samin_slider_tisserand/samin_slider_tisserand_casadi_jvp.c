@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,12 +47,11 @@ extern "C" {
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+static casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>y ? x : y;
@@ -59,7 +60,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 #endif
 }
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
@@ -82,9 +83,8 @@ static const casadi_int casadi_s1[3] = {16, 1, 1};
 static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {9, 1, 1};
 static const casadi_int casadi_s4[3] = {11, 1, 1};
-static const casadi_int casadi_s5[3] = {2, 1, 1};
 
-/* samin_slider_tisserand_casadi_jvp:(t,x[16],u[0],p[9],dx[16],du[0],dp[9])->(xdot[16],dxdot[16],pivots[11],pivot_scale[2]) */
+/* samin_slider_tisserand_casadi_jvp:(t,x[16],u[0],p[9],dx[16],du[0],dp[9])->(xdot[16],dxdot[16],pivots[11],pivot_scale[11]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -3710,27 +3710,27 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][9]=w[319];
   if (res[2]!=0) res[2][10]=w[313];
   w[63]=casadi_fabs(w[63]);
-  w[67]=casadi_fabs(w[67]);
-  w[63]=casadi_fmax(w[63],w[67]);
-  w[215]=casadi_fabs(w[215]);
-  w[63]=casadi_fmax(w[63],w[215]);
-  w[167]=casadi_fabs(w[167]);
-  w[63]=casadi_fmax(w[63],w[167]);
-  w[224]=casadi_fabs(w[224]);
-  w[63]=casadi_fmax(w[63],w[224]);
-  w[148]=casadi_fabs(w[148]);
-  w[63]=casadi_fmax(w[63],w[148]);
-  w[185]=casadi_fabs(w[185]);
-  w[63]=casadi_fmax(w[63],w[185]);
-  w[204]=casadi_fabs(w[204]);
-  w[63]=casadi_fmax(w[63],w[204]);
   if (res[3]!=0) res[3][0]=w[63];
+  w[67]=casadi_fabs(w[67]);
+  if (res[3]!=0) res[3][1]=w[67];
+  w[215]=casadi_fabs(w[215]);
+  if (res[3]!=0) res[3][2]=w[215];
+  w[167]=casadi_fabs(w[167]);
+  if (res[3]!=0) res[3][3]=w[167];
+  w[224]=casadi_fabs(w[224]);
+  if (res[3]!=0) res[3][4]=w[224];
+  w[148]=casadi_fabs(w[148]);
+  if (res[3]!=0) res[3][5]=w[148];
+  w[185]=casadi_fabs(w[185]);
+  if (res[3]!=0) res[3][6]=w[185];
+  w[204]=casadi_fabs(w[204]);
+  if (res[3]!=0) res[3][7]=w[204];
   w[234]=casadi_fabs(w[234]);
+  if (res[3]!=0) res[3][8]=w[234];
   w[264]=casadi_fabs(w[264]);
-  w[234]=casadi_fmax(w[234],w[264]);
+  if (res[3]!=0) res[3][9]=w[264];
   w[321]=casadi_fabs(w[321]);
-  w[234]=casadi_fmax(w[234],w[321]);
-  if (res[3]!=0) res[3][1]=w[234];
+  if (res[3]!=0) res[3][10]=w[321];
   return 0;
 }
 
@@ -3802,7 +3802,7 @@ const casadi_int* samin_slider_tisserand_casadi_jvp_sparsity_out(casadi_int i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s4;
-    case 3: return casadi_s5;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }

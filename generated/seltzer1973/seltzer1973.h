@@ -9,20 +9,59 @@
  * Conventions
  *   - C99, thread-safe and reentrant: no malloc, no mutable globals, no
  *     variable-length arrays, libm only.  Link seltzer1973.c and seltzer1973_casadi*.c.
+ *     Usable from C++ (extern "C").
  *   - Arrays are column-major; a vector is a plain array of doubles.
- *   - Every output pointer may be NULL, meaning "not needed".  x and p must
- *     not be NULL; u may be NULL only when SELTZER1973_NU is 0.
- *   - Every function that needs scratch memory has two forms: f(...) keeps
- *     its work array on the stack (at most 4096 doubles) and f_w(..., work)
+ *   - Status: every function returns a flexgen_status (FLEXGEN_OK = 0), with
+ *     one exception: seltzer1973_param_index is a lookup (an index or -1), not a
+ *     status function.  On a nonzero status the contents of the outputs are
+ *     unspecified (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
+ *   - Pointers: every output may be NULL, meaning "not needed".  Required
+ *     inputs are x, p (unless SELTZER1973_NP is 0), u (unless SELTZER1973_NU is 0) and the
+ *     work of a _w form; a NULL one gives FLEXGEN_BAD_ARG and nothing is
+ *     written.  Seeds (dx, du, dp, xdot_bar) and the xdot, z of dae_residual
+ *     may be NULL, meaning zero.
+ *   - Aliasing: an output must not overlap an input, another output or the
+ *     work (outputs are written while the inputs are still being read, so
+ *     e.g. seltzer1973_rhs(t, x, u, p, x) is undefined); inputs may overlap each
+ *     other (they are only read).
+ *   - Work: every function that needs scratch memory has two forms: f(...)
+ *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SELTZER1973_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.
- *   - Status: every int function returns FLEXGEN_OK (0) or a flexgen_status
- *     below.  On a nonzero status the contents of the outputs are unspecified
- *     (they may hold NaN); a NaN is never returned with FLEXGEN_OK.
- *   - Parameter domains are not re-checked by the evaluation functions (they
- *     stay cheap): call seltzer1973_check_params once when p changes.  What an
- *     invalid p breaks is still detected: FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE.
+ *     has only the _w form; this is said where it is declared.  The work
+ *     needs the alignment of double only (any double array or malloc'd
+ *     block), need not be initialised (every entry is written before it is
+ *     read) and holds nothing useful on return; one array per concurrent call.
+ *   - Parameters: call seltzer1973_check_params whenever p changes; the evaluation
+ *     functions do not re-check it (they stay cheap).  It tests the domains,
+ *     the conditions and the mass matrix at the operating point at t = 0.
+ *     What an invalid p breaks elsewhere is still detected (FLEXGEN_MASS_NOT_PD,
+ *     FLEXGEN_NONFINITE).
+ *   - Version: SELTZER1973_GENERATOR_VERSION is the flexgen release that wrote this
+ *     file; SELTZER1973_MODEL_HASH the sha256 of seltzer1973.json, the variant's description
+ *     (sizes, names, units, defaults, options): equal hashes, same model.
+ *
+ * Attitude
+ *   Direction-cosine matrices are passive: C_BN maps inertial (N) components
+ *   to body (B) components, v_B = C_BN v_N; angular velocities are in body
+ *   components.
+ *   core: 3-2-1 Euler angles core_th1, core_th2, core_th3 (radians): the
+ *   body frame B is reached from the inertial frame N by a rotation core_th1
+ *   about axis 3, then core_th2 about the new axis 2, then core_th3 about
+ *   the newest axis 1; C_BN = R1(core_th3) R2(core_th2) R3(core_th1),
+ *   R_a(angle) the elementary passive rotation (R3(a) = [cos a, sin a, 0;
+ *   -sin a, cos a, 0; 0, 0, 1]). Body rates core_w1, core_w2, core_w3 (B
+ *   components); the angle rates th' = W(th) w are singular (gimbal lock)
+ *   where cos(core_th2) = 0.
+ *   Other angles among the Lagrange coordinates, if any, are described in
+ *   the state table below.
+ *
+ * Angular momentum (seltzer1973_momentum)
+ *   h_inertial is the total angular momentum of the vehicle in inertial (N)
+ *   components, about the point its kinetic energy is written about: the
+ *   vehicle's centre of mass when translation is eliminated or not modelled
+ *   (a free vehicle), the fixed origin of a vehicle on a fixed base.
+ *   Source: declared by the model (Model.set_angular_momentum).
  *
  * State x (SELTZER1973_NX = 18: 9 coordinates q, then 9 speeds v):
  *   x[0]   core_th1                     [rad] attitude of core
@@ -102,18 +141,25 @@ enum flexgen_status {
   FLEXGEN_OK = 0,           /* success */
   FLEXGEN_MASS_NOT_PD = 1,  /* a factored matrix (M, M + rho A^T A or A Mt^-1 A^T) not positive definite: see FLEXGEN_PIVOT_TOL */
   FLEXGEN_NONFINITE = 2,    /* an input is NaN or infinite, or a result came out so */
-  FLEXGEN_BAD_PARAM = 3     /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_PARAM = 3,    /* a parameter outside its domain (see *_check_params) */
+  FLEXGEN_BAD_ARG = 4       /* a required pointer argument is NULL */
 };
-/* Pivot test of the LDL^T factorizations: every pivot d is tested against
-   the diagonal of the matrix it factors, d > FLEXGEN_PIVOT_TOL * max_i |B_ii|.
+/* Pivot test of the LDL^T factorizations: the pivot d_k of variable k is
+   tested against its own diagonal entry of the matrix B it factors,
+   d_k > FLEXGEN_PIVOT_TOL * |B_kk| (0 < d_k <= B_kk for a positive definite
+   B; the test does not change with the units of the coordinates).
    Unconstrained models (NZ = 0) factor B = M (NV pivots).  Constrained
    models factor B = Mt = M + rho A^T A, rho = tr M / tr A^T A (the first NV
-   pivots, scale max_i |Mt_ii|), then the Schur complement B = S = A Mt^-1 A^T
-   (the last NZ pivots, scale max_i |S_ii|).  A negative, zero, tiny or NaN
+   pivots), then the Schur complement B = S = A Mt^-1 A^T (the last NZ
+   pivots).  A negative, zero, tiny or NaN
    pivot gives FLEXGEN_MASS_NOT_PD: M not positive definite (on the null space
    of A, with constraints) or A rank deficient. */
 #define FLEXGEN_PIVOT_TOL 1e-12
 #endif
+
+/* Generator and model version */
+#define SELTZER1973_GENERATOR_VERSION "0.1.0"
+#define SELTZER1973_MODEL_HASH "f924b012365baeedcb34d801abd92f1dbb37907aa4f8f9130d11b5e7d41a676c"  /* sha256 of seltzer1973.json */
 
 /* Sizes */
 #define SELTZER1973_NX 18  /* states: coordinates then speeds */
@@ -126,7 +172,7 @@ enum flexgen_status {
 #define SELTZER1973_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define SELTZER1973_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define SELTZER1973_WORK_SIZE 278
+#define SELTZER1973_WORK_SIZE 286
 #define SELTZER1973_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -143,11 +189,13 @@ extern const char *const seltzer1973_output_names[SELTZER1973_NY];
 extern const char *const seltzer1973_output_units[SELTZER1973_NY];
 extern const char *const seltzer1973_constraint_names[1];
 
-/* Index of the parameter called name in p, or -1. */
+/* Index of the parameter called name in p, or -1 (also for name NULL).
+   A lookup, not a status function: -1 means "no such parameter". */
 int seltzer1973_param_index(const char *name);
 
-/* Write the default parameters into p[SELTZER1973_NP]. */
-void seltzer1973_default_params(double *p);
+/* Write the default parameters into p[SELTZER1973_NP].  Returns FLEXGEN_OK, or
+   FLEXGEN_BAD_ARG for p NULL (allowed when SELTZER1973_NP is 0). */
+int seltzer1973_default_params(double *p);
 
 /*
  * seltzer1973_rhs: State derivative xdot = f(t, x, u, p): kinematics q' = K(q) v and the
@@ -162,8 +210,9 @@ void seltzer1973_default_params(double *p);
  *   xdot     [SELTZER1973_NX] d(x)/dt, in the order of x
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int seltzer1973_rhs(double t, const double *x, const double *u, const double *p, double *xdot);
@@ -184,8 +233,9 @@ int seltzer1973_rhs_w(double t, const double *x, const double *u, const double *
  *   dfdp     d(xdot)/dp: SELTZER1973_NX x SELTZER1973_NP column-major (dense)
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int seltzer1973_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp);
@@ -209,8 +259,9 @@ int seltzer1973_jac_w(double t, const double *x, const double *u, const double *
  *   dxdot    [SELTZER1973_NX] J [dx; du; dp]
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int seltzer1973_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot);
@@ -232,8 +283,9 @@ int seltzer1973_jvp_w(double t, const double *x, const double *u, const double *
  *   p_bar    [SELTZER1973_NP] J_p^T xdot_bar
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int seltzer1973_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar);
@@ -241,7 +293,9 @@ int seltzer1973_vjp_w(double t, const double *x, const double *u, const double *
 
 /*
  * seltzer1973_mass_matrix: Mass matrix M(t, q, p) = d2T/dv2 of the speeds.
- *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it).
+ *   M is written even when FLEXGEN_MASS_NOT_PD is returned (to inspect it);
+ *   an M with a NaN or infinite entry gives FLEXGEN_NONFINITE instead
+ *   (tested before the pivots).
  *
  * Inputs:
  *   t        time [s]
@@ -251,8 +305,9 @@ int seltzer1973_vjp_w(double t, const double *x, const double *u, const double *
  *   M        SELTZER1973_NV x SELTZER1973_NV column-major (symmetric)
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int seltzer1973_mass_matrix(double t, const double *x, const double *p, double *M);
@@ -271,8 +326,8 @@ int seltzer1973_mass_matrix_w(double t, const double *x, const double *p, double
  *   f        [SELTZER1973_NV] in the order of the speeds
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int seltzer1973_forcing(double t, const double *x, const double *u, const double *p, double *f);
 int seltzer1973_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work);
@@ -288,8 +343,8 @@ int seltzer1973_forcing_w(double t, const double *x, const double *u, const doub
  *   e        [4] [T, V, T+V, Jacobi] [J]
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int seltzer1973_energy(double t, const double *x, const double *p, double *e);
 int seltzer1973_energy_w(double t, const double *x, const double *p, double *e, double *work);
@@ -305,8 +360,8 @@ int seltzer1973_energy_w(double t, const double *x, const double *p, double *e, 
  *   h_inertial[3] [h1, h2, h3] [kg*m^2/s]
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int seltzer1973_momentum(double t, const double *x, const double *p, double *h_inertial);
 int seltzer1973_momentum_w(double t, const double *x, const double *p, double *h_inertial, double *work);
@@ -323,8 +378,8 @@ int seltzer1973_momentum_w(double t, const double *x, const double *p, double *h
  *   y        [SELTZER1973_NY] outputs
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is).
  */
 int seltzer1973_outputs(double t, const double *x, const double *u, const double *p, double *y);
 int seltzer1973_outputs_w(double t, const double *x, const double *u, const double *p, double *y, double *work);
@@ -345,40 +400,53 @@ int seltzer1973_outputs_w(double t, const double *x, const double *u, const doub
  *   B        SELTZER1973_NX x SELTZER1973_NU column-major
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_NONFINITE (an input is NaN or infinite, or a result
- *   is), FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_ARG (a required pointer is NULL),
+ *   FLEXGEN_NONFINITE (an input is NaN or infinite, or a result is),
+ *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
 int seltzer1973_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B);
 int seltzer1973_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
 /*
- * seltzer1973_check_params: Validate parameters: every one finite and inside its domain (>0, >=0),
- *   then the model's conditions g(p) >= 0.
+ * seltzer1973_check_params: Validate parameters, in this order: every one finite and inside its
+ *   domain (>0, >=0); the model's conditions g(p) >= 0; the mass matrix at
+ *   the operating point at t = 0 (x0 of seltzer1973_operating_point) passes
+ *   the pivot test of FLEXGEN_PIVOT_TOL.  Python's parameter validation
+ *   (linearize, simulate, the FMU exporter) applies the same rule.
+ *   Call it once whenever p changes: the evaluation functions do not re-
+ *   check the parameters.
  *
  * Inputs:
  *   p        [SELTZER1973_NP] parameters
+ * Outputs (each may be NULL):
+ *   bad_indexthe index of the first invalid parameter (for a failed condition, the first parameter it uses); -1 when no single parameter is to blame (OK, MASS_NOT_PD, NONFINITE)
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns -1 when all are valid, else the index of the first invalid parameter
- *   (for a failed condition, the first parameter it uses).
+ * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (*bad_index = the parameter),
+ *   FLEXGEN_MASS_NOT_PD (M(x0(p)) not positive definite at t = 0),
+ *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
+ *   (p or work NULL).
  */
-int seltzer1973_check_params(const double *p);
-int seltzer1973_check_params_w(const double *p, double *work);
+int seltzer1973_check_params(const double *p, int *bad_index);
+int seltzer1973_check_params_w(const double *p, int *bad_index, double *work);
 
 /*
  * seltzer1973_operating_point: The model's operating point at t = 0 (x0, u0) as a function of the
  *   parameters; cyclic coordinates then advance at their steady rates.
+ *   It runs seltzer1973_check_params first and returns its status if that
+ *   fails.
  *
  * Inputs:
- *   p        [SELTZER1973_NP] parameters, in the order of seltzer1973_param_names
+ *   p        [SELTZER1973_NP] parameters
  * Outputs (each may be NULL):
  *   x0       [SELTZER1973_NX] state
  *   u0       [SELTZER1973_NU] inputs
  * Scratch (_w form only):
  *   work     [SELTZER1973_WORK_SIZE] not shared between concurrent calls
- * Returns FLEXGEN_OK, FLEXGEN_BAD_PARAM (seltzer1973_check_params(p) >= 0),
- *   FLEXGEN_NONFINITE.
+ * Returns FLEXGEN_OK, or the status of seltzer1973_check_params
+ *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
+ *   FLEXGEN_BAD_ARG).
  */
 int seltzer1973_operating_point(const double *p, double *x0, double *u0);
 int seltzer1973_operating_point_w(const double *p, double *x0, double *u0, double *work);

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -58,23 +59,14 @@ extern "C" {
 #define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -1011,7 +1003,7 @@ int seltzer1973_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
   return 0;
 }
 
-/* seltzer1973_casadi_mass_matrix:(t,x[18],p[15])->(M[9x9],pivots[9],pivot_scale) */
+/* seltzer1973_casadi_mass_matrix:(t,x[18],p[15])->(M[9x9],pivots[9],pivot_scale[9]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[2]? arg[2][0] : 0;
   w[1]=arg[2]? arg[2][3] : 0;
@@ -1465,22 +1457,22 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[38]=(w[38]-w[31]);
   if (res[1]!=0) res[1][8]=w[38];
   w[0]=casadi_fabs(w[0]);
-  w[29]=casadi_fabs(w[29]);
-  w[0]=casadi_fmax(w[0],w[29]);
-  w[28]=casadi_fabs(w[28]);
-  w[0]=casadi_fmax(w[0],w[28]);
-  w[15]=casadi_fabs(w[15]);
-  w[0]=casadi_fmax(w[0],w[15]);
-  w[1]=casadi_fabs(w[1]);
-  w[0]=casadi_fmax(w[0],w[1]);
-  w[32]=casadi_fabs(w[32]);
-  w[0]=casadi_fmax(w[0],w[32]);
-  w[7]=casadi_fabs(w[7]);
-  w[0]=casadi_fmax(w[0],w[7]);
-  w[0]=casadi_fmax(w[0],w[1]);
-  w[34]=casadi_fabs(w[34]);
-  w[0]=casadi_fmax(w[0],w[34]);
   if (res[2]!=0) res[2][0]=w[0];
+  w[29]=casadi_fabs(w[29]);
+  if (res[2]!=0) res[2][1]=w[29];
+  w[28]=casadi_fabs(w[28]);
+  if (res[2]!=0) res[2][2]=w[28];
+  w[15]=casadi_fabs(w[15]);
+  if (res[2]!=0) res[2][3]=w[15];
+  w[1]=casadi_fabs(w[1]);
+  if (res[2]!=0) res[2][4]=w[1];
+  w[32]=casadi_fabs(w[32]);
+  if (res[2]!=0) res[2][5]=w[32];
+  w[7]=casadi_fabs(w[7]);
+  if (res[2]!=0) res[2][6]=w[7];
+  if (res[2]!=0) res[2][7]=w[1];
+  w[34]=casadi_fabs(w[34]);
+  if (res[2]!=0) res[2][8]=w[34];
   return 0;
 }
 
@@ -1542,7 +1534,7 @@ const casadi_int* seltzer1973_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s7;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -2022,7 +2014,7 @@ int seltzer1973_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
   return 0;
 }
 
-/* seltzer1973_casadi_rhs:(t,x[18],u[3],p[15])->(xdot[18],pivots[9],pivot_scale) */
+/* seltzer1973_casadi_rhs:(t,x[18],u[3],p[15])->(xdot[18],pivots[9],pivot_scale[9]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
@@ -2869,22 +2861,22 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][7]=w[8];
   if (res[1]!=0) res[1][8]=w[31];
   w[80]=casadi_fabs(w[80]);
-  w[19]=casadi_fabs(w[19]);
-  w[80]=casadi_fmax(w[80],w[19]);
-  w[17]=casadi_fabs(w[17]);
-  w[80]=casadi_fmax(w[80],w[17]);
-  w[62]=casadi_fabs(w[62]);
-  w[80]=casadi_fmax(w[80],w[62]);
-  w[12]=casadi_fabs(w[12]);
-  w[80]=casadi_fmax(w[80],w[12]);
-  w[37]=casadi_fabs(w[37]);
-  w[80]=casadi_fmax(w[80],w[37]);
-  w[23]=casadi_fabs(w[23]);
-  w[80]=casadi_fmax(w[80],w[23]);
-  w[80]=casadi_fmax(w[80],w[12]);
-  w[29]=casadi_fabs(w[29]);
-  w[80]=casadi_fmax(w[80],w[29]);
   if (res[2]!=0) res[2][0]=w[80];
+  w[19]=casadi_fabs(w[19]);
+  if (res[2]!=0) res[2][1]=w[19];
+  w[17]=casadi_fabs(w[17]);
+  if (res[2]!=0) res[2][2]=w[17];
+  w[62]=casadi_fabs(w[62]);
+  if (res[2]!=0) res[2][3]=w[62];
+  w[12]=casadi_fabs(w[12]);
+  if (res[2]!=0) res[2][4]=w[12];
+  w[37]=casadi_fabs(w[37]);
+  if (res[2]!=0) res[2][5]=w[37];
+  w[23]=casadi_fabs(w[23]);
+  if (res[2]!=0) res[2][6]=w[23];
+  if (res[2]!=0) res[2][7]=w[12];
+  w[29]=casadi_fabs(w[29]);
+  if (res[2]!=0) res[2][8]=w[29];
   return 0;
 }
 
@@ -2948,7 +2940,7 @@ const casadi_int* seltzer1973_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libseltzer1973_angle.a
 #   make shared    shared library build/libseltzer1973_angle.so
+#   make casadi    build/libseltzer1973_angle_casadi.so for casadi.external(): every unit and
+#                  seltzer1973_angle_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see seltzer1973_angle_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := seltzer1973_angle.h seltzer1973_angle_casadi.h
 OBJ := build/seltzer1973_angle.o build/seltzer1973_angle_casadi.o build/seltzer1973_angle_casadi_jac.o build/seltzer1973_angle_casadi_jvp.o build/seltzer1973_angle_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/seltzer1973_angle.o build/ext/seltzer1973_angle_casadi.o build/ext/seltzer1973_angle_casadi_jac.o build/ext/seltzer1973_angle_casadi_jvp.o build/ext/seltzer1973_angle_casadi_vjp.o build/ext/seltzer1973_angle_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libseltzer1973_angle.a
 
@@ -61,6 +68,35 @@ shared: build/libseltzer1973_angle.so
 
 build/libseltzer1973_angle.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libseltzer1973_angle_casadi.so
+
+build/libseltzer1973_angle_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/seltzer1973_angle.o: seltzer1973_angle.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ seltzer1973_angle.c
+
+build/ext/seltzer1973_angle_external.o: seltzer1973_angle_external.c seltzer1973_angle.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ seltzer1973_angle_external.c
+
+build/ext/seltzer1973_angle_casadi.o: seltzer1973_angle_casadi.c seltzer1973_angle_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ seltzer1973_angle_casadi.c
+
+build/ext/seltzer1973_angle_casadi_jac.o: seltzer1973_angle_casadi_jac.c seltzer1973_angle_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ seltzer1973_angle_casadi_jac.c
+
+build/ext/seltzer1973_angle_casadi_jvp.o: seltzer1973_angle_casadi_jvp.c seltzer1973_angle_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ seltzer1973_angle_casadi_jvp.c
+
+build/ext/seltzer1973_angle_casadi_vjp.o: seltzer1973_angle_casadi_vjp.c seltzer1973_angle_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ seltzer1973_angle_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -46,7 +48,6 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -58,23 +59,14 @@ extern "C" {
 #define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -1252,7 +1244,7 @@ int seltzer1973_angle_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* seltzer1973_angle_casadi_mass_matrix:(t,x[18],p[15])->(M[9x9],pivots[9],pivot_scale) */
+/* seltzer1973_angle_casadi_mass_matrix:(t,x[18],p[15])->(M[9x9],pivots[9],pivot_scale[9]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=cos(w[0]);
@@ -1878,22 +1870,22 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   w[13]=(w[13]-w[15]);
   if (res[1]!=0) res[1][8]=w[13];
   w[12]=casadi_fabs(w[12]);
-  w[30]=casadi_fabs(w[30]);
-  w[12]=casadi_fmax(w[12],w[30]);
-  w[27]=casadi_fabs(w[27]);
-  w[12]=casadi_fmax(w[12],w[27]);
-  w[22]=casadi_fabs(w[22]);
-  w[12]=casadi_fmax(w[12],w[22]);
-  w[7]=casadi_fabs(w[7]);
-  w[12]=casadi_fmax(w[12],w[7]);
-  w[25]=casadi_fabs(w[25]);
-  w[12]=casadi_fmax(w[12],w[25]);
-  w[14]=casadi_fabs(w[14]);
-  w[12]=casadi_fmax(w[12],w[14]);
-  w[12]=casadi_fmax(w[12],w[7]);
-  w[33]=casadi_fabs(w[33]);
-  w[12]=casadi_fmax(w[12],w[33]);
   if (res[2]!=0) res[2][0]=w[12];
+  w[30]=casadi_fabs(w[30]);
+  if (res[2]!=0) res[2][1]=w[30];
+  w[27]=casadi_fabs(w[27]);
+  if (res[2]!=0) res[2][2]=w[27];
+  w[22]=casadi_fabs(w[22]);
+  if (res[2]!=0) res[2][3]=w[22];
+  w[7]=casadi_fabs(w[7]);
+  if (res[2]!=0) res[2][4]=w[7];
+  w[25]=casadi_fabs(w[25]);
+  if (res[2]!=0) res[2][5]=w[25];
+  w[14]=casadi_fabs(w[14]);
+  if (res[2]!=0) res[2][6]=w[14];
+  if (res[2]!=0) res[2][7]=w[7];
+  w[33]=casadi_fabs(w[33]);
+  if (res[2]!=0) res[2][8]=w[33];
   return 0;
 }
 
@@ -1955,7 +1947,7 @@ const casadi_int* seltzer1973_angle_casadi_mass_matrix_sparsity_out(casadi_int i
   switch (i) {
     case 0: return casadi_s7;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -2480,7 +2472,7 @@ int seltzer1973_angle_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* 
   return 0;
 }
 
-/* seltzer1973_angle_casadi_rhs:(t,x[18],u[3],p[15])->(xdot[18],pivots[9],pivot_scale) */
+/* seltzer1973_angle_casadi_rhs:(t,x[18],u[3],p[15])->(xdot[18],pivots[9],pivot_scale[9]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][9] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -3679,22 +3671,22 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][7]=w[7];
   if (res[1]!=0) res[1][8]=w[36];
   w[79]=casadi_fabs(w[79]);
-  w[4]=casadi_fabs(w[4]);
-  w[79]=casadi_fmax(w[79],w[4]);
-  w[66]=casadi_fabs(w[66]);
-  w[79]=casadi_fmax(w[79],w[66]);
-  w[82]=casadi_fabs(w[82]);
-  w[79]=casadi_fmax(w[79],w[82]);
-  w[16]=casadi_fabs(w[16]);
-  w[79]=casadi_fmax(w[79],w[16]);
-  w[44]=casadi_fabs(w[44]);
-  w[79]=casadi_fmax(w[79],w[44]);
-  w[30]=casadi_fabs(w[30]);
-  w[79]=casadi_fmax(w[79],w[30]);
-  w[79]=casadi_fmax(w[79],w[16]);
-  w[43]=casadi_fabs(w[43]);
-  w[79]=casadi_fmax(w[79],w[43]);
   if (res[2]!=0) res[2][0]=w[79];
+  w[4]=casadi_fabs(w[4]);
+  if (res[2]!=0) res[2][1]=w[4];
+  w[66]=casadi_fabs(w[66]);
+  if (res[2]!=0) res[2][2]=w[66];
+  w[82]=casadi_fabs(w[82]);
+  if (res[2]!=0) res[2][3]=w[82];
+  w[16]=casadi_fabs(w[16]);
+  if (res[2]!=0) res[2][4]=w[16];
+  w[44]=casadi_fabs(w[44]);
+  if (res[2]!=0) res[2][5]=w[44];
+  w[30]=casadi_fabs(w[30]);
+  if (res[2]!=0) res[2][6]=w[30];
+  if (res[2]!=0) res[2][7]=w[16];
+  w[43]=casadi_fabs(w[43]);
+  if (res[2]!=0) res[2][8]=w[43];
   return 0;
 }
 
@@ -3758,7 +3750,7 @@ const casadi_int* seltzer1973_angle_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     case 1: return casadi_s6;
-    case 2: return casadi_s2;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }

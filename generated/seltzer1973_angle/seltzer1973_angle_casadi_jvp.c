@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -47,23 +48,14 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -82,7 +74,7 @@ static const casadi_int casadi_s2[3] = {3, 1, 1};
 static const casadi_int casadi_s3[3] = {15, 1, 1};
 static const casadi_int casadi_s4[3] = {9, 1, 1};
 
-/* seltzer1973_angle_casadi_jvp:(t,x[18],u[3],p[15],dx[18],du[3],dp[15])->(xdot[18],dxdot[18],pivots[9],pivot_scale) */
+/* seltzer1973_angle_casadi_jvp:(t,x[18],u[3],p[15],dx[18],du[3],dp[15])->(xdot[18],dxdot[18],pivots[9],pivot_scale[9]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][9] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -3219,22 +3211,22 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[2]!=0) res[2][7]=w[248];
   if (res[2]!=0) res[2][8]=w[247];
   w[177]=casadi_fabs(w[177]);
-  w[217]=casadi_fabs(w[217]);
-  w[177]=casadi_fmax(w[177],w[217]);
-  w[231]=casadi_fabs(w[231]);
-  w[177]=casadi_fmax(w[177],w[231]);
-  w[142]=casadi_fabs(w[142]);
-  w[177]=casadi_fmax(w[177],w[142]);
-  w[16]=casadi_fabs(w[16]);
-  w[177]=casadi_fmax(w[177],w[16]);
-  w[166]=casadi_fabs(w[166]);
-  w[177]=casadi_fmax(w[177],w[166]);
-  w[254]=casadi_fabs(w[254]);
-  w[177]=casadi_fmax(w[177],w[254]);
-  w[177]=casadi_fmax(w[177],w[16]);
-  w[156]=casadi_fabs(w[156]);
-  w[177]=casadi_fmax(w[177],w[156]);
   if (res[3]!=0) res[3][0]=w[177];
+  w[217]=casadi_fabs(w[217]);
+  if (res[3]!=0) res[3][1]=w[217];
+  w[231]=casadi_fabs(w[231]);
+  if (res[3]!=0) res[3][2]=w[231];
+  w[142]=casadi_fabs(w[142]);
+  if (res[3]!=0) res[3][3]=w[142];
+  w[16]=casadi_fabs(w[16]);
+  if (res[3]!=0) res[3][4]=w[16];
+  w[166]=casadi_fabs(w[166]);
+  if (res[3]!=0) res[3][5]=w[166];
+  w[254]=casadi_fabs(w[254]);
+  if (res[3]!=0) res[3][6]=w[254];
+  if (res[3]!=0) res[3][7]=w[16];
+  w[156]=casadi_fabs(w[156]);
+  if (res[3]!=0) res[3][8]=w[156];
   return 0;
 }
 
@@ -3306,7 +3298,7 @@ const casadi_int* seltzer1973_angle_casadi_jvp_sparsity_out(casadi_int i) {
     case 0: return casadi_s1;
     case 1: return casadi_s1;
     case 2: return casadi_s4;
-    case 3: return casadi_s0;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }

@@ -3,6 +3,9 @@
 #   make demo      build build/demo and run it (RK4, CSV on stdout); DEMO_ARGS="t_end=10 ..."
 #   make lib       static library build/libspinning_beam.a
 #   make shared    shared library build/libspinning_beam.so
+#   make casadi    build/libspinning_beam_casadi.so for casadi.external(): every unit and
+#                  spinning_beam_external.c compiled with casadi_int = long long int
+#                  (CasADi's own); see spinning_beam_external.c
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
@@ -15,10 +18,14 @@ LARGE_CFLAGS ?= $(CASADI_CFLAGS) -O1
 LDLIBS   ?= -lm
 AR       ?= ar
 DEMO_ARGS ?=
+# casadi.external() expects CasADi's integer type
+CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := spinning_beam.h spinning_beam_casadi.h
 OBJ := build/spinning_beam.o build/spinning_beam_casadi.o build/spinning_beam_casadi_jac.o build/spinning_beam_casadi_jvp.o build/spinning_beam_casadi_vjp.o
-.PHONY: all demo lib shared clean
+EXT_OBJ := build/ext/spinning_beam.o build/ext/spinning_beam_casadi.o build/ext/spinning_beam_casadi_jac.o build/ext/spinning_beam_casadi_jvp.o build/ext/spinning_beam_casadi_vjp.o build/ext/spinning_beam_external.o
+
+.PHONY: all demo lib shared casadi clean
 
 all: build/demo build/libspinning_beam.a
 
@@ -61,6 +68,35 @@ shared: build/libspinning_beam.so
 
 build/libspinning_beam.so: $(OBJ)
 	$(CC) $(CFLAGS) -shared -o $@ $(OBJ) $(LDLIBS)
+
+casadi: build/libspinning_beam_casadi.so
+
+build/libspinning_beam_casadi.so: $(EXT_OBJ)
+	$(CC) $(CFLAGS) -shared -o $@ $(EXT_OBJ) $(LDLIBS)
+
+build/ext/spinning_beam.o: spinning_beam.c $(HDR)
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ spinning_beam.c
+
+build/ext/spinning_beam_external.o: spinning_beam_external.c spinning_beam.h
+	@mkdir -p build/ext
+	$(CC) $(CFLAGS) $(CASADI_INT) -fPIC -c -o $@ spinning_beam_external.c
+
+build/ext/spinning_beam_casadi.o: spinning_beam_casadi.c spinning_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ spinning_beam_casadi.c
+
+build/ext/spinning_beam_casadi_jac.o: spinning_beam_casadi_jac.c spinning_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ spinning_beam_casadi_jac.c
+
+build/ext/spinning_beam_casadi_jvp.o: spinning_beam_casadi_jvp.c spinning_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ spinning_beam_casadi_jvp.c
+
+build/ext/spinning_beam_casadi_vjp.o: spinning_beam_casadi_vjp.c spinning_beam_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ spinning_beam_casadi_vjp.c
 
 clean:
 	rm -rf build

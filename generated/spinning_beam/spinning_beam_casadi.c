@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -45,7 +47,6 @@ extern "C" {
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,23 +58,14 @@ extern "C" {
 #define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -1454,7 +1446,7 @@ int spinning_beam_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
   return 0;
 }
 
-/* spinning_beam_casadi_mass_matrix:(t,x[16],p[6])->(M[8x8],pivots[8],pivot_scale) */
+/* spinning_beam_casadi_mass_matrix:(t,x[16],p[6])->(M[8x8],pivots[8],pivot_scale[8]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[2]? arg[2][1] : 0;
@@ -1593,13 +1585,15 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][6]=w[10];
   if (res[1]!=0) res[1][7]=w[1];
   w[0]=casadi_fabs(w[0]);
+  if (res[2]!=0) res[2][0]=w[0];
+  if (res[2]!=0) res[2][1]=w[0];
+  if (res[2]!=0) res[2][2]=w[0];
   w[9]=casadi_fabs(w[9]);
-  w[1]=casadi_fmax(w[0],w[9]);
-  w[1]=casadi_fmax(w[1],w[0]);
-  w[1]=casadi_fmax(w[1],w[0]);
-  w[1]=casadi_fmax(w[1],w[0]);
-  w[1]=casadi_fmax(w[1],w[9]);
-  if (res[2]!=0) res[2][0]=w[1];
+  if (res[2]!=0) res[2][3]=w[9];
+  if (res[2]!=0) res[2][4]=w[0];
+  if (res[2]!=0) res[2][5]=w[0];
+  if (res[2]!=0) res[2][6]=w[0];
+  if (res[2]!=0) res[2][7]=w[9];
   return 0;
 }
 
@@ -1661,7 +1655,7 @@ const casadi_int* spinning_beam_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s6;
     case 1: return casadi_s5;
-    case 2: return casadi_s0;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -1968,7 +1962,7 @@ int spinning_beam_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
   return 0;
 }
 
-/* spinning_beam_casadi_rhs:(t,x[16],u[0],p[6])->(xdot[16],pivots[8],pivot_scale) */
+/* spinning_beam_casadi_rhs:(t,x[16],u[0],p[6])->(xdot[16],pivots[8],pivot_scale[8]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][8] : 0;
   if (res[0]!=0) res[0][0]=w[0];
@@ -2670,13 +2664,15 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][6]=w[42];
   if (res[1]!=0) res[1][7]=w[59];
   w[41]=casadi_fabs(w[41]);
+  if (res[2]!=0) res[2][0]=w[41];
+  if (res[2]!=0) res[2][1]=w[41];
+  if (res[2]!=0) res[2][2]=w[41];
   w[34]=casadi_fabs(w[34]);
-  w[59]=casadi_fmax(w[41],w[34]);
-  w[59]=casadi_fmax(w[59],w[41]);
-  w[59]=casadi_fmax(w[59],w[41]);
-  w[59]=casadi_fmax(w[59],w[41]);
-  w[59]=casadi_fmax(w[59],w[34]);
-  if (res[2]!=0) res[2][0]=w[59];
+  if (res[2]!=0) res[2][3]=w[34];
+  if (res[2]!=0) res[2][4]=w[41];
+  if (res[2]!=0) res[2][5]=w[41];
+  if (res[2]!=0) res[2][6]=w[41];
+  if (res[2]!=0) res[2][7]=w[34];
   return 0;
 }
 
@@ -2740,7 +2736,7 @@ const casadi_int* spinning_beam_casadi_rhs_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     case 1: return casadi_s5;
-    case 2: return casadi_s0;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }

@@ -7,11 +7,13 @@
  */
 
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
-   function and not all of them use every argument; silence only that warning,
-   only in this file, so that users can build with -Wall -Wextra -Werror. */
+   function and not all of them use every argument; silence only that warning
+   (and that of an unused static runtime helper), only in this file, so that
+   users can build with -Wall -Wextra -Werror. */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 #ifdef __cplusplus
 extern "C" {
@@ -39,7 +41,6 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -47,23 +48,14 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_fabs(casadi_real x) {
+static casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
 #if __STDC_VERSION__ < 199901L
   return x>0 ? x : -x;
 #else
   return fabs(x);
-#endif
-}
-
-casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
 #endif
 }
 
@@ -82,7 +74,7 @@ static const casadi_int casadi_s2[3] = {0, 1, 1};
 static const casadi_int casadi_s3[3] = {6, 1, 1};
 static const casadi_int casadi_s4[3] = {8, 1, 1};
 
-/* spinning_beam_casadi_vjp:(t,x[16],u[0],p[6],xdot_bar[16])->(x_bar[16],u_bar[0],p_bar[6],pivots[8],pivot_scale) */
+/* spinning_beam_casadi_vjp:(t,x[16],u[0],p[6],xdot_bar[16])->(x_bar[16],u_bar[0],p_bar[6],pivots[8],pivot_scale[8]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=5.0000000000000000e-01;
   w[1]=arg[3]? arg[3][3] : 0;
@@ -1803,13 +1795,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[3]!=0) res[3][6]=w[26];
   if (res[3]!=0) res[3][7]=w[38];
   w[12]=casadi_fabs(w[12]);
+  if (res[4]!=0) res[4][0]=w[12];
+  if (res[4]!=0) res[4][1]=w[12];
+  if (res[4]!=0) res[4][2]=w[12];
   w[39]=casadi_fabs(w[39]);
-  w[38]=casadi_fmax(w[12],w[39]);
-  w[38]=casadi_fmax(w[38],w[12]);
-  w[38]=casadi_fmax(w[38],w[12]);
-  w[38]=casadi_fmax(w[38],w[12]);
-  w[38]=casadi_fmax(w[38],w[39]);
-  if (res[4]!=0) res[4][0]=w[38];
+  if (res[4]!=0) res[4][3]=w[39];
+  if (res[4]!=0) res[4][4]=w[12];
+  if (res[4]!=0) res[4][5]=w[12];
+  if (res[4]!=0) res[4][6]=w[12];
+  if (res[4]!=0) res[4][7]=w[39];
   return 0;
 }
 
@@ -1879,7 +1873,7 @@ const casadi_int* spinning_beam_casadi_vjp_sparsity_out(casadi_int i) {
     case 1: return casadi_s2;
     case 2: return casadi_s3;
     case 3: return casadi_s4;
-    case 4: return casadi_s0;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
