@@ -16,6 +16,17 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 FORBIDDEN = ("Traceback", "casadi", "CasADi", "Error in Function", "SX", "MX")
 
 
+def snapshot(d):
+    """File name (relative to ``d``) -> bytes of every file below ``d``."""
+    out = {}
+    for base, _, files in os.walk(d):
+        for f in files:
+            p = os.path.join(base, f)
+            with open(p, "rb") as fh:
+                out[os.path.relpath(p, d)] = fh.read()
+    return out
+
+
 def run(*argv):
     """``generator.app.cli.main(argv)`` in this process, with stdout and
     stderr captured at the Python and at the file-descriptor level (C code

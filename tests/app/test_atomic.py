@@ -21,19 +21,11 @@ from generator.app import export
 from generator.core import fileio
 from generator.codegen import emit
 
+from cli_support import snapshot
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 OLD = [("rigid_body", {}, "rigid_body")]
 NEW = [("rigid_body", {"attitude": "quaternion"}, "rigid_body")]   # same folder, other content
-
-
-def snapshot(d):
-    out = {}
-    for base, _, files in os.walk(d):
-        for f in files:
-            p = os.path.join(base, f)
-            with open(p, "rb") as fh:
-                out[os.path.relpath(p, d)] = fh.read()
-    return out
 
 
 @pytest.fixture

@@ -20,17 +20,7 @@ import pytest
 from generator.app import export
 from generator.core import fileio
 
-from cli_support import ROOT, assert_bad_input, run, run_subprocess
-
-
-def snapshot(d):
-    out = {}
-    for base, _, files in os.walk(d):
-        for f in files:
-            p = os.path.join(base, f)
-            with open(p, "rb") as fh:
-                out[os.path.relpath(p, d)] = fh.read()
-    return out
+from cli_support import ROOT, assert_bad_input, run, run_subprocess, snapshot
 
 
 def mode(path):
