@@ -59,6 +59,9 @@ def rerun(results_path, run, output_dir):
     if isinstance(run, bool) or not isinstance(run, int) or not 0 <= run < meta["runs"]:
         raise SpecError(f"run must be an integer in [0, {meta['runs'] - 1}], got {run!r}")
     s = parse(meta["spec_text"], path=meta.get("spec_path"), base_dir=meta.get("base_dir"))
+    if meta.get("spec_hash") not in (None, s.hash):
+        raise SpecError(f"cannot rerun from {results_path}: the campaign's input file or controller "
+                        "module changed since it ran (its sha256 differs)")
     values = {n: float(a[0]) for n, a in s.samples([run]).items()}
     info = meta.get("plant_info")
     ctx = Context(s, plant_factory(info))

@@ -71,14 +71,19 @@ def one_line(exc):
 
 
 class Variant:
-    """A model built for one set of structural values, with its integrator."""
+    """A model built for one set of structural values, with its integrator
+    (constant inputs), or none when the inputs vary (an input file or a
+    controller: each run is :func:`~generator.analysis.simulate.simulate`,
+    which integrates piecewise between table rows and control samples)."""
 
     def __init__(self, spec, model, plant=None):
         self.model = model
         self.F = model.functions()
         self.grid = spec.grid()
-        self.integrator = Integrator(self.model, self.grid, spec.method, spec.rtol, spec.atol,
-                                     spec.max_step, plant=plant)
+        self.plant = plant
+        self.integrator = None if spec.input_spec.varying else \
+            Integrator(self.model, self.grid, spec.method, spec.rtol, spec.atol, spec.max_step, plant=plant)
+        self.rhs_map = self.F["rhs"].map(len(self.grid)) if spec.input_spec.varying else None
         self.hash = model_hash(self.model)
         names = self.model.input_names
         self.u_index = [names.index(k) for k in spec.inputs]
@@ -168,6 +173,8 @@ class Context:
             check_mass_matrix(m, v.F, 0.0, x, p, where="at the initial state")
         except SingularMassMatrixError as exc:      # also a redundant constraint row (a pivot of A M^-1 A^T)
             raise _Failed("mass_not_pd", one_line(exc)) from None
+        if v.integrator is None:
+            return self._run_varying(row, v, x, p, pv)
         u = u0.copy()
         u[v.u_index] = v.u_value
         try:
@@ -184,7 +191,32 @@ class Context:
             raise _Failed("integration_failed", one_line(exc)) from None
         except NonFiniteError as exc:
             raise _Failed("nonfinite", one_line(exc)) from None
-        vals = mx.evaluate(spec.metrics, traj, m.output_names)
+        return self._metrics(row, traj)
+
+    def _run_varying(self, row, v, x, p, pv):
+        """A run whose inputs vary: ``simulate`` from state ``x`` with the
+        campaign's input table or controller (the run's parameters ``pv``)."""
+        from ...analysis.simulate import simulate
+        spec, m = self.spec, v.model
+        ins = spec.input_spec
+        try:
+            traj = simulate(m, spec.t_end, spec.dt, params={n: pv[n] for n in m.param_names}, x0=x,
+                            inputs=ins.for_run(pv), rtol=spec.rtol, atol=spec.atol, method=spec.method,
+                            plant=v.plant, max_step=spec.max_step, control_period=ins.control_period,
+                            input_hold=ins.hold)
+        except SimulationError as exc:
+            raise _Failed("integration_failed", one_line(exc)) from None
+        except NonFiniteError as exc:
+            raise _Failed("nonfinite", one_line(exc)) from None
+        n = len(v.grid)
+        out = v.rhs_map(v.grid, traj.x.T, np.asarray(traj.u, float).T, np.tile(p, (n, 1)).T)
+        _check_pivots(v, traj.x, None, p, (np.array(out[1], float).T, np.array(out[2], float).T))
+        return self._metrics(row, traj)
+
+    def _metrics(self, row, traj):
+        """Metrics and requirements of ``traj`` into ``row``; nonfinite when a metric is."""
+        spec = self.spec
+        vals = mx.evaluate(spec.metrics, traj, traj.output_names)
         for k, val in vals.items():
             row[f"metric.{k}"] = val
         bad = [k for k, val in vals.items() if not math.isfinite(val)]
@@ -221,11 +253,11 @@ def _record_init(row, spec, model, x):
         row[f"init.{n}"] = float(x[names.index(n)])
 
 
-def _check_pivots(v, X, u, p):
+def _check_pivots(v, X, u, p, pivots=None):
     """mass_not_pd when any LDL^T pivot fails its test at a sample (the rule of
     the generated C: pivot k > PIVOT_TOL * its scale, the diagonal entry k of
-    the matrix it factors)."""
-    piv, sc = v.integrator.pivots(X, u, p)
+    the matrix it factors); ``pivots``: (pivots, scales) already evaluated."""
+    piv, sc = pivots if pivots is not None else v.integrator.pivots(X, u, p)
     nv = len(v.model.speeds)
     ok = piv > PIVOT_TOL * sc
     if not np.all(ok):

@@ -290,6 +290,9 @@ def child_main(rfd, wfd, parent):
                 from .evaluate import Context
                 from .plant import plant_factory
                 spec = job_spec(job)
+                if not job["key"].startswith(spec.hash + "|"):
+                    raise CampaignSetupError("the campaign's input file or controller module changed on disk "
+                                             "after the campaign started (its sha256 differs)")
                 ctx = Context(spec, plant_factory(job.get("plant")))
                 hashes = ctx.prepare([tuple(map(tuple, k)) for k in job["keys"]])
                 _send(wfd, ("ready", hashes))

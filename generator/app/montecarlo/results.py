@@ -7,7 +7,11 @@ Rows are sorted by run.  The file's key-value metadata ``flexgen.montecarlo``
 is a JSON object: ``spec_text``, ``spec_hash``, ``spec_path``, ``seed``,
 ``runs``, ``generator_version``, ``casadi_version``, ``model_hash`` (one
 hash, or ``{structural values: hash}`` when a structural parameter is
-dispersed), ``plant`` (``vm`` or ``compiled``).
+dispersed), ``plant`` (``vm`` or ``compiled``), ``input_file`` (``path``,
+``sha256``, ``hold``; null without one) and ``controller`` (``ref``,
+``control_period``, ``source_sha256``; null without one).  ``spec_hash`` is
+the sha256 of the spec text, and of the input file's and the controller
+module's sha256 when the spec names them (:mod:`.inputs`).
 
 Each finished batch is a part file ``RESULTS.parquet.parts/part-<first>-<last>-<n>.parquet``
 written to a temporary name and renamed into place, so the folder only ever

@@ -141,7 +141,8 @@ def metadata(spec, hashes, plant):
             "base_dir": spec.base_dir, "seed": spec.seed, "runs": spec.runs,
             "generator_version": __version__, "casadi_version": casadi.__version__,
             "model_hash": next(iter(h.values())) if len(h) == 1 else h,
-            "model_hashes": h, "plant": (plant or {}).get("kind", "vm"), "plant_info": plant_meta(plant)}
+            "model_hashes": h, "plant": (plant or {}).get("kind", "vm"), "plant_info": plant_meta(plant),
+            **spec.input_spec.meta()}
 
 
 def run(spec, output=None, client=None, workers=None, scheduler=None, batch=None, run_timeout=600.0,

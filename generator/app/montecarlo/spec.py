@@ -15,6 +15,7 @@ import sys
 import tomllib
 
 from ...core.errors import FlexgenError
+from . import inputs as campaign_inputs
 from . import metrics as mx
 from . import sampling
 
@@ -37,7 +38,7 @@ class Spec:
     text: str
     path: str                 # the spec file (None: text given directly)
     base_dir: str             # model file paths are relative to this
-    hash: str                 # sha256 of the text
+    hash: str                 # sha256 of the text (and of the input file, the controller's source)
     model: str                # as written: a catalogue name or a model file path
     model_file: str           # absolute path of a model file (None: catalogue)
     runs: int
@@ -61,6 +62,8 @@ class Spec:
     init_columns: tuple = ()  # state names recorded as init.<name>
     quaternions: tuple = ()   # index tuples of quaternion blocks in the state vector
     state_names: tuple = field(default=(), repr=False)
+    input_spec: campaign_inputs.CampaignInputs = field(default_factory=campaign_inputs.CampaignInputs,
+                                                       repr=False)   # [inputs]: file, controller
 
     @property
     def where(self):
@@ -275,16 +278,13 @@ def _resolve(spec, d, model, where):
     spec.state_names = tuple(states)
     runtime = {p.name: p for p in model.params}
     structural = {p.name: p for p in model.structurals}
-    # inputs: constants only (input files and controllers are simulate's, issue 16)
-    for k, v in _table(d, "inputs", where).items():
-        if k in ("file", "controller", "control_period"):
-            raise _err(where, "inputs", k, "input files and controllers are not supported by campaigns "
-                       "yet (simulate takes constant inputs); give NAME = number per input")
-        if k not in model.input_names:
-            raise _err(where, "inputs", k, _unknown("input", k, model.input_names, model.name))
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise _err(where, "inputs", k, f"must be a finite number, got {v!r}")
-        spec.inputs[k] = float(v)
+    # inputs: constants, an input file or a controller (.inputs)
+    spec.input_spec = campaign_inputs.parse(_table(d, "inputs", where), model, spec.base_dir, spec.t_end,
+                                            lambda k, msg: _err(where, "inputs", k, msg))
+    spec.inputs = dict(spec.input_spec.constants)
+    extra = spec.input_spec.fingerprint()
+    if extra:
+        spec.hash = hashlib.sha256((spec.text + "\0" + extra).encode()).hexdigest()
     # parameters
     for k, v in _table(d, "parameters", where).items():
         if k in runtime:
