@@ -200,7 +200,7 @@ def resolve(ref, base_dir, err):
             raise err(f"module {mod_name!r} has no attribute {attr!r}")
         obj = getattr(obj, a)
     if not isinstance(obj, ca.Function) and not callable(obj):
-        raise err(f"{ref} is a {type(obj).__name__}, not a callable f(t, x) or a casadi.Function")
+        raise err(f"{ref} is of type {type(obj).__name__}, not a callable f(t, x) or a casadi.Function")
     src = getattr(mod, "__file__", None)
     return obj, (sha256_file(src) if src and os.path.isfile(src) else None)
 
