@@ -226,3 +226,41 @@ def test_resume_and_rerun_refuse_a_changed_input_file(tmp_path, capsys):
     for c in a.columns:
         assert a[c].tolist() == b[c].tolist(), c
     assert rerun(str(full), 0, str(tmp_path / "again"))[1]
+
+
+def test_controller_failures_at_run_time_are_rows(tmp_path):
+    """A controller's own exception is a crashed row with its message; a NaN
+    answer a nonfinite row naming the input; the wrong number of values a
+    bad_param row; the campaign goes on (each run in this process)."""
+    mod = ("import math\n\ndef boom(t, x):\n    raise ZeroDivisionError('gain schedule empty')\n\n"
+           "def nan(t, x):\n    return [math.nan if t > 1.0 else 0.0]\n\n"
+           "def two(t, x):\n    return [0.0, 1.0]\n")
+    for attr, status, needle in (("boom", "crashed", "gain schedule empty"), ("nan", "nonfinite", "T_motor"),
+                                 ("two", "bad_param", "2 values")):
+        s = sp.load(str(_spec(tmp_path, f'controller = "mc_failing_ctl:{attr}"\ncontrol_period = 0.5',
+                              files={"mc_failing_ctl.py": mod})))
+        rows = _runs_in_process(s, 2)
+        assert [r["status"] for r in rows] == [status] * 2, rows
+        assert needle in rows[0]["reason"], rows[0]
+
+
+def test_the_documented_controller_campaign(tmp_path):
+    """docs/montecarlo/gyrostat_controller.toml is valid, the README shows its
+    [inputs] and rate_loop.py's function as they are, and its runs meet the
+    discrete closed form: k = 0.2 Is, so a k Ts = 0.1 (I3 + Is) / I3, and
+    after N = 30 periods e = e_0 (1 - a k Ts)^30 (ref 9 rad/s), to 1e-9 rad/s."""
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[2]
+    readme = (root / "README.md").read_text()
+    toml = (root / "docs" / "montecarlo" / "gyrostat_controller.toml").read_text()
+    code = (root / "docs" / "montecarlo" / "rate_loop.py").read_text()
+    inputs = toml[toml.index("[inputs]"):toml.index("\n\n", toml.index("[inputs]"))]
+    assert inputs in readme
+    assert code[code.index("def rate_loop"):].strip() in readme
+    s = sp.load(str(root / "docs" / "montecarlo" / "gyrostat_controller.toml"))
+    assert s.input_spec.wants_params and s.input_spec.control_period == 0.5
+    for row in _runs_in_process(s, 3):
+        assert row["status"] == "ok", row["reason"]
+        I3, Is = row["param.I3"], row["param.Is"]
+        want = (row["param.Omega_r"] - 9.0) * (1 - 0.1 * (I3 + Is) / I3) ** 30
+        assert abs(row["metric.rate_final"] - 9.0 - want) < 1e-9, row

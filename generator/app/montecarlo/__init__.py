@@ -1,6 +1,7 @@
 """Dispersion campaigns (Monte Carlo) on Dask: README "Monte Carlo campaigns".
 
-``spec`` reads and validates the TOML campaign, ``sampling`` draws the
+``spec`` reads and validates the TOML campaign (``inputs`` its
+``[inputs]``: constants, an input file or a controller), ``sampling`` draws the
 dispersed values, ``metrics`` evaluates metrics and requirements, ``evaluate``
 runs one sample (worker side), ``executor`` keeps a worker's integrator in a
 child process (so a run can be timed out or crash without taking the worker
