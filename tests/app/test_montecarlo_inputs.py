@@ -264,3 +264,20 @@ def test_the_documented_controller_campaign(tmp_path):
         I3, Is = row["param.I3"], row["param.Is"]
         want = (row["param.Omega_r"] - 9.0) * (1 - 0.1 * (I3 + Is) / I3) ** 30
         assert abs(row["metric.rate_final"] - 9.0 - want) < 1e-9, row
+
+
+def test_a_controller_module_is_the_spec_folders_own_and_its_edit_is_seen(tmp_path):
+    """Two spec folders with a module of the same name, resolved in one
+    process: each spec gets its own folder's function; editing the module
+    between two loads gives the new function and a new spec hash."""
+    specs = []
+    for name, gain in (("a", 1.0), ("b", 2.0)):
+        d = tmp_path / name
+        d.mkdir()
+        specs.append(sp.load(str(_spec(d, 'controller = "mc_same_name:f"',
+                                       files={"mc_same_name.py": f"def f(t, x):\n    return [{gain!r}]\n"}))))
+    assert [s.input_spec.function(0.0, None) for s in specs] == [[1.0], [2.0]]
+    (tmp_path / "a" / "mc_same_name.py").write_text("def f(t, x):\n    return [3.0]\n")
+    again = sp.load(str(tmp_path / "a" / "campaign.toml"))
+    assert again.input_spec.function(0.0, None) == [3.0]
+    assert again.hash != specs[0].hash

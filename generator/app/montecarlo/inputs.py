@@ -30,6 +30,7 @@ with another file or controller, and are stored in the results' metadata
 from dataclasses import dataclass, field
 import hashlib
 import importlib
+import importlib.util
 import inspect
 import math
 import os
@@ -179,10 +180,12 @@ def resolve(ref, base_dir, err):
             not all(p.isidentifier() for p in attr.split(".")):
         raise err(f"must be \"package.module:function\" (dotted Python names), got {ref!r}")
     folder = os.path.abspath(base_dir)
+    _forget_stale(mod_name.split(".")[0], folder)
     sys.path.insert(0, folder)
     try:
         importlib.invalidate_caches()
         mod = importlib.import_module(mod_name)
+        _SOURCES.setdefault(mod_name, _source_sha(mod))
     except ModuleNotFoundError as exc:
         if exc.name and (mod_name == exc.name or mod_name.startswith(exc.name + ".")):
             raise err(f"module {mod_name!r} not found (looked in the spec's folder {folder} and on the "
@@ -201,8 +204,47 @@ def resolve(ref, base_dir, err):
         obj = getattr(obj, a)
     if not isinstance(obj, ca.Function) and not callable(obj):
         raise err(f"{ref} is of type {type(obj).__name__}, not a callable f(t, x) or a casadi.Function")
+    return obj, _source_sha(mod)
+
+
+#: sha256 of each controller module's source when this process imported it.
+_SOURCES = {}
+
+
+def _source_sha(mod):
+    """The sha256 of a module's source file (None without one)."""
     src = getattr(mod, "__file__", None)
-    return obj, (sha256_file(src) if src and os.path.isfile(src) else None)
+    return sha256_file(src) if src and os.path.isfile(src) else None
+
+
+def _forget_stale(top, folder):
+    """Drop an imported package ``top`` (and its submodules) from
+    ``sys.modules`` when it would hide the spec folder's own ``top`` (imported
+    from elsewhere) or its source changed since this process imported it, so
+    that the import that follows reads the file the spec means."""
+    mod = sys.modules.get(top)
+    if mod is None:
+        return
+    src = os.path.abspath(getattr(mod, "__file__", None) or "")
+    local = os.path.isfile(os.path.join(folder, top + ".py")) or os.path.isdir(os.path.join(folder, top))
+    elsewhere = local and not src.startswith(folder + os.sep)
+    changed = [n for n, sha in _SOURCES.items() if (n == top or n.startswith(top + "."))
+               and n in sys.modules and _source_sha(sys.modules[n]) != sha]
+    if elsewhere or changed:
+        for n in [n for n in sys.modules if n == top or n.startswith(top + ".")]:
+            _drop_bytecode(sys.modules.pop(n))
+            _SOURCES.pop(n, None)
+
+
+def _drop_bytecode(mod):
+    """Remove a module's cached bytecode (its .pyc records the source's mtime in
+    whole seconds and its size, so an edit within a second could be missed)."""
+    src = getattr(mod, "__file__", None)
+    if src and src.endswith(".py"):
+        try:
+            os.unlink(importlib.util.cache_from_source(src))
+        except (OSError, NotImplementedError, ValueError):
+            pass
 
 
 def wants_params(fn):
