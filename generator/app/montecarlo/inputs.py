@@ -157,6 +157,7 @@ def parse(table, model, base_dir, t_end, err):
 
 
 def _unknown(name, model):
+    """The message of an unknown [inputs] key, with a did-you-mean hint."""
     import difflib
     close = difflib.get_close_matches(str(name), list(model.input_names), n=2, cutoff=0.5)
     hint = f"; did you mean {' or '.join(map(repr, close))}?" if close else ""
