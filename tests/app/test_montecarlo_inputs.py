@@ -281,3 +281,26 @@ def test_a_controller_module_is_the_spec_folders_own_and_its_edit_is_seen(tmp_pa
     again = sp.load(str(tmp_path / "a" / "campaign.toml"))
     assert again.input_spec.function(0.0, None) == [3.0]
     assert again.hash != specs[0].hash
+
+
+def test_a_worker_refuses_an_input_file_changed_after_the_campaign_started(tmp_path):
+    """A worker's run process parses the spec and reads the input file
+    itself; when the file's sha256 no longer gives the campaign's spec hash,
+    it refuses to set up (CampaignSetupError naming the cause) instead of
+    running other inputs."""
+    from generator.app.montecarlo.executor import CampaignSetupError, Executor
+    f = _spec(tmp_path, 'file = "ramp.csv"', runs=2, files={"ramp.csv": RAMP})
+    s = sp.load(str(f))
+    job = {"key": s.hash + "|vm", "spec_text": s.text, "spec_path": s.path, "base_dir": s.base_dir,
+           "keys": [list(map(list, k)) for k in s.structural_keys()], "plant": None}
+    values = {k: float(v[0]) for k, v in s.samples([0]).items()}
+    ex = Executor()
+    try:
+        row, _ = ex.run(job, 0, values, 120.0)
+        assert row["status"] == "ok", row["reason"]
+        (tmp_path / "ramp.csv").write_text(RAMP.replace("5,2", "5,3"))
+        fresh = dict(job, key=s.hash + "|vm2")          # a new set-up of the same campaign (same spec hash)
+        with pytest.raises(CampaignSetupError, match="changed on disk"):
+            ex.ensure(fresh)
+    finally:
+        ex.close()
