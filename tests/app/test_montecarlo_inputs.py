@@ -21,8 +21,9 @@ e' = -a k e_n on [n Ts, (n+1) Ts), so exactly e_{n+1} = e_n (1 - a k Ts);
 continuous, e(t) = e_0 exp(-a k t).
 
 Tolerances: 1e-9 rad/s for the table and the sampled loop (piecewise exact
-inputs, rtol 1e-11; measured ~1e-14), 1e-8 rad/s for the continuous loops
-(the exponential through the integrator's error control; measured ~1e-11).
+inputs, rtol 1e-11; measured at most 5e-12 for the linear ramp, 4e-15 zoh,
+1e-14 for the sampled loop), 1e-8 rad/s for the continuous loops (the
+exponential through the integrator's error control; measured 5e-11).
 """
 import hashlib
 import math
