@@ -168,6 +168,14 @@ class Schedule:
     def raise_pending(self):
         """Re-raise an error the callable raised inside the integrator (lost in CasADi's C++)."""
 
+    def structure(self):
+        """What the symbolic u_expr depends on, as ``(key, keep)``: two
+        schedules with equal keys give the same right-hand side, so the
+        integrators built for one serve the other (``keep``: objects the key
+        names by identity, held by the cache so that the identity stays
+        theirs); ``None`` when the right-hand side holds per-run state."""
+        return ("w", self.nw), ()
+
 
 class Constant(Schedule):
     """Constant inputs: w = u (exactly the constant-input integration of old)."""
@@ -210,6 +218,9 @@ class Table(Schedule):
     def u_expr(self, t, x, w, p):
         n = len(self.u0)
         return w[:n] + w[n:2 * n] * (t - w[2 * n])
+
+    def structure(self):
+        return ("table", len(self.u0)), ()
 
     def at(self, t, x, p):
         u = self.u0.copy()
@@ -338,6 +349,9 @@ class Continuous(Schedule):
             exc, self.cb.error = self.cb.error, None
             raise exc
 
+    def structure(self):
+        return None              # the callback (and its pending error) is this run's
+
 
 class Closed(Schedule):
     """A casadi.Function (t, x, p) -> u in the right-hand side (exact Jacobian)."""
@@ -353,6 +367,9 @@ class Closed(Schedule):
 
     def u_expr(self, t, x, w, p):
         return self.F(t, x, p)
+
+    def structure(self):
+        return ("closed", id(self.F)), (self.F,)
 
     def at(self, t, x, p):
         return _checked(lambda tt, xx: np.array(self.F(tt, xx, p), float), t, x, self.names,

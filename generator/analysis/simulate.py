@@ -16,6 +16,7 @@ input parameters, so steps and kinks of u are exact.  The result
 (:class:`~generator.analysis.trajectory.Trajectory`) has the states,
 energies, named outputs and inputs at every sample, with units.
 """
+import collections
 import contextlib
 import contextvars
 import io
@@ -51,6 +52,8 @@ MIN_CHUNK = 200
 GIMBAL_TOL = 1e-4
 #: Integrators of distinct output patterns kept per simulation (then one CVODES call per sample).
 MAX_PATTERNS = 32
+#: Right-hand sides (input structure x plant x integrator options) whose integrators are kept per model.
+MAX_RHS = 8
 _SETTINGS = contextvars.ContextVar("flexgen_integration", default={})
 
 
@@ -220,7 +223,6 @@ def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=None, a
     _check_finite(model, "nominal input", model.input_names, sched.u0)
     xi = consistent_state(model, xi, p)
     _check_start(model, xi, sched.at(0.0, xi, p), p)
-    dae = _dae(model, eq, plant, sched)
     method = method or ("bdf" if model.stiff else "adams")
     opts = {"abstol": float(atol), "reltol": float(rtol), "max_num_steps": MAX_STEPS,
             "linear_multistep_method": method}
@@ -228,7 +230,7 @@ def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=None, a
         opts["max_step_size"] = float(max_step)
     where = f"integrating {model.name} to t = {grid[-1]:g}"
     with budget.phase(where):
-        xf = _integrate(model, eq, dae, opts, xi, grid, p, sched, progress)
+        xf = _integrate(model, eq, plant, opts, xi, grid, p, sched, progress)
     X = np.vstack([xi, xf])
     _gimbal_check(model, eq, X)
     U = np.asarray(sched.values(grid, X, p), float).reshape(len(grid), len(model.input_names))
@@ -295,8 +297,8 @@ def _check_start(model, x0, u0, p):
                   [f"d({n})/dt" for n in model.state_names], xdot)
 
 
-def _integrate(model, eq, dae, opts, xi, grid, p, sched, progress=None):
-    """CVODES over ``grid``, restarting at every stop: the input schedule's
+def _integrate(model, eq, plant, opts, xi, grid, p, sched, progress=None):
+    """CVODES over ``grid`` (the integrators of :func:`_segments`), restarting at every stop: the input schedule's
     (table rows, control samples: the segment parameters w of u change
     there, :mod:`generator.analysis.inputs`) and the model's
     ``breakpoints`` (times at which a prescribed motion's velocity jumps,
@@ -310,7 +312,7 @@ def _integrate(model, eq, dae, opts, xi, grid, p, sched, progress=None):
     tb = sorted({float(ca.Function("tb", [eq.p], [ca.SX(b)])(p)) for b in getattr(model, "breakpoints", ())})
     tb = {t for t in tb if grid[0] < t < grid[-1]}
     stops = sorted(tb | set(sched.stops(float(grid[-1]))))
-    seg = _Segments(model, dae, opts, sched)
+    seg = _segments(model, eq, plant, sched, opts)
     J = ca.Function("jump", [eq.t, eq.x, eq.p], [ca.gradient(eq.T, eq.v), eq.M]) if tb else None
     nq = eq.q.numel()
     n = len(grid) - 1
@@ -332,7 +334,7 @@ def _integrate(model, eq, dae, opts, xi, grid, p, sched, progress=None):
         t0 = a
         for g in range(0, len(times), per):
             grp = times[g:g + per]
-            xs = seg.run(x, t0, grp[-1], _taus(t0, grp), P)
+            xs = seg.run(x, t0, grp[-1], _taus(t0, grp), P, sched)
             out.extend(xx for xx, keep in zip(xs, flags[g:g + per]) if keep)
             x, t0 = np.array(xs[-1], float), grp[-1]
             if t0 - shown[0] >= shown[1] or t0 == edges[-1]:
@@ -371,14 +373,39 @@ def _advanced(model, t, t_end, progress):
         progress(t, t_end)
 
 
+def _segments(model, eq, plant, sched, opts):
+    """The :class:`_Segments` of this right-hand side and these options:
+    cached on the equations (at most :data:`MAX_RHS` of them, least recently
+    used dropped), so that repeated simulations of one model with inputs of
+    the same structure (a campaign's runs with an input file or a
+    casadi.Function controller, sampled controllers) build the DAE and the
+    CVODES integrators once, not per run.  A continuous Python callable
+    holds per-run state and is never cached."""
+    st = sched.structure()
+    if st is None:
+        return _Segments(model, _dae(model, eq, plant, sched), opts)
+    key, keep = st
+    plant_key = None if plant is None else tuple((k, id(v)) for k, v in sorted(plant.items()))
+    k = (key, plant_key, tuple(sorted(opts.items())))
+    cache = eq.__dict__.setdefault("_simulation_segments", collections.OrderedDict())
+    if k in cache:
+        cache.move_to_end(k)
+        return cache[k][0]
+    seg = _Segments(model, _dae(model, eq, plant, sched), opts)
+    cache[k] = (seg, keep, plant)
+    while len(cache) > MAX_RHS:
+        cache.popitem(last=False)
+    return seg
+
+
 class _Segments:
     """CVODES on the normalized interval tau in [0, 1] of a segment [ta, tb]
     (x' = (tb - ta) f(ta + tau (tb - ta), x)): one integrator per output
     pattern (at most :data:`MAX_PATTERNS`, then one call per output time),
-    reused for every segment."""
+    reused for every segment (and, through :func:`_segments`, every run)."""
 
-    def __init__(self, model, dae, opts, sched):
-        self.model, self.opts, self.sched = model, opts, sched
+    def __init__(self, model, dae, opts):
+        self.model, self.opts = model, opts
         S = type(dae["x"])                   # SX, or MX for a Function plant or a callback
         ta, tb, tau = S.sym("ta"), S.sym("tb"), S.sym("tau")
         span = tb - ta
@@ -386,15 +413,15 @@ class _Segments:
                     "ode": span * ca.substitute(dae["ode"], dae["t"], ta + tau * span)}
         self._cache = {}
 
-    def run(self, x, ta, tb, taus, P):
+    def run(self, x, ta, tb, taus, P, sched):
         """The states at ``ta + tau (tb - ta)`` for each tau of ``taus`` (the
-        last 1), with parameters ``P`` = [w; p]."""
+        last 1), with parameters ``P`` = [w; p] of the run's ``sched``."""
         key = tuple(taus)
         if key not in self._cache and len(self._cache) >= MAX_PATTERNS and len(key) > 1:
             xs, t0 = [], ta
             for tau in key:
                 t1 = tb if tau == 1.0 else ta + tau * (tb - ta)
-                xs.append(self.run(x if not xs else xs[-1], t0, t1, [1.0], P)[-1])
+                xs.append(self.run(x if not xs else xs[-1], t0, t1, [1.0], P, sched)[-1])
                 t0 = t1
             return xs
         if key not in self._cache:
@@ -404,7 +431,7 @@ class _Segments:
             with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
                 r = self._cache[key](x0=x, p=np.concatenate([P, [ta, tb]]))["xf"]
         except RuntimeError as exc:
-            self.sched.raise_pending()
+            sched.raise_pending()
             reached = re.search(r"At t = ([-+0-9.eE]+)", buf.getvalue())
             if reached:                 # CVODES's own time is tau in [0, 1]
                 budget.note(f"reached t = {ta + float(reached.group(1)) * (tb - ta):.6g}")

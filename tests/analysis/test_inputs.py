@@ -269,3 +269,31 @@ def test_input_table_object_and_constants(gyro):
     check_axial(tr, 0.5 * tr.t ** 2 / 2)
     with pytest.raises(ValueTypeError, match="given both"):
         tab.with_constants({"T_motor": 1.0})
+
+
+# ----- repeated runs reuse the integrators (campaigns) --------------------------------------------
+
+def test_repeated_runs_reuse_the_integrators_and_stay_exact():
+    """Runs of one model with inputs of the same structure (tables of other
+    values and times, other parameters) share one cached DAE and its CVODES
+    integrators (one cache entry), and each still meets its own closed form
+    (TOL_TABLE, as above); a second table structure (zoh vs linear has the
+    same u_expr: one entry) and a casadi.Function controller (its own
+    entry) do not disturb it; the first run's result is bit-identical when
+    repeated on the warm cache (no state leaks from run to run)."""
+    m = generator.load("gyrostat")
+    first = m.simulate(8.0, 0.25, inputs={"t": [1.0, 5.0], "T_motor": [0.0, 2.0]})
+    for c, t1 in ((0.25, 3.0), (1.5, 6.0), (-0.5, 4.0)):
+        tr = m.simulate(8.0, 0.25, inputs={"t": [1.0, t1], "T_motor": [0.0, c * (t1 - 1.0)]})
+        check_axial(tr, ramp_integral(tr.t, 1.0, t1, c))
+    eq = m.equations()
+    assert len(eq._simulation_segments) == 1
+    t_, x_, p_ = ca.SX.sym("t"), ca.SX.sym("x", 8), ca.SX.sym("p", len(m.param_names))
+    F = ca.Function("loop", [t_, x_, p_], [-5.0 * (x_[ISD] - 12.0)])
+    tr = m.simulate(8.0, 0.25, inputs=F)
+    e = 12.0 - tr.state("rotor_angle_dot")
+    np.testing.assert_allclose(e, (12.0 - S0) * np.exp(-A * 5.0 * tr.t), rtol=0, atol=TOL_EXP)
+    assert len(eq._simulation_segments) == 2
+    again = m.simulate(8.0, 0.25, inputs={"t": [1.0, 5.0], "T_motor": [0.0, 2.0]})
+    assert np.array_equal(again.x, first.x)
+    assert len(eq._simulation_segments) == 2
