@@ -153,7 +153,8 @@ def _globals(p, suppress):
 
 def _model_cmd(sub, name, help_, common):
     s = sub.add_parser(name, help=help_, description=help_, parents=[common])
-    s.add_argument("model", help="model name (see the list command)")
+    s.add_argument("model", help="catalogue model name (see the list command) or the path of a model file "
+                   "(*.py with build(**options))")
     s.add_argument("--option", action="append", type=pair("--option"), metavar="NAME=VALUE",
                    help="build option (structure), repeatable; describe lists them")
     s.add_argument("--set", action="append", type=number_pair("--set"), metavar="NAME=VALUE",
@@ -216,7 +217,8 @@ def _export_cmds(sub, common):
     s = sub.add_parser("generate", help="write <DIR>/<variant>/ for models or the whole catalogue",
                        description="write <DIR>/<variant>/ for models or the whole catalogue",
                        parents=[common])
-    s.add_argument("model", nargs="*", help="model names (default: every catalogue variant)")
+    s.add_argument("model", nargs="*", help="catalogue model names or model file paths (*.py; the variant is "
+                   "named after the file) (default: every catalogue variant)")
     s.add_argument("--option", action="append", type=pair("--option"), metavar="NAME=VALUE",
                    help="build option of the named models, repeatable")
     s.add_argument("-o", "--output", default="generated", metavar="DIR",

@@ -5,7 +5,12 @@ imported or while ``build`` runs, a missing ``DESCRIPTION``, ``OPTIONS`` or
 ``build``) is reported as one :class:`ModelDefinitionError` naming the file
 and the line; :func:`model_names` still lists every file, so ``list`` can
 show the others.
+
+Wherever a catalogue name is accepted, so is the path of a model file
+(:mod:`.model_files`: a reference with a path separator or ending in ``.py``),
+with the same contract and the same error reports.
 """
+import contextlib
 import importlib
 import os
 import pkgutil
@@ -14,6 +19,7 @@ import traceback
 
 import models as _models_pkg
 
+from . import model_files
 from ..core import budget
 from ..core.declarations import Option
 from ..core.errors import FlexgenError, ModelDefinitionError, UnknownNameError, ValueTypeError, plain
@@ -27,7 +33,9 @@ def model_names():
 
 def model_file(name):
     """The path of the model file ``models/<name>.py`` (shortened to the
-    working directory when inside it)."""
+    working directory when inside it); a path is itself."""
+    if model_files.is_path(name):
+        return os.fspath(name)
     for d in _models_pkg.__path__:
         path = os.path.join(d, f"{name}.py")
         if os.path.exists(path):
@@ -63,22 +71,34 @@ def _line_in(exc, path):
     return line
 
 
+def _file_exception(exc, path):
+    """The :class:`ModelDefinitionError` of ``exc`` raised while model file ``path`` loads."""
+    if isinstance(exc, FlexgenError):
+        return ModelDefinitionError(file_error(exc, path))
+    return ModelDefinitionError(f"error in model file {file_error(exc, path)}")
+
+
 def module(name):
-    """The model module ``models.<name>``, or :class:`UnknownNameError`, or
-    :class:`ModelDefinitionError` naming the file and line of its error."""
+    """The model module ``models.<name>`` or of the model file at path
+    ``name``, or :class:`UnknownNameError`, or :class:`ModelDefinitionError`
+    naming the file and line of its error."""
+    if isinstance(name, os.PathLike):
+        name = os.fspath(name)
     if not isinstance(name, str):
         raise ValueTypeError(f"a model name must be a string, got {name!r}")
+    if model_files.is_path(name):
+        mod = model_files.module(name, _file_exception)
+        _check_module(mod, name)
+        return mod
     names = model_names()
     if name not in names:
         raise UnknownNameError("model", name, names)
     path = model_file(name)
     try:
         mod = importlib.import_module(f"models.{name}")
-    except FlexgenError as exc:
-        raise ModelDefinitionError(f"{file_error(exc, path)}") from None
     except Exception as exc:          # any error in a model file: name the file and line
         sys.modules.pop(f"models.{name}", None)
-        raise ModelDefinitionError(f"error in model file {file_error(exc, path)}") from None
+        raise _file_exception(exc, path) from None
     _check_module(mod, path)
     return mod
 
@@ -113,7 +133,8 @@ def resolve_options(name, options=None):
 
 
 def load(name, structural=None, **options):
-    """Build model ``name`` with build ``options``; returns a :class:`generator.Model`.
+    """Build model ``name`` (a catalogue name or a model file's path) with
+    build ``options``; returns a :class:`generator.Model`.
     ``structural`` overrides the values of structural parameters (build-time
     constants such as the inputs of a Ritz eigen-decomposition).  Options are
     checked before anything is built; building runs under the time budget
@@ -123,10 +144,13 @@ def load(name, structural=None, **options):
     opts = resolve_options(name, options)
     if structural is not None and not isinstance(structural, dict):
         raise ValueTypeError(f"structural values of model {name} must be a dict, got {structural!r}")
-    with budget.phase(f"building the model {name}"), structural_values(structural):
+    path = model_files.is_path(name)
+    where = model_files.importable(model_files.folder(name)) if path else contextlib.nullcontext()
+    with budget.phase(f"building the model {name}"), structural_values(structural), where:
         m = _build(mod, name, opts)
     m.options = opts
-    m.set_rebuilder(lambda values: load(name, structural=values, **options))
+    ref = os.path.abspath(name) if path else name       # a rebuild finds the file from any directory
+    m.set_rebuilder(lambda values: load(ref, structural=values, **options))
     return m
 
 

@@ -19,7 +19,7 @@ import re
 
 import models as _models
 
-from . import catalogue, progress
+from . import catalogue, model_files, progress
 from ..core import budget, metadata
 from ..core.errors import UnknownNameError, ValueTypeError
 from ..analysis.eigen import spectral_radius
@@ -32,11 +32,14 @@ JACOBIANS = ("auto", "dense", "sparse")
 
 def variant_name(model, options):
     """The model name for default options, else the name plus the options
-    that differ from their defaults, e.g. ``spinning_beam_modes4``."""
+    that differ from their defaults, e.g. ``spinning_beam_modes4``; a model
+    file's name is its stem as a C identifier (``my-vehicle 2.py`` ->
+    ``my_vehicle_2``, :func:`generator.app.model_files.variant_stem`)."""
     defaults = catalogue.resolve_options(model)
     full = catalogue.resolve_options(model, options)
     extra = [f"{k}{v}" for k, v in full.items() if v != defaults[k]]
-    return re.sub(r"[^A-Za-z0-9_]", "_", "_".join([model] + extra))
+    base = model_files.variant_stem(model) if model_files.is_path(model) else model
+    return re.sub(r"[^A-Za-z0-9_]", "_", "_".join([base] + extra))
 
 
 def variant_files(model, variant, jacobian="auto"):
