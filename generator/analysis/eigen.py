@@ -114,17 +114,7 @@ def analyse(ev, structural_rates=(), kinematic=()):
     kinematics, :func:`kinematic_eigenvalues`), oscillatory modes (frequency,
     damping ratio) and a verdict among :data:`VERDICTS`."""
     ev = np.asarray(ev, complex)
-    scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
-    tol = STRUCTURAL_TOL * scale
-    structural = np.zeros(ev.size, bool)
-    for k, z in enumerate(ev):
-        if abs(z) <= tol:
-            structural[k] = True
-        for r in structural_rates:
-            if r != 0 and abs(z.real) <= tol and abs(abs(z.imag) - abs(r)) <= tol:
-                structural[k] = True
-    kin = _match(ev, kinematic, np.zeros(ev.size, bool), tol)
-    structural |= kin
+    structural, kin, tol = structural_mask(ev, structural_rates, kinematic)
     phys = ev[~structural]
     if np.any(phys.real > tol):
         verdict = "unstable"
@@ -142,6 +132,25 @@ def analyse(ev, structural_rates=(), kinematic=()):
             "structural": [[float(z.real), float(z.imag)] for z in ev[structural]],
             "kinematic": [[float(z.real) + 0.0, float(z.imag) + 0.0] for z in ev[kin]],
             "modes": sorted(modes, key=lambda d: d["frequency_rad_s"])}
+
+
+def structural_mask(ev, structural_rates=(), kinematic=()):
+    """``(structural, kinematic, tol)``: masks of the entries of ``ev`` that
+    are structural (0, +-i*rate of a declared rate, or one of the
+    ``kinematic`` eigenvalues) and of those matched to ``kinematic``, and the
+    tolerance STRUCTURAL_TOL * max(1, spectral radius)."""
+    ev = np.asarray(ev, complex)
+    scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
+    tol = STRUCTURAL_TOL * scale
+    structural = np.zeros(ev.size, bool)
+    for k, z in enumerate(ev):
+        if abs(z) <= tol:
+            structural[k] = True
+        for r in structural_rates:
+            if r != 0 and abs(z.real) <= tol and abs(abs(z.imag) - abs(r)) <= tol:
+                structural[k] = True
+    kin = _match(ev, kinematic, np.zeros(ev.size, bool), tol)
+    return structural | kin, kin, tol
 
 
 def _match(ev, targets, taken, tol):

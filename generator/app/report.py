@@ -25,23 +25,37 @@ import casadi as ca
 import numpy as np
 
 from ..core.version import __version__
-from . import progress, typeset
+from . import matrix_view, progress, typeset
 from ..core import budget
 from ..core.declarations import finite_number
 from ..core.errors import FlexgenError
 from ..core.fileio import write_bytes, write_text
 from .sx_to_sympy import to_sympy
+from ..analysis.mode_shapes import DOMINANT, mode_shapes
 
 #: Models with at most this many states get the full nonlinear equations.
 SMALL_NX = 8
 #: Largest straight-line program (CasADi instructions) converted to SymPy
 #: for a symbolic matrix; larger ones are shown numerically.
 MAX_INSTRUCTIONS = 1500
+#: Largest SymPy tree (typeset.tree_size: what printing traverses) of an
+#: expression typeset symbolically; an SX DAG with much sharing (a linear
+#: solve, a Kepler iteration) converts to an exponentially larger tree, and
+#: is shown numerically (matrices) or described (energies) instead.
+MAX_TREE = 4000
+#: Largest total SymPy tree of a matrix typeset symbolically (else numeric):
+#: entry by entry simplification costs about 1 ms per node.
+MAX_MATRIX_TREE = 3000
+#: Dominant components listed per mode shape (the largest ones).
+MAX_COMPONENTS = 12
 #: Sample points of the simulated response.
 SAMPLES = 400
 #: Wall-clock budget of the simulated response (s): past it the report is
 #: written with a note where the plot would be.
 RESPONSE_BUDGET = 60.0
+#: Tolerances of the simulated response: a plot (and an energy drift below
+#: 1e-8) needs no more; half the cost of the default 1e-11 on the 34-state dual_spin.
+RESPONSE_RTOL, RESPONSE_ATOL = 1e-9, 1e-11
 
 
 def _instructions(expr, syms):
@@ -55,17 +69,14 @@ def _symbolic_block(title, lhs, expr, model, names, prefer=()):
     if _instructions(expr, syms) > MAX_INSTRUCTIONS:
         return None
     S = to_sympy(expr)
+    if any(typeset.tree_size(e, MAX_TREE) > MAX_TREE for e in S):
+        return None
     S = S.applyfunc(lambda e: typeset.readable(e, prefer, rational=True))
     if S.shape == (1, 1):
         lines = typeset.latex_lines(lhs, S[0, 0], names)
     else:
         lines = [f"{lhs} = " + typeset.latex(S, names)]
     return {"title": title, "math": [typeset.mathml(t) for t in lines], "latex": lines}
-
-
-def _numeric_block(title, lhs, A):
-    tex = f"{lhs} = " + typeset.matrix_latex(A)
-    return {"title": title, "math": [typeset.mathml(tex)], "latex": [tex]}
 
 
 def energies(model, names):
@@ -76,6 +87,13 @@ def energies(model, names):
     for title, lhs, e in (("Kinetic energy", "T", model.T), ("Potential energy", "V", model.V),
                           ("Rayleigh dissipation function", "R", model.R)):
         S = to_sympy(e)[0, 0]
+        size = typeset.tree_size(S, MAX_TREE)
+        if size > MAX_TREE:
+            out.append({"title": title, "math": [], "latex": [],
+                        "note": f"{lhs} is not typeset: as a formula it has more than {MAX_TREE:,} nodes "
+                                "(shared subexpressions such as an orbit's Kepler solution, repeated); "
+                                "the linearized matrices below give its second derivatives."})
+            continue
         S = typeset.readable(S, speeds if lhs != "V" else ())
         lines = typeset.latex_lines(lhs, S, names)
         out.append({"title": title, "math": [typeset.mathml(t) for t in lines], "latex": lines})
@@ -97,26 +115,81 @@ def nonlinear(model, names):
 
 
 def linearized(model, lin, names, params):
-    """Linearized matrices at the operating point: symbolic in p if small
-    (and independent of t), else numeric at the parameter values used."""
-    out = []
-    order = [("A", "A (state matrix)"), ("B", "B (input matrix)")]
+    """Linearized matrices at the operating point as compact block views
+    (:mod:`generator.app.matrix_view`): A and B, and for the second-order
+    form M, D and G (the symmetric and skew parts of C), K_s and K_c (of K)
+    and F.  Symbolic in p when the model is small, the matrix independent of
+    t and its formula not too large (:data:`MAX_MATRIX_TREE`), else numeric
+    at the parameter values used."""
+    eq = model.equations()
+    nq, states, inputs = eq.q.numel(), list(lin.states), list(lin.inputs)
+    kinds = ["coordinates"] * nq + ["speeds"] * (len(states) - nq)
+    coords = states[:nq]
+    sx = _SymbolicMatrices(model, names) if eq.nx <= 2 * SMALL_NX else None
+    items = [("A", "A (state matrix)", lin.A, states, states, kinds, kinds, None),
+             ("B", "B (input matrix)", lin.B, states, inputs, kinds, ["inputs"] * len(inputs), None)]
     if lin.M is not None:
-        order += [("M", "M (mass)"), ("C", "C = D + G (damping + gyroscopic)"),
-                  ("K", "K = K_s + K_c (stiffness + circulatory)"), ("F", "F (input)")]
-    small = model.equations().nx <= 2 * SMALL_NX
-    for key, title in order:
-        val = getattr(lin, key)
+        D, G, Ks, Kc = lin.damping_split()
+        cq = [""] * nq
+        items += [("M", "M (mass)", lin.M, coords, coords, cq, cq, "symmetric"),
+                  ("D", "D (damping: the symmetric part of C)", D, coords, coords, cq, cq, "symmetric"),
+                  ("G", "G (gyroscopic: the skew-symmetric part of C)", G, coords, coords, cq, cq, "skew"),
+                  ("K_s", "K_s (stiffness: the symmetric part of K)", Ks, coords, coords, cq, cq, "symmetric"),
+                  ("K_c", "K_c (circulatory: the skew-symmetric part of K)", Kc, coords, coords, cq, cq, "skew"),
+                  ("F", "F (input)", lin.F, coords, inputs, cq, ["inputs"] * len(inputs), None)]
+    out = []
+    for key, title, val, rows, cols, rk, ck, sym in items:
         if val is None or not np.size(val):
             continue
-        sym = None
-        if small:
-            expr = _linearization_expr(model, key)
-            if expr is not None and not ca.depends_on(expr, model.t):
-                sym = _symbolic_block(title + " (symbolic in the parameters, at the operating point)",
-                                      key, expr, model, names)
-        out.append(sym or _numeric_block(title + " (numeric, at the parameter values used)", key, val))
+        # with a second-order form, A = [0 I; -M^-1 K, -M^-1 C] is numeric (its entries are M^-1 products)
+        second = lin.M is not None and key in ("A", "B")
+        S, structure = sx.get(key, numeric=second) if sx is not None else (None, None)
+        what = ("symbolic in the parameters, at the operating point" if S is not None
+                else "numeric, at the parameter values used")
+        v = matrix_view.view(f"{title} ({what})", key, val, rows, cols, rk, ck, sym, S, names, structure)
+        if not v["blocks"] and key in ("D", "G", "K_c"):
+            continue                              # an absent damping, gyroscopic or circulatory part
+        out.append(v)
     return out
+
+
+class _SymbolicMatrices:
+    """The linearization's matrices as SymPy (readable entries), with their
+    structural non-zeros; None for a matrix that depends on t or whose
+    formula is larger than MAX_MATRIX_TREE."""
+
+    def __init__(self, model, names):
+        self.model, self.names, self.memo = model, names, {}
+
+    def _sx(self, key):
+        base = {"D": "C", "G": "C", "K_s": "K", "K_c": "K"}.get(key, key)
+        e = _linearization_expr(self.model, base)
+        if e is None or ca.depends_on(e, self.model.t):
+            return None
+        if key in ("D", "K_s"):
+            e = 0.5 * (e + e.T)
+        elif key in ("G", "K_c"):
+            e = 0.5 * (e - e.T)
+        return ca.simplify(e) if key != base else e
+
+    def get(self, key, numeric=False):
+        """``(SymPy matrix or None, structural non-zeros or None)``; ``numeric``: the structure only."""
+        e = self._sx(key)
+        if e is None:
+            return None, None
+        structure = np.array([[not e[i, j].is_zero() for j in range(e.shape[1])] for i in range(e.shape[0])],
+                             bool)
+        if numeric or _instructions(e, ca.symvar(e)) > MAX_INSTRUCTIONS:
+            return None, structure
+        S = to_sympy(e)
+        if sum(typeset.tree_size(v, MAX_MATRIX_TREE) for v in S) > MAX_MATRIX_TREE:
+            return None, structure
+        return S.applyfunc(self._readable), structure
+
+    def _readable(self, e):
+        if e not in self.memo:
+            self.memo[e] = typeset.readable(e, (), rational=True)
+        return self.memo[e]
 
 
 def _linearization_expr(model, key):
@@ -144,6 +217,31 @@ def eigen_table(lin):
     return rows, an
 
 
+def _g(v):
+    return "0" if v == 0 else f"{v:.6g}"
+
+
+def mode_table(lin, limit=MAX_COMPONENTS):
+    """The mode-shape section: for each vibration mode (by frequency) its
+    frequency, damping ratio and dominant eigenvector components (above
+    mode_shapes.DOMINANT of the largest, which is 1; the ``limit`` largest
+    of them, listed in state order), each as Re, Im, modulus and phase."""
+    out = []
+    for k, s in enumerate(mode_shapes(lin), start=1):
+        dom = s.dominant()
+        keep = sorted(sorted(range(len(dom)), key=lambda i: -abs(dom[i][1]))[:limit])
+        comps = []
+        for i in keep:
+            name, c = dom[i]
+            re_, im_ = (0.0 if abs(x) < 1e-12 else x for x in (c.real, c.imag))
+            comps.append({"state": name, "re": _g(re_), "im": _g(im_), "mag": _g(abs(c)),
+                          "phase": _g(round(math.degrees(math.atan2(im_, re_)), 4) + 0.0)})
+        out.append({"index": k, "wn": f"{s.frequency_rad_s:.6g}", "hz": f"{s.frequency_hz:.6g}",
+                    "zeta": f"{s.damping_ratio + 0.0:.4g}", "components": comps,
+                    "omitted": len(dom) - len(keep)})
+    return out
+
+
 def response(model, params, lin, t_end=None, kick=None):
     """Simulate from the operating point with every speed kicked; returns
     (png bytes, description) or (None, reason)."""
@@ -165,7 +263,7 @@ def response(model, params, lin, t_end=None, kick=None):
     for k, s in enumerate(model.speeds):
         base = x0[nq + k]
         init[s.name] = base + (kick if kick is not None else 1e-3 * (1.0 + abs(base)))
-    tr = model.simulate(t_end, dt, params=params, init=init)
+    tr = model.simulate(t_end, dt, params=params, init=init, rtol=RESPONSE_RTOL, atol=RESPONSE_ATOL)
     xt, _, _ = operating_point_expr(model, eq)
     p = model.param_vector(params)
     fop = ca.Function("op", [eq.t, eq.p], [xt]).map(len(tr.t))
@@ -190,7 +288,7 @@ def response(model, params, lin, t_end=None, kick=None):
     for a in ax:
         a.grid(True, alpha=0.3)
     fig.suptitle(f"{model.name}: response to a kick of every speed")
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.11, right=0.98, bottom=0.06, top=0.95, hspace=0.08)   # tight_layout draws twice
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
@@ -219,6 +317,7 @@ def build(model, outdir, params=None, t_end=None, kick=None, model_name=None):
         blocks_n = nonlinear(model, names)
         blocks_l = linearized(model, lin, names, pv)
     rows, an = eigen_table(lin)
+    shapes = mode_table(lin)
     with progress.stage("simulating the response"):
         try:
             with budget.phase(f"simulating the response of {model.name}", RESPONSE_BUDGET):
@@ -238,7 +337,8 @@ def build(model, outdir, params=None, t_end=None, kick=None, model_name=None):
         states=[{"s": s, "tex": typeset.mathml(names[s.name], False)} for s in model.coords + model.speeds],
         inputs=[{"s": s, "tex": typeset.mathml(names[s.name], False)} for s in model.inputs],
         energies=blocks_e, nonlinear=blocks_n, linearized=blocks_l, large=eq.nx > SMALL_NX,
-        eigen=rows, analysis=an, verdict=an["verdict"],
+        eigen=rows, analysis=an, verdict=an["verdict"], shapes=shapes, dominant=DOMINANT,
+        max_components=MAX_COMPONENTS,
         op=[(n, v) for n, v in zip(lin.states, lin.x0) if v], op_doc=(model.operating_point.doc
                                                                        if model.operating_point else ""),
         png=base64.b64encode(png).decode() if png else None, response_text=what,

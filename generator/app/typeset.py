@@ -19,8 +19,8 @@ GREEK = ("alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "
 _SHORT = {"th": r"\theta", "w": r"\omega", "angle": r"\theta"}
 _TOKEN = re.compile(r"^([A-Za-z]+?)(\d*)$")
 #: Expressions with functions (trigonometric terms of M(q)) and fewer SymPy
-#: operations than this are passed to simplify(); rational ones to cancel/factor only
-#: (simplify of the larger entries of a linearized matrix took most of a report's time).
+#: operations than this are passed to trig_reduce(); rational ones to cancel/factor only
+#: (sympy.simplify, used before, took most of a report's time).
 CHEAP_OPS = 40
 #: tidy(): a coefficient within this relative distance of a rational with a
 #: denominator up to MAX_DENOMINATOR is shown as that rational, and a term
@@ -33,8 +33,35 @@ DISPLAY_DIGITS = 6
 #: Rational expressions (no functions) below this size and with at most
 #: RATIONAL_SYMBOLS symbols are put over a common denominator and factored
 #: (sympy.cancel, sympy.factor), when asked for (matrix entries).
-RATIONAL_OPS = 200
+RATIONAL_OPS = 80
 RATIONAL_SYMBOLS = 8
+#: readable() tries collect(expand()) in the preferred symbols only below this
+#: many operations: expanding products of trigonometric sums grows fast (the
+#: kinetic energy of hub_hinged_panels, 1173 operations, expands to 26,000 in
+#: 18 s; collecting seltzer1973_angle's in its 9 speeds took 21 s).
+COLLECT_OPS = 150
+
+
+def tree_size(expr, limit=None):
+    """Nodes of ``expr`` as a tree (what printing and count_ops traverse),
+    counted on the shared DAG in linear time; stops past ``limit``.  An SX
+    expression converted with its shared subexpressions (a linear solve)
+    can be small as a DAG and exponential as a tree."""
+    memo = {}
+    stack = [(expr, False)]
+    while stack:
+        e, done = stack.pop()
+        key = id(e)
+        if key in memo:
+            continue
+        if not done:
+            stack.append((e, True))
+            stack.extend((a, False) for a in e.args if id(a) not in memo)
+            continue
+        memo[key] = 1 + sum(memo[id(a)] for a in e.args)
+        if limit is not None and memo[key] > limit:
+            return memo[key]
+    return memo[id(expr)]
 
 
 def _base(word, short=False):
@@ -131,24 +158,37 @@ def tidy(expr):
     return expr.xreplace({f: _near_rational(f) for f in floats}) if floats else expr
 
 
+def trig_reduce(expr):
+    """A cheap stand-in for ``sympy.simplify`` on the trigonometric
+    polynomials of mechanics (20x faster on double_pendulum's T, M and f, with
+    the same result): expand, sin^2 a -> 1 - cos^2 a, expand, products of
+    sines and cosines to sums and differences of angles (Fu's TR10i), common
+    factors out."""
+    from sympy.simplify.fu import TR10i
+    e = sp.expand(expr)
+    for a in {x.args[0] for x in e.atoms(sp.sin)}:
+        e = e.subs(sp.sin(a) ** 2, 1 - sp.cos(a) ** 2)
+    return sp.factor_terms(TR10i(sp.expand(e)))
+
+
 def readable(expr, prefer=(), rational=False):
     """A readable form of a SymPy expression: the smallest (by operation
     count) of the expression as converted, its collection in the symbols
-    ``prefer`` (e.g. the speeds) and, when cheap, ``simplify`` of an
+    ``prefer`` (e.g. the speeds) and, when cheap, :func:`trig_reduce` of an
     expression with functions or ``factor(cancel())`` of a rational one
     (with ``rational``, of any small rational expression), each first made
     :func:`tidy`."""
     expr = tidy(expr)
     cands = [expr]
     ops = sp.count_ops(expr)
-    if prefer and ops < 2000:
+    if prefer and ops < COLLECT_OPS:
         try:
             cands.append(sp.collect(sp.expand(expr), list(prefer)))
         except (TypeError, ValueError):       # pragma: no cover - sympy corner cases
             pass
     functions = bool(expr.atoms(sp.Function))
     if functions and ops < CHEAP_OPS:
-        cands.append(sp.simplify(expr))
+        cands.append(trig_reduce(expr))
     elif not functions and (ops < CHEAP_OPS or rational) and ops < RATIONAL_OPS \
             and len(expr.free_symbols) <= RATIONAL_SYMBOLS:
         cands.append(sp.factor(sp.cancel(expr)))      # rational: cancel and factor suffice
