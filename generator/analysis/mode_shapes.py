@@ -48,7 +48,9 @@ def mode_shapes(lin):
     out = []
     for k in np.flatnonzero(~structural & (ev.imag > tol)):
         v = V[:, k] if lin.tangent is None else lin.tangent @ V[:, k]
-        v = v / v[int(np.argmax(np.abs(v)))]
+        j = int(np.argmax(np.abs(v)))
+        v = v / v[j]
+        v[j] = 1.0                                   # exactly, not 1 - 1e-16
         z = complex(ev[k])
         out.append(ModeShape(z, abs(z), -z.real / abs(z), list(lin.states), v))
     return sorted(out, key=lambda s: s.frequency_rad_s)
