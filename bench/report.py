@@ -1,9 +1,13 @@
-"""Wall time of ``python -m generator report`` for every catalogue variant
+"""Time of ``python -m generator report`` for every catalogue variant
 (models.VARIANTS): the whole command, from process start to index.html
-(derivation, linearization, typesetting, the simulated response).  Target:
-under 5 s each.  Usage: python bench/report.py [VARIANT ...]
+(imports, derivation, linearization, typesetting, mode shapes, the simulated
+response).  Wall time and the CPU time of the process (user + system: on a
+shared machine the wall time also counts other jobs).  Target: under 5 s
+each.  A run past BENCH_REPORT_TIMEOUT seconds (default 300) is stopped
+and reported as such.  Usage: python bench/report.py [VARIANT ...]
 """
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -13,37 +17,51 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TARGET = 5.0
 
 
-def time_variant(name, opts, variant):
-    """Seconds of one report run (None and the error text when it fails)."""
+def _children_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def time_variant(name, opts, variant, timeout):
+    """``{"wall", "cpu", "error"}`` of one report run."""
     argv = [sys.executable, "-m", "generator", "report", name, "--quiet"]
     for k, v in opts.items():
         argv += ["--option", f"{k}={v}"]
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        r = subprocess.run(argv + ["-o", os.path.join(tmp, variant)], cwd=ROOT, capture_output=True, text=True)
-        dt = time.perf_counter() - t0
-    return (dt, None) if r.returncode == 0 else (None, r.stderr.strip()[-300:])
+        c0, t0 = _children_cpu(), time.perf_counter()
+        try:
+            r = subprocess.run(argv + ["-o", os.path.join(tmp, variant)], cwd=ROOT, capture_output=True,
+                               text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return {"wall": None, "cpu": None, "error": f"> {timeout:g} s (stopped)"}
+        wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+    if r.returncode:
+        return {"wall": wall, "cpu": cpu, "error": r.stderr.strip()[-300:]}
+    return {"wall": wall, "cpu": cpu, "error": None}
 
 
-def run(only=None, log=print):
+def run(only=None, log=print, timeout=None):
     import models
+    timeout = float(os.environ.get("BENCH_REPORT_TIMEOUT", "300")) if timeout is None else timeout
     rows = []
     for name, opts, variant in models.VARIANTS:
         if only and variant not in only:
             continue
-        dt, err = time_variant(name, opts, variant)
-        rows.append({"variant": variant, "seconds": dt, "error": err})
-        log(f"  report {variant}: " + (f"{dt:.2f} s" if dt is not None else f"failed: {err}"), file=sys.stderr)
+        r = dict(time_variant(name, opts, variant, timeout), variant=variant)
+        rows.append(r)
+        log(f"  report {variant}: " + (r["error"] or f"{r['wall']:.2f} s wall, {r['cpu']:.2f} s CPU"),
+            file=sys.stderr, flush=True)
     return rows
 
 
 def table(rows):
-    out = ["| variant | report (s) | < 5 s |", "|---|---|---|"]
+    out = ["| variant | report wall (s) | report CPU (s) | CPU < 5 s |", "|---|---|---|---|"]
     for r in rows:
-        if r["seconds"] is None:
-            out.append(f"| `{r['variant']}` | failed | — |")
+        if r["error"]:
+            out.append(f"| `{r['variant']}` | {r['error']} | — | no |")
         else:
-            out.append(f"| `{r['variant']}` | {r['seconds']:.2f} | {'yes' if r['seconds'] < TARGET else 'no'} |")
+            ok = "yes" if r["cpu"] < TARGET else "no"
+            out.append(f"| `{r['variant']}` | {r['wall']:.2f} | {r['cpu']:.2f} | {ok} |")
     return "\n".join(out)
 
 

@@ -2,7 +2,8 @@
 
 Environment: BENCH_SYMPY_BUDGET (s per SymPy derivation, default 150),
 BENCH_SYMPY_C_BUDGET (s per SymPy derive + C + compile, default 150),
-BENCH_SKIP (comma-separated: derivation, pipeline, fe, evaluation, scaling, montecarlo),
+BENCH_SKIP (comma-separated: derivation, pipeline, fe, evaluation, scaling, report, montecarlo),
+BENCH_REPORT_TIMEOUT (s per report, default 300),
 BENCH_COMPILE_BUDGET (s, pipeline compile, default 300), BENCH_FE_COMPILE_BUDGET (s, fe_spacecraft
 compile, default 1500), BENCH_VARIANT_BUDGET (s per
 catalogue variant compile, default 120), BENCH_MC_RUNS / BENCH_MC_RUNS1 (runs of the two- and
@@ -78,6 +79,10 @@ def main():
         print(scaling.table(rows, cbudget) + "\n")
         path = scaling.plot(rows, deriv)
         print(f"Plot: {os.path.relpath(path, os.path.dirname(HERE))}\n")
+    if "report" not in skip:
+        import report
+        print("## Report: python -m generator report, every catalogue variant\n")
+        print(report.table(report.run()) + "\n", flush=True)
     if "montecarlo" not in skip:
         import montecarlo
         print("## Dispersion campaigns: compiled plant, Dask throughput (modi_deploying)\n")
