@@ -28,7 +28,6 @@ import numbers
 
 import mpmath
 import numpy as np
-import scipy.optimize
 import sympy as sp
 
 from ..errors import DomainError, FlexgenError
@@ -69,6 +68,7 @@ def _brentq_root(kind, n):
     s = _KINDS[kind]
     a, b = _bracket(kind, n)
     f = lambda l: math.cos(l) + s * _sech_float(l)  # noqa: E731
+    import scipy.optimize          # on first use: importing it costs every command about 0.5 s
     return scipy.optimize.brentq(f, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps,
                                  maxiter=200)
 
