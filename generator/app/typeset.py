@@ -202,41 +202,48 @@ def latex(expr, names):
     return sp.latex(expr, symbol_names=table, long_frac_ratio=2)
 
 
-def _split_terms(expr, limit):
-    """Top-level terms of ``expr``; a term whose LaTeX is longer than
-    ``limit`` is distributed over its sums once (a mass times the sum of
-    three squared velocity components becomes three terms)."""
+def _split_terms(expr, limit, names):
+    """``[(term, latex)]``: the top-level terms of ``expr``, each printed once;
+    a term whose LaTeX is longer than ``limit`` is distributed over its sums
+    once (a mass times the sum of three squared velocity components becomes
+    three terms)."""
     out = []
     for term in sp.Add.make_args(expr):
-        if len(sp.latex(term)) > limit:
+        tex = latex(term, names)
+        if len(tex) > limit:
             parts = sp.Add.make_args(sp.expand(term, deep=False, power_base=False, power_exp=False,
                                                multinomial=False, log=False))
             if len(parts) > 1:
-                out.extend(parts)
+                out.extend((p, latex(p, names)) for p in parts)
                 continue
-        out.append(term)
+        out.append((term, tex))
     return out
+
+
+def _join(texs):
+    """LaTeX of a sum from the LaTeX of its terms."""
+    return texs[0] + "".join(" " + t if t.startswith("-") else " + " + t for t in texs[1:])
 
 
 def latex_lines(lhs, expr, names, width=160):
     """``lhs = expr`` as a list of LaTeX lines (each a separate display): a
     long sum is broken between terms so that a line's LaTeX stays near
-    ``width`` characters."""
-    terms = _split_terms(expr, width)
+    ``width`` characters.  Each term is printed once (printing is most of a
+    report's typesetting time)."""
+    terms = _split_terms(expr, width, names)
     if len(terms) == 1:
-        return [f"{lhs} = {latex(expr, names)}"]
+        return [f"{lhs} = {terms[0][1]}"]
     lines, cur, size = [], [], 0
-    for term in terms:
-        tex = latex(term, names)
+    for _, tex in terms:
         if cur and size + len(tex) > width:
             lines.append(cur)
             cur, size = [], 0
-        cur.append((term, tex))
+        cur.append(tex)
         size += len(tex)
     lines.append(cur)
     out = []
     for k, chunk in enumerate(lines):
-        body = latex(sp.Add(*[t for t, _ in chunk], evaluate=False), names)
+        body = _join(chunk)
         if k == 0:
             out.append(f"{lhs} = {body}")
         else:
