@@ -8,6 +8,7 @@ Python API::
 
     import generator
     m = generator.load("gyrostat")            # build options as keywords
+    u = generator.load("vehicles/my_vehicle.py", modes=2)   # or a model file's path
     lin = m.linearize(params={"Omega_p": 0})  # Linearization (A, B, eigenvalues, ...)
     traj = m.simulate(10.0, 0.1)               # Trajectory (t, x, energy)
     F = m.functions()                          # the function table, named as the C functions

@@ -8,9 +8,13 @@ a self-contained HTML report of one model.
   expressions the engine differentiates (:mod:`generator.app.sx_to_sympy`),
   kept readable (:func:`generator.app.typeset.readable`) and typeset as MathML;
 * for small models, the nonlinear equations ``M(q) v' = f``; for all, the
-  linearized matrices at the operating point (symbolic in the parameters
-  when that stays small, else numeric);
+  linearized matrices at the operating point (A, B; M, D, G, K_s, K_c, F of
+  the second-order form) as compact block views
+  (:mod:`generator.app.matrix_view`), symbolic in the parameters when that
+  stays small, else numeric;
 * the eigenvalues with frequencies and damping ratios, and the verdict;
+* the mode shapes: each vibration mode's eigenvector by state, largest
+  component 1, its dominant components (:mod:`generator.analysis.mode_shapes`);
 * a simulated response from the operating point with a small kick to every
   speed (matplotlib PNG, embedded as base64 and written beside as
   ``response.png``).
