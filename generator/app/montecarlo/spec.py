@@ -17,6 +17,7 @@ import tomllib
 from ...core.errors import FlexgenError
 from . import metrics as mx
 from . import sampling
+from .. import model_files
 
 TOP_KEYS = ("model", "runs", "seed", "sampling", "t_end", "dt", "method", "rtol", "atol", "max_step",
             "options", "inputs", "parameters", "init", "init_delta", "correlated", "metrics",
@@ -111,24 +112,20 @@ class Spec:
 # ----- model references ---------------------------------------------------------------
 def is_path(ref):
     """Whether a model reference is a file path (a separator or .py) rather than a catalogue name."""
-    return "/" in ref or os.sep in ref or ref.endswith(".py")
+    return model_files.is_path(ref)
 
 
 def _module_from_file(path):
-    """Import a model file (its folder importable while it loads)."""
+    """Import a model file (its folder importable while it loads; its sibling
+    modules private to it, :func:`generator.app.model_files.importable`)."""
     key = hashlib.sha256(os.path.abspath(path).encode()).hexdigest()[:12]
     name = f"flexgen_campaign_model_{key}"
     if name in sys.modules:
         return sys.modules[name]
-    folder = os.path.dirname(os.path.abspath(path))
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, folder)
-    try:
+    with model_files.importable(model_files.folder(path)):
         spec.loader.exec_module(mod)
-    finally:
-        if sys.path and sys.path[0] == folder:
-            sys.path.pop(0)
     if not callable(getattr(mod, "build", None)):
         raise SpecError(f"model file {path} has no build(**options) function")
     sys.modules[name] = mod
@@ -158,7 +155,7 @@ def load_model(spec_or_ref, options=None, structural=None, base_dir="."):
         if k not in declared:
             raise UnknownNameError("option", k, list(declared), f"model file {path}")
         opts[k] = declared[k].coerce(k, v, path)
-    with structural_values(structural):
+    with structural_values(structural), model_files.importable(model_files.folder(path)):
         m = mod.build(**opts)
     m.options = opts
     m.set_rebuilder(lambda values: load_model(ref, options, values, base_dir))
