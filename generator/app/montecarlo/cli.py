@@ -9,8 +9,6 @@ files are kept for ``--resume``).
 import argparse
 import sys
 
-from .spec import SpecError
-
 
 def _at_least_one(what):
     """An argparse type: an integer >= 1."""
@@ -94,6 +92,7 @@ def main(args):
     if args.mc_cmd == "run":
         from .api import montecarlo
         if args.save_trajectories and not args.trajectories:
+            from .spec import SpecError          # here: spec imports scipy.stats (2 s of every command's start)
             raise SpecError("--save-trajectories needs --trajectories DIR")
         df = montecarlo(args.spec, workers=args.workers, output=args.output, resume=args.resume,
                         scheduler=args.scheduler, batch=args.batch, run_timeout=args.run_timeout,
