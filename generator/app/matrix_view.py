@@ -83,7 +83,9 @@ def view(title, key, A, rows, cols, row_kinds, col_kinds, symmetry=None, symboli
     A = np.asarray(A, float).reshape(len(rows), len(cols))
     scale = float(np.max(np.abs(A))) if A.size else 0.0
     An = np.where(np.abs(A) <= NOISE * scale, 0.0, A)
-    nz = np.asarray(structure, bool).reshape(A.shape) if structure is not None else (An != 0)
+    nz = np.asarray(structure, bool).reshape(A.shape).copy() if structure is not None else (An != 0)
+    if symbolic is None:
+        nz &= ~((A != 0) & (An == 0))              # rounding noise is a zero, like a structural one
     if symbolic is not None:
         for i, j in zip(*np.nonzero(nz)):
             nz[i, j] = symbolic[i, j] != 0

@@ -188,6 +188,8 @@ class _SymbolicMatrices:
         S = to_sympy(e)
         if sum(typeset.tree_size(v, MAX_MATRIX_TREE) for v in S) > MAX_MATRIX_TREE:
             return None, structure
+        S = typeset.drop_matrix_noise(S)
+        structure &= np.array([[v != 0 for v in row] for row in S.tolist()], bool).reshape(structure.shape)
         return S.applyfunc(self._readable), structure
 
     def _readable(self, e):

@@ -148,6 +148,17 @@ def _drop_noise(expr):
     return expr.func(*args)
 
 
+def drop_matrix_noise(S):
+    """``S`` (a SymPy matrix) without the top-level terms whose numeric
+    coefficient is below TIDY_RTOL times the largest coefficient of any
+    entry: an off-diagonal 2e-17 L rhoA of a beam's mass matrix (Gauss
+    quadrature of orthogonal modes) beside the diagonal L rhoA is 0."""
+    terms = [[sp.Add.make_args(e) for e in row] for row in S.tolist()]
+    big = max((_coefficient(t) for row in terms for ts in row for t in ts if t != 0), default=0.0)
+    keep = lambda ts: sp.Add(*[t for t in ts if _coefficient(t) >= TIDY_RTOL * big])
+    return sp.Matrix([[keep(ts) for ts in row] for row in terms])
+
+
 def tidy(expr):
     """A SymPy expression for display: quadrature and rounding noise terms
     dropped (:func:`_drop_noise`), coefficients that are rationals up to

@@ -151,8 +151,9 @@ def test_large_matrix_is_shown_by_nonzero_blocks(beam_report):
     """spinning_beam (16 states): A is a block map, two identity blocks named
     and only the two stiffness blocks drawn (bending toward a2 and a3 are
     uncoupled), with the engine's numbers at 6 digits; the symmetric M and K_s
-    show 36 upper-triangle cells, 16 of them the structural zeros between
-    the two bending directions, and their wide entries are abbreviated."""
+    show the upper triangle only: M is L rhoA on the diagonal (the 1e-17
+    quadrature noise of the orthonormal modes dropped), K_s has 16 zeros
+    between the two bending directions, and its wide entries are abbreviated."""
     m, text = beam_report
     lin = m.linearize()
     sec = _section(text, "Linearization")
@@ -167,8 +168,13 @@ def test_large_matrix_is_shown_by_nonzero_blocks(beam_report):
         assert f">{lin.A[i, j]:.6g}<" in a_part
     m_part = sec[sec.index("M (mass)"):sec.index("K_s (stiffness")]
     cells = re.findall(r'<td class="num">(.*?)</td>', m_part, re.S)
+    assert len(cells) == 64                  # orthonormal modes: M = L rhoA I, the 1e-17 noise dropped
+    assert sum(c == "" for c in cells) == 28 and sum(c == "\u00b7" for c in cells) == 28
+    k_part = sec[sec.index("K_s (stiffness"):sec.index("<h2>", sec.index("K_s (stiffness")) if "<h2>" in sec[
+        sec.index("K_s (stiffness"):] else None]
+    cells = re.findall(r'<td class="num">(.*?)</td>', k_part, re.S)
     assert len(cells) == 64
-    assert sum(c == "" for c in cells) == 28 and sum(c == "\u00b7" for c in cells) == 16
+    assert sum(c == "" for c in cells) == 28 and sum(c == "\u00b7" for c in cells) == 16   # y-z uncoupled
     assert "where" in sec and "c_{1}" not in sec and "<msub><mi>c</mi><mrow><mn>1</mn></mrow></msub>" in sec
 
 
