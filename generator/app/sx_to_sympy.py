@@ -58,6 +58,38 @@ def symbols_of(expr):
     return {s.name(): sp.Symbol(s.name(), real=True) for s in ca.symvar(ca.SX(expr))}
 
 
+class _Sum:
+    """The terms of a sum not yet handed to SymPy: adding N terms one at a time
+    costs O(N^2) in SymPy's flattening, building ``Add(*terms)`` once does not."""
+    __slots__ = ("terms",)
+
+    def __init__(self, terms):
+        self.terms = terms
+
+
+def _terms(w):
+    return w.terms if isinstance(w, _Sum) else [w]
+
+
+def _value(w):
+    return sp.Add(*w.terms) if isinstance(w, _Sum) else w
+
+
+def _reads(f):
+    """For each instruction of ``f``, how many later instructions read its result."""
+    n = f.n_instructions()
+    reads, writer = [0] * n, {}
+    for k in range(n):
+        op = f.instruction_id(k)
+        if op not in (ca.OP_INPUT, ca.OP_CONST):
+            for w in f.instruction_input(k)[:1 if op in _UNARY or op == ca.OP_OUTPUT else 2]:
+                if w in writer:
+                    reads[writer[w]] += 1
+        if op != ca.OP_OUTPUT:
+            writer[f.instruction_output(k)[0]] = k
+    return reads
+
+
 def to_sympy(expr, symbols=None):
     """SymPy ``Matrix`` (same shape) of the SX ``expr``.  ``symbols`` maps
     SX symbol names to SymPy objects (default: real Symbols of the same
@@ -68,6 +100,7 @@ def to_sympy(expr, symbols=None):
     table.update(symbols or {})
     inp = ca.vertcat(*syms) if syms else ca.SX(0, 1)
     f = ca.Function("to_sympy", [inp], [expr])
+    reads = _reads(f)
     work = {}
     nz = [sp.Integer(0)] * expr.nnz()
     for k in range(f.n_instructions()):
@@ -76,13 +109,18 @@ def to_sympy(expr, symbols=None):
         if op == ca.OP_INPUT:
             work[o[0]] = table[syms[i[1]].name()]
         elif op == ca.OP_OUTPUT:
-            nz[o[1]] = work[i[0]]
+            nz[o[1]] = _value(work[i[0]])
         elif op == ca.OP_CONST:
             work[o[0]] = number(f.instruction_constant(k))
+        elif op in (ca.OP_ADD, ca.OP_SUB):
+            a, b = _terms(work[i[0]]), _terms(work[i[1]])
+            work[o[0]] = _Sum(a + (b if op == ca.OP_ADD else [-t for t in b]))
+            if reads[k] != 1:                     # shared: one SymPy sum, built once
+                work[o[0]] = _value(work[o[0]])
         elif op in _UNARY:
-            work[o[0]] = _UNARY[op](work[i[0]])
+            work[o[0]] = _UNARY[op](_value(work[i[0]]))
         elif op in _BINARY:
-            work[o[0]] = _BINARY[op](work[i[0]], work[i[1]])
+            work[o[0]] = _BINARY[op](_value(work[i[0]]), _value(work[i[1]]))
         else:
             raise ModelDefinitionError(f"cannot convert CasADi operation {op} to SymPy")
     out = sp.zeros(expr.size1(), expr.size2())
