@@ -19,8 +19,8 @@ GREEK = ("alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "
 _SHORT = {"th": r"\theta", "w": r"\omega", "angle": r"\theta"}
 _TOKEN = re.compile(r"^([A-Za-z]+?)(\d*)$")
 #: Expressions with functions (trigonometric terms of M(q)) and fewer SymPy
-#: operations than this are passed to simplify(); rational ones to cancel/factor only
-#: (simplify of the larger entries of a linearized matrix took most of a report's time).
+#: operations than this are passed to trig_reduce(); rational ones to cancel/factor only
+#: (sympy.simplify, used before, took most of a report's time).
 CHEAP_OPS = 40
 #: tidy(): a coefficient within this relative distance of a rational with a
 #: denominator up to MAX_DENOMINATOR is shown as that rational, and a term
@@ -33,8 +33,35 @@ DISPLAY_DIGITS = 6
 #: Rational expressions (no functions) below this size and with at most
 #: RATIONAL_SYMBOLS symbols are put over a common denominator and factored
 #: (sympy.cancel, sympy.factor), when asked for (matrix entries).
-RATIONAL_OPS = 200
+RATIONAL_OPS = 80
 RATIONAL_SYMBOLS = 8
+#: readable() tries collect(expand()) in the preferred symbols only below this
+#: many operations: expanding products of trigonometric sums grows fast (the
+#: kinetic energy of hub_hinged_panels, 1173 operations, expands to 26,000 in
+#: 18 s; collecting seltzer1973_angle's in its 9 speeds took 21 s).
+COLLECT_OPS = 150
+
+
+def tree_size(expr, limit=None):
+    """Nodes of ``expr`` as a tree (what printing and count_ops traverse),
+    counted on the shared DAG in linear time; stops past ``limit``.  An SX
+    expression converted with its shared subexpressions (a linear solve)
+    can be small as a DAG and exponential as a tree."""
+    memo = {}
+    stack = [(expr, False)]
+    while stack:
+        e, done = stack.pop()
+        key = id(e)
+        if key in memo:
+            continue
+        if not done:
+            stack.append((e, True))
+            stack.extend((a, False) for a in e.args if id(a) not in memo)
+            continue
+        memo[key] = 1 + sum(memo[id(a)] for a in e.args)
+        if limit is not None and memo[key] > limit:
+            return memo[key]
+    return memo[id(expr)]
 
 
 def _base(word, short=False):
@@ -121,6 +148,17 @@ def _drop_noise(expr):
     return expr.func(*args)
 
 
+def drop_matrix_noise(S):
+    """``S`` (a SymPy matrix) without the top-level terms whose numeric
+    coefficient is below TIDY_RTOL times the largest coefficient of any
+    entry: an off-diagonal 2e-17 L rhoA of a beam's mass matrix (Gauss
+    quadrature of orthogonal modes) beside the diagonal L rhoA is 0."""
+    terms = [[sp.Add.make_args(e) for e in row] for row in S.tolist()]
+    big = max((_coefficient(t) for row in terms for ts in row for t in ts if t != 0), default=0.0)
+    keep = lambda ts: sp.Add(*[t for t in ts if _coefficient(t) >= TIDY_RTOL * big])
+    return sp.Matrix([[keep(ts) for ts in row] for row in terms])
+
+
 def tidy(expr):
     """A SymPy expression for display: quadrature and rounding noise terms
     dropped (:func:`_drop_noise`), coefficients that are rationals up to
@@ -131,24 +169,37 @@ def tidy(expr):
     return expr.xreplace({f: _near_rational(f) for f in floats}) if floats else expr
 
 
+def trig_reduce(expr):
+    """A cheap stand-in for ``sympy.simplify`` on the trigonometric
+    polynomials of mechanics (20x faster on double_pendulum's T, M and f, with
+    the same result): expand, sin^2 a -> 1 - cos^2 a, expand, products of
+    sines and cosines to sums and differences of angles (Fu's TR10i), common
+    factors out."""
+    from sympy.simplify.fu import TR10i
+    e = sp.expand(expr)
+    for a in {x.args[0] for x in e.atoms(sp.sin)}:
+        e = e.subs(sp.sin(a) ** 2, 1 - sp.cos(a) ** 2)
+    return sp.factor_terms(TR10i(sp.expand(e)))
+
+
 def readable(expr, prefer=(), rational=False):
     """A readable form of a SymPy expression: the smallest (by operation
     count) of the expression as converted, its collection in the symbols
-    ``prefer`` (e.g. the speeds) and, when cheap, ``simplify`` of an
+    ``prefer`` (e.g. the speeds) and, when cheap, :func:`trig_reduce` of an
     expression with functions or ``factor(cancel())`` of a rational one
     (with ``rational``, of any small rational expression), each first made
     :func:`tidy`."""
     expr = tidy(expr)
     cands = [expr]
     ops = sp.count_ops(expr)
-    if prefer and ops < 2000:
+    if prefer and ops < COLLECT_OPS:
         try:
             cands.append(sp.collect(sp.expand(expr), list(prefer)))
         except (TypeError, ValueError):       # pragma: no cover - sympy corner cases
             pass
     functions = bool(expr.atoms(sp.Function))
     if functions and ops < CHEAP_OPS:
-        cands.append(sp.simplify(expr))
+        cands.append(trig_reduce(expr))
     elif not functions and (ops < CHEAP_OPS or rational) and ops < RATIONAL_OPS \
             and len(expr.free_symbols) <= RATIONAL_SYMBOLS:
         cands.append(sp.factor(sp.cancel(expr)))      # rational: cancel and factor suffice
@@ -162,41 +213,48 @@ def latex(expr, names):
     return sp.latex(expr, symbol_names=table, long_frac_ratio=2)
 
 
-def _split_terms(expr, limit):
-    """Top-level terms of ``expr``; a term whose LaTeX is longer than
-    ``limit`` is distributed over its sums once (a mass times the sum of
-    three squared velocity components becomes three terms)."""
+def _split_terms(expr, limit, names):
+    """``[(term, latex)]``: the top-level terms of ``expr``, each printed once;
+    a term whose LaTeX is longer than ``limit`` is distributed over its sums
+    once (a mass times the sum of three squared velocity components becomes
+    three terms)."""
     out = []
     for term in sp.Add.make_args(expr):
-        if len(sp.latex(term)) > limit:
+        tex = latex(term, names)
+        if len(tex) > limit:
             parts = sp.Add.make_args(sp.expand(term, deep=False, power_base=False, power_exp=False,
                                                multinomial=False, log=False))
             if len(parts) > 1:
-                out.extend(parts)
+                out.extend((p, latex(p, names)) for p in parts)
                 continue
-        out.append(term)
+        out.append((term, tex))
     return out
+
+
+def _join(texs):
+    """LaTeX of a sum from the LaTeX of its terms."""
+    return texs[0] + "".join(" " + t if t.startswith("-") else " + " + t for t in texs[1:])
 
 
 def latex_lines(lhs, expr, names, width=160):
     """``lhs = expr`` as a list of LaTeX lines (each a separate display): a
     long sum is broken between terms so that a line's LaTeX stays near
-    ``width`` characters."""
-    terms = _split_terms(expr, width)
+    ``width`` characters.  Each term is printed once (printing is most of a
+    report's typesetting time)."""
+    terms = _split_terms(expr, width, names)
     if len(terms) == 1:
-        return [f"{lhs} = {latex(expr, names)}"]
+        return [f"{lhs} = {terms[0][1]}"]
     lines, cur, size = [], [], 0
-    for term in terms:
-        tex = latex(term, names)
+    for _, tex in terms:
         if cur and size + len(tex) > width:
             lines.append(cur)
             cur, size = [], 0
-        cur.append((term, tex))
+        cur.append(tex)
         size += len(tex)
     lines.append(cur)
     out = []
     for k, chunk in enumerate(lines):
-        body = latex(sp.Add(*[t for t, _ in chunk], evaluate=False), names)
+        body = _join(chunk)
         if k == 0:
             out.append(f"{lhs} = {body}")
         else:
