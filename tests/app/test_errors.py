@@ -317,6 +317,22 @@ def test_singular_mass_matrix_names_the_speed():
         m.linearize()
 
 
+def test_cli_singular_mass_matrix_of_a_model_file(tmp_path):
+    """The same massless coordinate from a user's model file on the command
+    line: exit 2, one line naming the speed whose pivot fails."""
+    f = tmp_path / "massless.py"
+    f.write_text(
+        "from generator import Model\n\n\n"
+        "def build():\n"
+        "    m = Model('massless', 'a slider without mass')\n"
+        "    x, xd = m.coordinate('cart', 'x', 'm')\n"
+        "    y, yd = m.coordinate('slider', 'y', 'm')\n"
+        "    m.add_kinetic_energy(0.5 * xd ** 2)\n"
+        "    m.add_potential_energy(0.5 * (x ** 2 + y ** 2))\n"
+        "    return m\n")
+    assert_one_line(*cli("linearize", str(f)), "singular", "slider_y_dot")
+
+
 # ----- gimbal lock ----------------------------------------------------------------------
 
 def test_gimbal_lock_is_an_error_naming_the_part_and_sequence():
