@@ -88,7 +88,10 @@ def _jobs():
     return out
 
 
-VARIANTS = [v for v, _, _ in _jobs()]
+#: Built only when a test asks for them: the coupled probe's scales (1e6 and
+#: 1e-6) are chosen for the pivot test, not for generic finite differences.
+ON_DEMAND = ("coupled_probe",)
+VARIANTS = [v for v, _, _ in _jobs() if v not in ON_DEMAND]
 
 
 def model_of(variant):

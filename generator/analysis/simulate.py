@@ -75,6 +75,13 @@ def _setting(name, value, default):
     return value if value is not None else _SETTINGS.get().get(name, default)
 
 
+def integration_default(name, default):
+    """The value of ``name`` (rtol, atol, max_step) set by the enclosing
+    :func:`integration_options`, else ``default`` (e.g. the report's own
+    response tolerances, which the CLI's ``--rtol`` then overrides)."""
+    return _setting(name, None, default)
+
+
 def initial_state(model, eq, p, init=None):
     """The operating point at t = 0 overridden by absolute ``init`` values."""
     xt, u0s, _ = operating_point_expr(model, eq)

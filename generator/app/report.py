@@ -269,7 +269,9 @@ def response(model, params, lin, t_end=None, kick=None):
     for k, s in enumerate(model.speeds):
         base = x0[nq + k]
         init[s.name] = base + (kick if kick is not None else 1e-3 * (1.0 + abs(base)))
-    tr = model.simulate(t_end, dt, params=params, init=init, rtol=RESPONSE_RTOL, atol=RESPONSE_ATOL)
+    from ..analysis.simulate import integration_default
+    tr = model.simulate(t_end, dt, params=params, init=init, rtol=integration_default("rtol", RESPONSE_RTOL),
+                        atol=integration_default("atol", RESPONSE_ATOL))
     xt, _, _ = operating_point_expr(model, eq)
     p = model.param_vector(params)
     fop = ca.Function("op", [eq.t, eq.p], [xt]).map(len(tr.t))

@@ -499,16 +499,20 @@ def test_true_anomaly_form_of_a_deployment():
 
 def test_cli_simulates_a_deployment():
     """``simulate modi_deploying`` (headline configuration) from the command
-    line through a short deployment: CSV with t, 54 states, E; the pitch
-    lags as the inertia grows (alpha < 0 at the end)."""
+    line through a short deployment: CSV with t, 54 states, the outputs
+    (12 beam tips, centre of mass, inertia, L, L_dot, mass, orbit angle and
+    rate: 26), E; the pitch lags as the inertia grows (alpha < 0 at the
+    end) and the beams reach L1 = 6 m."""
     run = [sys.executable, "-m", "generator", "--quiet", "simulate", "modi_deploying",
            "--set", "L0=4", "--set", "L1=6", "--set", "t_deploy=10", "--t-end", "10", "--dt", "5",
            "--csv"]
     out = subprocess.run(run, capture_output=True, text=True, check=True).stdout.splitlines()
     head = out[0].split(",")
-    assert len(head) == 1 + 54 + 1 and head[3] == "body_alpha"
+    assert len(head) == 1 + 54 + 26 + 1 and head[3] == "body_alpha"
+    assert head[55:57] == ["beam1_tip_y", "beam1_tip_z"] and head[-1] == "E"
     last = [float(v) for v in out[-1].split(",")]
     assert last[0] == 10.0 and last[3] < 0
+    assert last[head.index("L")] == pytest.approx(6.0, rel=1e-12)
 
 
 def test_bad_options():
