@@ -10,7 +10,7 @@ interleaved in document order.  The blocks carry their own asserts on real
 numbers (the cantilever frequencies against the closed form, the stability
 verdicts, the controller's settling, angular-momentum conservation, the C
 right-hand side against Python's, the FMU's wheel momentum against T t), so
-this test fails when any of them does.  About 2 minutes (C and FMU builds).
+this test fails when any of them does.  45 s to 2 min (the C and FMU builds).
 """
 import os
 import re
