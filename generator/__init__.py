@@ -19,6 +19,7 @@ from .analysis.eigen import Linearization
 from .analysis.simulate import Trajectory, integration_options
 from .analysis.inputs import InputTable      # u(t) tabulated, for Model.simulate(inputs=...)
 from .app.catalogue import load, model_names
+from .app.export import generate_c, write_fmu   # C and FMU of a Model object (the CLI's generate, fmu)
 from .app.montecarlo import montecarlo      # dispersion campaigns (dask is imported when one runs)
 from .core.declarations import Option
 from .core.version import __version__
@@ -76,7 +77,7 @@ from .analysis.dualspin import C2Parity, gyrostat_nutation
 
 __all__ = [
     # model, records, catalogue
-    "Model", "Option", "Linearization", "Trajectory", "load", "model_names", "__version__", "montecarlo",
+    "Model", "Option", "Linearization", "Trajectory", "load", "model_names", "generate_c", "write_fmu", "__version__", "montecarlo",
     "InputTable", "integration_options",
     # errors
     "FlexgenError", "UnknownNameError", "ValueTypeError", "DomainError", "ModelDefinitionError",

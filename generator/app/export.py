@@ -20,7 +20,7 @@ import re
 import models as _models
 
 from . import catalogue, model_files, progress
-from ..core import budget, metadata
+from ..core import budget, fileio, metadata
 from ..core.errors import UnknownNameError, ValueTypeError
 from ..analysis.eigen import spectral_radius
 from ..codegen import emit
@@ -110,6 +110,63 @@ def generate(jobs=None, outdir="generated", quiet=False, jacobian="auto", kept=N
             kept[target] = carried
         written.append(target)
     return written
+
+
+def generate_c(model, outdir, variant=None, jacobian="auto", kept=None):
+    """Generate the C of a :class:`~generator.Model` object (not a catalogue
+    name) into ``outdir/<variant>``, exactly as ``python -m generator
+    generate`` does for a model file: the same files, the folder swapped in
+    atomically, files generation did not write carried over (``kept``, a
+    dict, receives directory -> their names).  ``variant`` defaults to the
+    model's name.  Returns the folder written."""
+    model, variant = _checked_model(model, variant)
+    if jacobian not in JACOBIANS:
+        raise UnknownNameError("Jacobian layout", jacobian, JACOBIANS)
+    if not isinstance(outdir, (str, os.PathLike)) or not str(outdir):
+        raise ValueTypeError(f"output directory must be a path, got {outdir!r}")
+    fileio.check_output(outdir, directory=True)
+    with budget.phase(f"deriving the equations of {variant}"):
+        model.equations()
+    target = os.path.join(outdir, variant)
+    carried = []
+    with budget.phase(f"generating the C code of {variant}"):
+        with atomic_directory(target, _foreign(variant), carried) as tmp:
+            write_variant(model, tmp, variant, jacobian)
+    if carried and kept is not None:
+        kept[target] = carried
+    return target
+
+
+def write_fmu(model, path, params=None, fmi=2, variant=None):
+    """Build the FMU (FMI ``fmi`` 2 or 3, Model Exchange and Co-Simulation)
+    of a :class:`~generator.Model` object at ``path``, as ``python -m
+    generator fmu`` does; ``params`` overrides parameter defaults (the start
+    values, checked).  Returns ``path``."""
+    from ..codegen import fmu
+    model, variant = _checked_model(model, variant)
+    if isinstance(fmi, bool) or fmi not in (2, 3):
+        raise ValueTypeError(f"fmi must be 2 or 3, got {fmi!r}")
+    if not isinstance(path, (str, os.PathLike)) or not str(path):
+        raise ValueTypeError(f"FMU path must be a path, got {path!r}")
+    fileio.check_output(path)
+    with budget.phase(f"building the FMU of {variant}"):
+        return fmu.build_fmu(model, os.fspath(path), params=params, variant=variant,
+                             spectral_radius=spectral_radius(model), fmi_version=fmi)
+
+
+def _checked_model(model, variant):
+    """``(model, variant)``: a core Model and a C identifier (by default the
+    model's name, an identifier already)."""
+    from ..core.model import Model
+    if not isinstance(model, Model):
+        raise ValueTypeError(f"model must be a generator.Model (use generator.load for a catalogue "
+                             f"name or a model file), got {type(model).__name__}")
+    if variant is None:
+        variant = model.name
+    elif not (isinstance(variant, str) and re.fullmatch(r"[A-Za-z][A-Za-z0-9_]*", variant)):
+        raise ValueTypeError(f"variant must be a C identifier (a letter, then letters, digits or _), "
+                             f"got {variant!r}")
+    return model, variant
 
 
 def _foreign(variant):
