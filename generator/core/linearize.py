@@ -22,6 +22,13 @@ from .errors import ConstraintError, OperatingPointError, SingularMassMatrixErro
 #: Pivot threshold of the LDL^T of M: pivot k relative to its diagonal entry M_kk.
 PIVOT_TOL = 1e-12
 
+
+def pivots_ok(pivots, scales):
+    """The pivot test of the generated C, elementwise: pivot d_k passes iff
+    ``d_k > PIVOT_TOL * scale_k`` (its own diagonal entry of the matrix it
+    factors, :func:`generator.core.derivatives.pivot_scales`); NaN fails."""
+    return np.asarray(pivots, float) > PIVOT_TOL * np.asarray(scales, float)
+
 def _fun(name, ins, outs):
     return ca.Function(name, ins, outs)
 
@@ -98,22 +105,21 @@ def symbolic(model, eq=None):
 def check_mass_matrix(model, F, t, x0, p, where="at the operating point"):
     """Raise :class:`SingularMassMatrixError` naming the speed whose LDL^T
     pivot is not positive at x0 (:class:`ConstraintError` naming the
-    constraint row of a failed pivot of A Mt^-1 A^T).  Each block of pivots is
-    tested against its own diagonal entry of the matrix it factors
-    (:func:`generator.derivatives.pivot_scales`), exactly as the generated C."""
+    constraint row of a failed pivot of A Mt^-1 A^T): :func:`pivots_ok`,
+    exactly as the generated C."""
     out = F["rhs"](t=t, x=x0, u=np.zeros(len(model.input_names)), p=p)
     piv = np.array(out["pivots"], float).ravel()
-    scales = np.array(out["pivot_scale"], float).ravel()
+    ok = pivots_ok(piv, np.array(out["pivot_scale"], float).ravel())
     nv = len(model.speeds)
     for k, d in enumerate(piv[:nv]):
-        if not (d > PIVOT_TOL * scales[k]):
+        if not ok[k]:
             raise SingularMassMatrixError(
                 f"mass matrix of {model.name} is singular or not positive definite {where}: "
                 f"LDL^T pivot {d:.3g} at speed {model.speeds[k].name!r} "
                 "(check the inertia parameters of that part)")
     rows = [(c.name, j, c.expr.numel()) for c in model.constraints for j in range(c.expr.numel())]
     for k, d in enumerate(piv[nv:]):
-        if not (d > PIVOT_TOL * scales[nv + k]):
+        if not ok[nv + k]:
             name, j, n = rows[k] if k < len(rows) else ("?", 0, 1)
             which = f"{name!r}" + (f" (row {j + 1} of {n})" if n > 1 else "")
             raise ConstraintError(

@@ -15,7 +15,7 @@ import numpy as np
 
 from . import derivatives
 from .errors import NonFiniteError, SingularMassMatrixError
-from .linearize import PIVOT_TOL, operating_point_expr   # PIVOT_TOL is FLEXGEN_PIVOT_TOL
+from .linearize import PIVOT_TOL, operating_point_expr, pivots_ok   # PIVOT_TOL is FLEXGEN_PIVOT_TOL
 
 
 def mass_test_function(eq):
@@ -44,9 +44,10 @@ def check_mass_at_operating_point(model, p, eq=None):
     if not np.all(np.isfinite(x0)):
         raise NonFiniteError(f"the operating point of {model.name} is not finite for these "
                              f"parameters ({_listing(model, p)})")
+    ok = pivots_ok(piv, scale)
     for k, d in enumerate(piv):
         tol = PIVOT_TOL * float(scale[k])
-        if not d > tol:
+        if not ok[k]:
             raise SingularMassMatrixError(
                 f"parameters of {model.name} give a singular or not positive definite mass "
                 f"matrix at the operating point (t = 0): LDL^T pivot {d:.3g} at speed "

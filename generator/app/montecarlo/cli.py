@@ -10,15 +10,15 @@ import argparse
 import sys
 
 
-def _at_least_one(what):
-    """An argparse type: an integer >= 1."""
+def _integer_at_least(what, low):
+    """An argparse type: an integer >= ``low``."""
     def parse(text):
         try:
             v = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{what} needs an integer >= 1, got {text!r}") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{what} must be >= 1, got {v}")
+            raise argparse.ArgumentTypeError(f"{what} needs an integer >= {low}, got {text!r}") from None
+        if v < low:
+            raise argparse.ArgumentTypeError(f"{what} must be >= {low}, got {v}")
         return v
     return parse
 
@@ -48,10 +48,10 @@ def add_parser(sub, common=None):
     r.add_argument("-o", "--output", required=True, metavar="RESULTS.parquet",
                    help="the results table (parquet); its parts go to RESULTS.parquet.parts/ meanwhile")
     g = r.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=_at_least_one("--workers"), metavar="N",
+    g.add_argument("--workers", type=_integer_at_least("--workers", 1), metavar="N",
                    help="local worker processes (default: the CPUs this process may use)")
     g.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
-    r.add_argument("--batch", type=_at_least_one("--batch"), metavar="B",
+    r.add_argument("--batch", type=_integer_at_least("--batch", 1), metavar="B",
                    help="runs per task (default: about 2 s of work)")
     r.add_argument("--run-timeout", type=_seconds, default=600.0, metavar="S",
                    help="seconds after which a run is stopped and recorded as timeout (default 600)")
@@ -69,21 +69,10 @@ def add_parser(sub, common=None):
     e = cmds.add_parser("rerun", help="repeat one run exactly and save its trajectory",
                         description="repeat one run exactly and save its trajectory", parents=parents)
     e.add_argument("results", metavar="RESULTS.parquet", help="a results file of montecarlo run")
-    e.add_argument("run", type=_at_least_zero, metavar="RUN", help="the run index (the table's run column)")
+    e.add_argument("run", type=_integer_at_least("RUN", 0), metavar="RUN", help="the run index (the table's run column)")
     e.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="folder of run_<RUN>.csv (trajectory) and run_<RUN>.json (row)")
     return mc
-
-
-def _at_least_zero(text):
-    """An argparse type: a run index >= 0."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"RUN needs an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"RUN must be >= 0, got {v}")
-    return v
 
 
 def main(args):

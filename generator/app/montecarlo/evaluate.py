@@ -29,7 +29,7 @@ from ...analysis.integrator import Integrator
 from ...analysis.simulate import consistent_state
 from ...core.errors import (ConstraintError, DomainError, FlexgenError, NonFiniteError, SimulationError,
                             SingularMassMatrixError, ValueTypeError)
-from ...core.linearize import PIVOT_TOL, check_mass_matrix
+from ...core.linearize import check_mass_matrix, pivots_ok
 from . import metrics as mx
 from .spec import load_model
 
@@ -255,11 +255,11 @@ def _record_init(row, spec, model, x):
 
 def _check_pivots(v, X, u, p, pivots=None):
     """mass_not_pd when any LDL^T pivot fails its test at a sample (the rule of
-    the generated C: pivot k > PIVOT_TOL * its scale, the diagonal entry k of
-    the matrix it factors); ``pivots``: (pivots, scales) already evaluated."""
+    the generated C, :func:`~generator.core.linearize.pivots_ok`); ``pivots``:
+    (pivots, scales) already evaluated."""
     piv, sc = pivots if pivots is not None else v.integrator.pivots(X, u, p)
     nv = len(v.model.speeds)
-    ok = piv > PIVOT_TOL * sc
+    ok = pivots_ok(piv, sc)
     if not np.all(ok):
         k, j = (int(a[0]) for a in np.nonzero(~ok))
         what = f"speed {v.model.speeds[j].name!r}" if j < nv else f"constraint row {j - nv}"

@@ -128,38 +128,37 @@ def compiled_plant(model):
     """``{"rhs", "jac"}`` of ``model``'s compiled library (built or cached),
     or None after a one-line warning when it cannot be built, or when the
     model has breakpoints (virtual machine)."""
+    built = _library_or_warn(model, "integrating on CasADi's virtual machine")
+    return None if built is None else functions(built[0], model)
+
+
+def _library_or_warn(model, then):
+    """``library(model)``, or None after a one-line warning ending in
+    ``then``: the model has breakpoints, or there is no compiler or build."""
     from ...core.errors import CompileError, CompilerNotFoundError
     if model.breakpoints:
-        warnings.warn(f"{model.name} has breakpoints (a momentum jump): integrating on CasADi's virtual "
-                      "machine", RuntimeWarning)
+        warnings.warn(f"{model.name} has breakpoints (a momentum jump at them needs more than rhs and "
+                      f"Jacobian): {then}", RuntimeWarning)
         return None
     try:
-        path, _ = library(model)
+        return library(model)
     except (CompilerNotFoundError, CompileError) as exc:
-        warnings.warn(f"no compiled plant ({exc}); integrating on CasADi's virtual machine", RuntimeWarning)
+        warnings.warn(f"no compiled plant ({exc}); {then}", RuntimeWarning)
         return None
-    return functions(path, model)
 
 
 def campaign_plant(spec):
     """The plant description the workers get (None: the virtual machine):
     ``{"kind": "compiled", "platform", "libraries": {structural key text: {"key", "name", "data"}}}``,
     one library per distinct structural value of the campaign."""
-    from ...core.errors import CompileError, CompilerNotFoundError
     from .spec import load_model
     libs = {}
     for key in spec.structural_keys():
         model = load_model(spec, structural=dict(key) or None)
-        if model.breakpoints:
-            warnings.warn(f"{model.name} has breakpoints (a momentum jump at them needs more than rhs and "
-                          "Jacobian): the campaign integrates on CasADi's virtual machine", RuntimeWarning)
+        built = _library_or_warn(model, "the campaign integrates on CasADi's virtual machine")
+        if built is None:
             return None
-        try:
-            path, k = library(model)
-        except (CompilerNotFoundError, CompileError) as exc:
-            warnings.warn(f"no compiled plant ({exc}); the campaign integrates on CasADi's virtual machine",
-                          RuntimeWarning)
-            return None
+        path, k = built
         with open(path, "rb") as fh:
             libs[key_text(key)] = {"key": k, "name": library_name(model), "data": fh.read()}
     return {"kind": "compiled", "platform": platform_tag(), "libraries": libs}
