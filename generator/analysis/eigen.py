@@ -25,6 +25,21 @@ from ..core.linearize import (_fun, _varies, check_constraints, check_mass_matri
 STRUCTURAL_TOL = 1e-7
 VERDICTS = ("asymptotically_stable", "marginal", "unstable")
 
+#: An eigenvalue with Im z <= REAL_SPLIT |z| is a real (non-oscillating)
+#: one: a k-fold real eigenvalue with a Jordan block is split by round-off
+#: into a ring of radius ~ (eps |A|^k)^(1/k) around it (3e-5 for k = 3 and
+#: couplings of 10, 1e-3 of an eigenvalue -0.03), e.g. the triple -0.0319 of
+#: dual_spin with damper=platform, fuel=rotor, arrays=2 comes out as
+#: -0.0319 +- 2e-6 i.  Physically nothing is lost: such a "mode" (damping
+#: ratio above 0.99995) decays by exp(-2 pi / REAL_SPLIT) = e^-628 per period.
+REAL_SPLIT = 1e-2
+
+
+def oscillatory(z, tol):
+    """Whether eigenvalue ``z`` is the upper member of an oscillating pair:
+    Im z above the structural tolerance ``tol`` and above REAL_SPLIT |z|."""
+    return z.imag > tol and z.imag > REAL_SPLIT * abs(z)
+
 
 @dataclass
 class Linearization:
@@ -98,7 +113,7 @@ class Linearization:
             "eigenvalues": [[_num(z.real), _num(z.imag)] for z in self.eigenvalues],
             "time_varying": self.time_varying, "t": self.t,
             "verdict": an["verdict"], "structural": an["structural"], "kinematic": an["kinematic"],
-            "modes": an["modes"], "tolerance": an["tolerance"],
+            "modes": an["modes"], "decay_rates": an["decay_rates"], "tolerance": an["tolerance"],
         }
         return d
 
@@ -122,16 +137,19 @@ def analyse(ev, structural_rates=(), kinematic=()):
         verdict = "asymptotically_stable"
     else:
         verdict = "marginal"
-    modes = []
+    modes, decays = [], []
     for z in phys:
-        if z.imag > tol:
+        if not oscillatory(z, tol) and z.imag >= -REAL_SPLIT * abs(z) and z.real < -tol:
+            decays.append(-z.real)
+        if oscillatory(z, tol):
             wn = abs(z)
             modes.append({"frequency_rad_s": wn, "frequency_hz": wn / (2 * math.pi),
                           "damped_rad_s": z.imag, "damping_ratio": -z.real / wn})
     return {"verdict": verdict, "tolerance": tol,
             "structural": [[float(z.real), float(z.imag)] for z in ev[structural]],
             "kinematic": [[float(z.real) + 0.0, float(z.imag) + 0.0] for z in ev[kin]],
-            "modes": sorted(modes, key=lambda d: d["frequency_rad_s"])}
+            "modes": sorted(modes, key=lambda d: d["frequency_rad_s"]),
+            "decay_rates": sorted(float(r) for r in decays)}
 
 
 def structural_mask(ev, structural_rates=(), kinematic=()):

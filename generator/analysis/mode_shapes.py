@@ -1,7 +1,8 @@
 """Mode shapes of a linearization (issue 16 item 6c): for every vibration
 mode, the eigenvector of A by state.
 
-The modes are the eigenvalues with a positive imaginary part that
+The modes are the eigenvalues with a positive imaginary part
+(:func:`generator.analysis.eigen.oscillatory`: above round-off) that
 :func:`generator.analysis.eigen.analyse` does not set aside as structural
 (zeros of cyclic coordinates and conserved momenta, +-i*rate of declared
 rates, the eigenvalues of the attitude kinematics); one per conjugate pair.
@@ -15,7 +16,7 @@ import math
 
 import numpy as np
 
-from .eigen import structural_mask
+from .eigen import oscillatory, structural_mask
 
 #: Components above this fraction of the largest are a mode's dominant ones.
 DOMINANT = 1e-3
@@ -46,7 +47,7 @@ def mode_shapes(lin):
     ev, V = np.linalg.eig(Ar)
     structural, _, tol = structural_mask(ev, lin.structural_rates, lin.kinematic_eigenvalues)
     out = []
-    for k in np.flatnonzero(~structural & (ev.imag > tol)):
+    for k in np.flatnonzero(~structural & np.array([oscillatory(z, tol) for z in ev], bool)):
         v = V[:, k] if lin.tangent is None else lin.tangent @ V[:, k]
         j = int(np.argmax(np.abs(v)))
         v = v / v[j]

@@ -248,6 +248,18 @@ def mode_table(lin, limit=MAX_COMPONENTS):
     return out
 
 
+def response_length(an):
+    """The default length of the response: six periods 2 pi / |lambda| of the
+    slowest oscillating mode or three time constants 1 / sigma of the slowest
+    non-oscillating decay (a damper's or fuel's real eigenvalue -sigma),
+    whichever is longer; 10 s without either; clipped to [1, 2000] s."""
+    freqs = [md["frequency_rad_s"] for md in an["modes"] if md["frequency_rad_s"] > 0]
+    rates = [r for r in an.get("decay_rates", []) if r > 0]
+    cand = [6 * 2 * math.pi / min(freqs)] if freqs else []
+    cand += [3.0 / min(rates)] if rates else []
+    return float(min(max(max(cand) if cand else 10.0, 1.0), 2000.0))
+
+
 def response(model, params, lin, t_end=None, kick=None):
     """Simulate from the operating point with every speed kicked; returns
     (png bytes, description) or (None, reason)."""
@@ -257,10 +269,8 @@ def response(model, params, lin, t_end=None, kick=None):
     from ..core.linearize import operating_point_expr
 
     an = lin.analysis()
-    freqs = [md["frequency_rad_s"] for md in an["modes"] if md["frequency_rad_s"] > 0]
     if t_end is None:
-        t_end = 6 * 2 * math.pi / min(freqs) if freqs else 10.0
-        t_end = float(min(max(t_end, 1.0), 2000.0))
+        t_end = response_length(an)
     dt = t_end / SAMPLES
     eq = model.equations()
     nq = eq.q.numel()
@@ -302,7 +312,8 @@ def response(model, params, lin, t_end=None, kick=None):
     plt.close(fig)
     what = (f"Nonlinear simulation (CVODES) from the operating point with every speed increased by "
             f"{'1e-3 (1 + |speed|)' if kick is None else f'{kick:g}'}, to t = {t_end:.4g} s "
-            f"(six periods of the slowest mode); deviations from the steady motion and the relative "
+            f"(six periods of the slowest mode or three time constants of the slowest decay, "
+            f"whichever is longer); deviations from the steady motion and the relative "
             f"change of the conserved energy (Jacobi integral for rheonomic models).")
     return buf.getvalue(), what
 

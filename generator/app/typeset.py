@@ -208,20 +208,27 @@ def readable(expr, prefer=(), rational=False):
 
 def latex(expr, names):
     """LaTeX of a SymPy expression with ``names`` {symbol name: latex};
-    long fractions are printed as a coefficient times the numerator."""
+    long fractions are printed as a coefficient times the numerator.  Floats
+    are shown as :func:`tidy` shows them, also those that arose after it
+    (factoring 0.739 L + 0.739 R out of a sum leaves 1.0 L: printed L)."""
+    floats = expr.atoms(sp.Float)
+    if floats:
+        expr = expr.xreplace({f: _near_rational(f) for f in floats})
     table = {s: names.get(s.name, latex_name(s.name)) for s in expr.free_symbols}
     return sp.latex(expr, symbol_names=table, long_frac_ratio=2)
 
 
 def _split_terms(expr, limit, names):
     """``[(term, latex)]``: the top-level terms of ``expr``, each printed once;
-    a term whose LaTeX is longer than ``limit`` is distributed over its sums
-    once (a mass times the sum of three squared velocity components becomes
-    three terms)."""
+    a term whose LaTeX is longer than ``limit`` and that is a product with one
+    sum among its factors is distributed over it (a mass times the sum of
+    three squared velocity components becomes three terms).  A product of
+    two or more sums (a modal mass times two modal velocity combinations)
+    stays whole: distributing it would print n^2 terms for n."""
     out = []
     for term in sp.Add.make_args(expr):
         tex = latex(term, names)
-        if len(tex) > limit:
+        if len(tex) > limit and sum(isinstance(f, sp.Add) for f in sp.Mul.make_args(term)) == 1:
             parts = sp.Add.make_args(sp.expand(term, deep=False, power_base=False, power_exp=False,
                                                multinomial=False, log=False))
             if len(parts) > 1:

@@ -10,11 +10,13 @@ element data, which goes through the same path as data read from a file
 import math
 
 import numpy as np
-import scipy.sparse as sps
 
 from ..core.errors import DomainError
 from . import fe_elements as fel
 from .fe_data import BEAM_PROPS, FEData, default_length_power
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
 
 
 def _prop(value, name, x, where):

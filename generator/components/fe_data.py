@@ -46,9 +46,11 @@ from dataclasses import dataclass, field, replace
 import os
 
 import numpy as np
-import scipy.sparse as sps
 
 from ..core.errors import DomainError, ValueTypeError
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
 
 FORMAT, VERSION = "flexgen-fe", 1
 
@@ -97,8 +99,8 @@ class FEData:
     nodes: np.ndarray
     node_ids: np.ndarray
     dofs: np.ndarray
-    M: sps.csr_matrix
-    K: sps.csr_matrix
+    M: "sps.csr_matrix"
+    K: "sps.csr_matrix"
     attach: np.ndarray
     length_power: np.ndarray = None
     elements: dict = field(default_factory=dict)

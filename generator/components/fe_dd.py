@@ -19,7 +19,9 @@ operation).  So:
   the starting point or on the preconditioner.
 """
 import numpy as np
-import scipy.sparse as sps
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
 
 _SPLIT = 134217729.0          # 2^27 + 1 (Dekker's splitter for doubles)
 

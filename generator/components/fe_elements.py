@@ -26,10 +26,12 @@ All arithmetic that feeds constants is elementwise (fixed order), with
 deterministic quadrature (:func:`generator.core.shapes.gauss_legendre`).
 """
 import numpy as np
-import scipy.sparse as sps
 
 from ..core.shapes import gauss_legendre
 from .fe_dd import dsum
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
 
 _NG = 5
 

@@ -19,11 +19,13 @@ deterministic 5 x 5 Gauss-Legendre rule:
     U_G = 1/2 int (N_xx w_x^2 + 2 N_xy w_x w_y + N_yy w_y^2) dA   (geometric stiffness)
 """
 import numpy as np
-import scipy.sparse as sps
 
 from ..core.errors import DomainError
 from ..core.shapes import gauss_legendre
 from .fe_data import FEData, default_length_power
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
 
 
 def _skfem():

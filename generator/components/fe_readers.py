@@ -26,11 +26,13 @@ import os
 import re
 
 import numpy as np
-import scipy.io
-import scipy.sparse as sps
 
 from ..core.errors import DomainError, ValueTypeError
 from .fe_data import from_tables
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
+sio = lazy.module("scipy.io")
 
 
 def _exists(path, what):
@@ -92,7 +94,7 @@ def read_fe_matrix_market(M, K, *, nodes, attach, units, dofs=None, dofs_per_nod
     for p in (M, K):
         _exists(p, "Matrix Market")
     try:
-        Mm, Km = (sps.csr_matrix(scipy.io.mmread(p)) for p in (M, K))
+        Mm, Km = (sps.csr_matrix(sio.mmread(p)) for p in (M, K))
     except (ValueError, OSError) as exc:
         raise ValueTypeError(f"{where}: not a Matrix Market file ({exc})") from None
     ids, pos = _nodes(nodes)

@@ -28,12 +28,14 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-import scipy.sparse as sps
-import scipy.sparse.linalg as spla
 
 from ..core.errors import DomainError, ModelDefinitionError
 from . import fe_dd
 from .fe_data import LOAD_CASES
+from ..core import lazy
+
+sps = lazy.module("scipy.sparse")
+spla = lazy.module("scipy.sparse.linalg")
 
 DIGITS = 12
 #: relative size of a Newton correction at which a refinement has converged: far below the

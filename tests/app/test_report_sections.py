@@ -195,3 +195,17 @@ def test_view_groups_symmetric_blocks_once():
     assert v["coupling"]["rows"][1][1] == ["\u25a1", "\u25a0", ""]
     diag = v["blocks"][0]["rows"]
     assert diag[1][1][0] == "" and diag[0][1][1] == f"{S[0, 1]:.6g}"
+
+
+def test_response_length_rule():
+    """Six periods of the slowest mode, or three time constants of the slowest
+    decay when longer; 10 s with neither; clipped to [1, 2000] s."""
+    import math
+    from generator.app.report import response_length
+    mode = lambda w: {"frequency_rad_s": w}          # noqa: E731
+    assert response_length({"modes": [mode(2.0), mode(5.0)], "decay_rates": []}) == 6 * 2 * math.pi / 2.0
+    assert response_length({"modes": [mode(2.0)], "decay_rates": [0.05, 1.0]}) == 3 / 0.05
+    assert response_length({"modes": [mode(2.0)], "decay_rates": [10.0]}) == 6 * 2 * math.pi / 2.0
+    assert response_length({"modes": [], "decay_rates": []}) == 10.0
+    assert response_length({"modes": [mode(100.0)]}) == 1.0
+    assert response_length({"modes": [mode(1e-4)], "decay_rates": []}) == 2000.0

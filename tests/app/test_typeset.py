@@ -30,3 +30,24 @@ def test_noise_terms_are_dropped_in_every_sum():
 
 def test_all_noise_leaves_zero():
     assert typeset.tidy(sp.Integer(0)) == 0
+
+
+def test_a_product_of_sums_is_not_distributed():
+    """A long term m (a1 v1 + ... + a4 v4)(b1 v1 + ... + b4 v4) stays one term
+    (distributing it would print 16); m (v1^2 + v2^2 + v3^2) with one sum
+    among its factors is distributed into three (the 160-character rule)."""
+    v = sp.symbols("velocity_component_1:5", real=True)
+    a = sum((k + 1) * 0.00316261 * x for k, x in enumerate(v))
+    b = sum((k + 2) * 0.00427672 * x for k, x in enumerate(v))
+    terms = typeset._split_terms(1300 * a * b, 40, {})
+    assert len(terms) == 1
+    assert len(typeset._split_terms(sp.Symbol("mass") * sum(x ** 2 for x in v[:3]), 40, {})) == 3
+
+
+def test_floats_made_after_tidy_print_as_numbers_without_point_zero():
+    """Factoring 0.739101 out of 0.739101 L + 0.739101 R leaves the Float 1.0
+    beside L; the printed LaTeX shows L, never "1.0 L" (nor 2.0 for 2)."""
+    L, R = sp.symbols("L R", positive=True)
+    e = sp.Float(0.739101) * (sp.Float(1.0) * L + sp.Float(2.0) * R)
+    tex = typeset.latex(sp.Mul(e, 1, evaluate=False), {})
+    assert "1.0" not in tex and "2.0" not in tex and "0.739101" in tex

@@ -82,7 +82,7 @@ def test_roots_are_correctly_rounded_doubles(kind, n):
     """Reference: mpmath.findroot at 60 digits on the *original* equation
     1 +- cos(l) cosh(l) = 0 (not the sech-scaled form used by the module),
     from the asymptotic value; the double must be its correct rounding
-    (exact equality).  The raw brentq root must be within 4 ulp (its stopping
+    (exact equality).  The raw bracketed root must be within 4 ulp (its stopping
     tolerance is 4 eps relative)."""
     s = 1 if kind == "clamped-free" else -1
     c = 2 * n - 1 if s > 0 else 2 * n + 1
@@ -92,7 +92,7 @@ def test_roots_are_correctly_rounded_doubles(kind, n):
         assert abs(ref - c * mpmath.pi / 2) < 1.0
         ref_float = float(ref)
     assert S.characteristic_root(kind, n) == ref_float
-    assert abs(beams._brentq_root(kind, n) - ref_float) <= 4 * np.spacing(ref_float)
+    assert abs(beams._bracket_root(kind, n) - ref_float) <= 4 * np.spacing(ref_float)
 
 
 def test_sigma_stable_equals_textbook_forms():

@@ -11,7 +11,7 @@ form of the mode shapes (docs/shapes.md, secs. 1-2).
 * :class:`ClampedClamped` -- cosh mx - cos mx - sigma_k (sinh mx - sin mx), same
   roots as free-free (Blevins table 8-1, "clamped-clamped").
 
-The roots are bracketed by brentq on the sech-scaled equation and polished by
+The roots are bracketed (mpmath's Illinois solver) on the sech-scaled equation and polished by
 Newton in mpmath (:func:`characteristic_root`).  The eigenfunctions are
 evaluated in the *stable form* (docs/shapes.md, sec. 2)
 
@@ -48,11 +48,6 @@ def _kind(kind):
     return k
 
 
-def _sech_float(x):
-    e = math.exp(-abs(x))
-    return 2.0 * e / (1.0 + e * e)
-
-
 def _bracket(kind, n):
     """The root n lies in ((2n-1)pi/2 -+ pi/2) for clamped-free and in
     ((2n+1)pi/2 -+ pi/2) for free-free: the asymptotic value +- a quarter wave,
@@ -62,23 +57,24 @@ def _bracket(kind, n):
     return mid - math.pi / 2, mid + math.pi / 2
 
 
-def _brentq_root(kind, n):
-    """Root n of the characteristic equation by scipy.optimize.brentq on the
-    asymptotic bracket, in double precision (within a few ulp)."""
+def _bracket_root(kind, n):
+    """Root n of the characteristic equation in double precision, by the
+    bracketing Illinois (modified regula falsi) solver of mpmath on the
+    asymptotic bracket: a start for the Newton polish of :func:`_root_mp`,
+    whose result does not depend on it."""
     s = _KINDS[kind]
     a, b = _bracket(kind, n)
-    f = lambda l: math.cos(l) + s * _sech_float(l)  # noqa: E731
-    import scipy.optimize          # on first use: importing it costs every command about 0.5 s
-    return scipy.optimize.brentq(f, a, b, xtol=1e-300, rtol=4 * np.finfo(float).eps,
-                                 maxiter=200)
+    f = lambda l: mpmath.cos(l) + s * mpmath.sech(l)  # noqa: E731
+    with mpmath.workdps(17):
+        return float(mpmath.findroot(f, (a, b), solver="illinois", tol=1e-20, maxsteps=200))
 
 
 @functools.lru_cache(maxsize=None)
 def _root_mp(kind, n, dps):
-    """Root n to ``dps`` digits: Newton in mpmath from the brentq root."""
+    """Root n to ``dps`` digits: Newton in mpmath from the bracketed root."""
     s = _KINDS[kind]
     with mpmath.workdps(dps + 10):
-        l = mpmath.mpf(_brentq_root(kind, n))
+        l = mpmath.mpf(_bracket_root(kind, n))
         tol = mpmath.mpf(10) ** (-(dps + 5))
         for _ in range(60):
             sech = mpmath.sech(l)
@@ -100,8 +96,8 @@ def characteristic_root(kind, n, dps=None):
     * "free-free" / "clamped-clamped": 1 - cos m cosh m = 0 (Modi et al. eq. (8)),
       the zero root (rigid modes) excluded.
 
-    Bracketed by scipy.optimize.brentq around (2n-1)pi/2 resp. (2n+1)pi/2, then
-    polished by Newton in mpmath.  With ``dps=None`` the correctly rounded
+    Bracketed around (2n-1)pi/2 resp. (2n+1)pi/2 (mpmath's Illinois solver),
+    then polished by Newton in mpmath.  With ``dps=None`` the correctly rounded
     double is returned; otherwise an mpmath ``mpf`` with ``dps`` digits."""
     kind = _kind(kind)
     n = _check_index(n)
