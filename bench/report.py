@@ -1,9 +1,10 @@
 """Time of ``python -m generator report`` for every catalogue variant
 (models.VARIANTS): the whole command, from process start to index.html
 (imports, derivation, linearization, typesetting, mode shapes, the simulated
-response).  Wall time and the CPU time of the process (user + system: on a
-shared machine the wall time also counts other jobs).  Target: under 5 s
-each.  A run past BENCH_REPORT_TIMEOUT seconds (default 300) is stopped
+response).  Wall time, the target (under 5 s each: what the user waits),
+and the CPU time of the process and its children (user + system; the
+response simulation runs in a forked child on the second core while the
+parent typesets, so CPU exceeds wall on a 2-core machine).  A run past BENCH_REPORT_TIMEOUT seconds (default 300) is stopped
 and reported as such.  Usage: python bench/report.py [VARIANT ...]
 """
 import os
@@ -55,12 +56,12 @@ def run(only=None, log=print, timeout=None):
 
 
 def table(rows):
-    out = ["| variant | report wall (s) | report CPU (s) | CPU < 5 s |", "|---|---|---|---|"]
+    out = ["| variant | report wall (s) | report CPU (s) | wall < 5 s |", "|---|---|---|---|"]
     for r in rows:
         if r["error"]:
             out.append(f"| `{r['variant']}` | {r['error']} | — | no |")
         else:
-            ok = "yes" if r["cpu"] < TARGET else "no"
+            ok = "yes" if r["wall"] < TARGET else "no"
             out.append(f"| `{r['variant']}` | {r['wall']:.2f} | {r['cpu']:.2f} | {ok} |")
     return "\n".join(out)
 

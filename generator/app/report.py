@@ -17,7 +17,8 @@ a self-contained HTML report of one model.
   component 1, its dominant components (:mod:`generator.analysis.mode_shapes`);
 * a simulated response from the operating point with a small kick to every
   speed (matplotlib PNG, embedded as base64 and written beside as
-  ``response.png``).
+  ``response.png``), computed in a forked child on the second core while
+  the typesetting runs (:mod:`generator.app.background`).
 """
 import base64
 import html
@@ -30,6 +31,7 @@ import numpy as np
 
 from ..core.version import __version__
 from . import matrix_view, progress, typeset
+from .background import Background
 from ..core import budget
 from ..core.declarations import finite_number
 from ..core.errors import FlexgenError
@@ -331,18 +333,23 @@ def build(model, outdir, params=None, t_end=None, kick=None, model_name=None):
     with progress.stage(f"report of {model.name}: deriving and linearizing"):
         eq = model.equations()
         lin = model.linearize(params=params)
-    with progress.stage("typesetting the energies and equations"):
-        blocks_e = energies(model, names)
-        blocks_n = nonlinear(model, names)
-        blocks_l = linearized(model, lin, names, pv)
-    rows, an = eigen_table(lin)
-    shapes = mode_table(lin)
-    with progress.stage("simulating the response"):
+
+    def simulated():
         try:
             with budget.phase(f"simulating the response of {model.name}", RESPONSE_BUDGET):
-                png, what = response(model, params, lin, t_end, kick)
+                return response(model, params, lin, t_end, kick)
         except FlexgenError as exc:
-            png, what = None, f"The simulation stopped: {exc}"
+            return None, f"The simulation stopped: {exc}"
+
+    with Background(simulated) as job:          # on the second core while this one typesets
+        with progress.stage("typesetting the energies and equations"):
+            blocks_e = energies(model, names)
+            blocks_n = nonlinear(model, names)
+            blocks_l = linearized(model, lin, names, pv)
+        rows, an = eigen_table(lin)
+        shapes = mode_table(lin)
+        with progress.stage("simulating the response"):
+            png, what = job.result()
     env = Environment(loader=FileSystemLoader(os.path.join(os.path.dirname(__file__), "templates")),
                       autoescape=select_autoescape(["html", "j2"]))
     tpl = env.get_template("report.html.j2")

@@ -229,20 +229,24 @@ def test_plot_file_and_figure_labels(tmp_path):
 
 def test_report_runs_its_response_at_the_given_tolerances(tmp_path, monkeypatch):
     """``report --rtol --atol --max-step``: the response simulation sees them
-    (recorded inside simulate as the defaults in force) and the report is written."""
+    (recorded inside simulate as the defaults in force, in a file: the
+    response runs in a forked child, generator.app.background) and the
+    report is written."""
     from generator.analysis import simulate as sim_mod, vehicle
-    seen = []
+    log = tmp_path / "seen.txt"
 
     def spy(*a, **kw):
-        seen.append((sim_mod._setting("rtol", kw.get("rtol"), sim_mod.RTOL),
-                     sim_mod._setting("atol", kw.get("atol"), sim_mod.ATOL),
-                     sim_mod._setting("max_step", kw.get("max_step"), None)))
+        with open(log, "a") as f:
+            f.write(repr((sim_mod._setting("rtol", kw.get("rtol"), sim_mod.RTOL),
+                          sim_mod._setting("atol", kw.get("atol"), sim_mod.ATOL),
+                          sim_mod._setting("max_step", kw.get("max_step"), None))) + "\n")
         return sim_mod.simulate(*a, **kw)
     monkeypatch.setattr(vehicle, "simulate", spy)
     status, out, err, _ = run("report", "gyrostat", "-o", tmp_path / "r", "--rtol", "1e-8", "--atol", "1e-9",
                               "--max-step", "0.5", "--quiet")
     assert status == 0, err
-    assert seen == [(1e-8, 1e-9, 0.5)] and (tmp_path / "r" / "index.html").exists()
+    assert log.read_text().splitlines() == [repr((1e-8, 1e-9, 0.5))]
+    assert (tmp_path / "r" / "index.html").exists()
 
 
 def test_compiled_plant_with_an_input_file_and_a_feedback(tmp_path):

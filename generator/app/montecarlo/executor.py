@@ -32,6 +32,7 @@ import threading
 import time
 
 from ...core.errors import FlexgenError
+from ..background import die_with_parent
 
 #: Seconds a child may take to build a campaign's models and integrators.
 SETUP_TIMEOUT = 3600.0
@@ -260,22 +261,10 @@ def worker_executor():
 
 
 # ----- the child ---------------------------------------------------------------------------
-def _die_with_parent(parent):
-    """Ask Linux to kill this process when its parent dies; exit if it already has."""
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent:
-        os._exit(1)
-
-
 def child_main(rfd, wfd, parent):
     """Serve setup and run requests until the parent goes away."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _die_with_parent(parent)
+    die_with_parent(parent)
     ctx = None
     while True:
         try:
