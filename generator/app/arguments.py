@@ -239,7 +239,8 @@ def _analysis_cmds(sub, common):
                    "response", common)
     s.add_argument("-o", "--output", required=True, metavar="DIR", help="directory of index.html")
     s.add_argument("--t-end", type=positive("--t-end"), default=None, metavar="T",
-                   help="length of the simulated response [s] (default: six periods of the slowest mode)")
+                   help="length of the simulated response [s] (default: six periods of the slowest mode "
+                        "or three time constants of the slowest decay, whichever is longer)")
     s.add_argument("--kick", type=finite("--kick"), default=None, metavar="V",
                    help="added to every speed at t = 0 (default 1e-3 (1 + |speed|))")
     _tolerances(s)
