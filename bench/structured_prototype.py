@@ -14,7 +14,13 @@ vehicle: a rigid hub (quaternion attitude, body rates w) with N identical
   evaluates that one Function per instance with ``map``; the hub block is
   factored last: ``S a_h = g``, then ``a_e = X_f - X_h a_h``.
 
-Both are compared at a random state (||vdot_s - vdot_g||_inf relative) and
+Stage 3 the same way: the dense d(vdot)/d(w, eta, eta_dot) from a per-type
+Jacobian Function (implicit differentiation at fixed accelerations, each
+beam's block eliminated) plus the rank-3 coupling through the hub
+acceleration, against the engine's ``Equations.jacobian`` (the quaternion
+columns and q_dot rows, zero and trivial here, left out).
+
+Both are compared at a random state (||new - engine||_inf relative) and
 their C emitted by CasADi's code generator, compiled as bench/ctiming.py
 does and timed in a C loop (bytes of the rhs unit, us per call).  Two
 beams built separately give byte-identical serialized Functions: a type
@@ -34,6 +40,9 @@ sys.path.insert(0, os.path.dirname(__file__))
 import ctiming  # noqa: E402
 
 MODES = 2
+#: Largest N whose global (today's) dense Jacobian unit is compiled and timed:
+#: it grows as n^2 and beyond ~55 states takes minutes to compile.
+GLOBAL_JAC_MAX = 6
 PARAMS = {"L": 10.0, "rhoA": 2.0, "EI": 400.0}
 
 
@@ -56,8 +65,9 @@ def global_model(N):
     return m
 
 
-def beam_type():
-    """The per-type Function of one beam, from the real component on a scratch model."""
+def _beam_local():
+    """One beam from the real component on a scratch model: local symbols and
+    its per-type mass blocks and forcing (module docstring)."""
     m = generator.Model("scratch", "one beam, local symbols")
     L, rhoA, EI = _beam_params(m)
     w, r0 = ca.SX.sym("w", 3), ca.SX.sym("r0", 3)
@@ -71,11 +81,37 @@ def beam_type():
     pe, H = ca.gradient(T, etad), ca.gradient(T, w)
     fe = ca.gradient(T - U, eta) - ca.jtimes(pe, eta, etad)                 # Lagrange rows of eta
     fh = -ca.cross(w, H) - ca.jtimes(H, eta, etad)                          # Euler-Poincare, Samin 1975 sec. 1
-    X = linalg.ldl_solve(linalg.ldl(Mee), ca.horzcat(Mhe.T, fe))            # M_ee^-1 [M_eh, f_e], unrolled LDL^T
-    Sb = Mhh - ca.mtimes(Mhe, X[:, :3])
-    gb = fh - ca.mtimes(Mhe, X[:, 3])
-    F = ca.Function("beam_eliminate", [w, eta, etad, r0, p], [Sb, gb, X])
-    return F, eta.numel()
+    return dict(w=w, eta=eta, etad=etad, r0=r0, p=p, Mhh=Mhh, Mhe=Mhe, Mee=Mee, fe=fe, fh=fh)
+
+
+def beam_type():
+    """The per-type elimination Function of one beam: (S_b, g_b, X) with
+    X = M_ee^-1 [M_eh, f_e] (unrolled LDL^T), S_b and g_b its Schur terms."""
+    b = _beam_local()
+    X = linalg.ldl_solve(linalg.ldl(b["Mee"]), ca.horzcat(b["Mhe"].T, b["fe"]))
+    Sb = b["Mhh"] - ca.mtimes(b["Mhe"], X[:, :3])
+    gb = b["fh"] - ca.mtimes(b["Mhe"], X[:, 3])
+    F = ca.Function("beam_eliminate", [b["w"], b["eta"], b["etad"], b["r0"], b["p"]], [Sb, gb, X])
+    return F, b["eta"].numel()
+
+
+def beam_jacobian_type():
+    """The per-type Jacobian Function of one beam (stage 3, implicit
+    differentiation at fixed accelerations a_h, a_e): with the local residuals
+    R_e = M_ee a_e + M_eh a_h - f_e and R_h = M_he a_e + M_hh a_h - f_h and
+    z = (w, eta, eta_dot): E = -M_ee^-1 dR_e/dz, P = -dR_h/dz - M_he E (its
+    Schur term), X_h = M_ee^-1 M_eh."""
+    b = _beam_local()
+    ne = b["eta"].numel()
+    ah, ae = ca.SX.sym("ah", 3), ca.SX.sym("ae", ne)
+    z = ca.vertcat(b["w"], b["eta"], b["etad"])
+    Re = ca.mtimes(b["Mee"], ae) + ca.mtimes(b["Mhe"].T, ah) - b["fe"]
+    Rh = ca.mtimes(b["Mhe"], ae) + ca.mtimes(b["Mhh"], ah) - b["fh"]
+    fac = linalg.ldl(b["Mee"])
+    E = linalg.ldl_solve(fac, -ca.jacobian(Re, z))
+    Xh = linalg.ldl_solve(fac, b["Mhe"].T)
+    P = -ca.jacobian(Rh, z) - ca.mtimes(b["Mhe"], E)
+    return ca.Function("beam_jacobian", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae], [P, E, Xh])
 
 
 def structured_rhs(N, F, ne):
@@ -93,6 +129,34 @@ def structured_rhs(N, F, ne):
     Xs = ca.horzsplit(X, 4)                                                 # [M_ee^-1 M_eh | M_ee^-1 f_e] per beam
     ae = [Xk[:, 3] - ca.mtimes(Xk[:, :3], ah) for Xk in Xs]
     return ca.Function("structured_rhs", [w, eta, etad, p], [ca.vertcat(ah, *ae)])
+
+
+def structured_jacobian(N, F, FJ, ne):
+    """MX dense d(vdot)/d(w, eta_1, eta_dot_1, ..., eta_N, eta_dot_N): the
+    per-instance Jacobians plus the rank-3 coupling through the hub
+    acceleration (docs/structured.md, stage 3), never AD of the mapped graph."""
+    J = ca.DM(np.diag([300.0, 350.0, 400.0]))
+    w = ca.MX.sym("w", 3)
+    eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
+    roots = ca.DM(np.array([_root(j, N) for j in range(N)]).T)
+    p = ca.MX.sym("p", 3)
+    W, Pp = ca.repmat(w, 1, N), ca.repmat(p, 1, N)
+    Sb, gb, X = F.map(N)(W, eta, etad, roots, Pp)
+    S = J + sum(ca.horzsplit(Sb, 3))
+    ah = ca.solve(S, -ca.cross(w, ca.mtimes(J, w)) + ca.sum2(gb))
+    Xs = ca.horzsplit(X, 4)
+    ae = ca.horzcat(*[Xk[:, 3] - ca.mtimes(Xk[:, :3], ah) for Xk in Xs])
+    P, E, Xh = FJ.map(N)(W, eta, etad, roots, Pp, ca.repmat(ah, 1, N), ae)
+    nz = 3 + 2 * ne
+    Ps, Es, Xhs = ca.horzsplit(P, nz), ca.horzsplit(E, nz), ca.horzsplit(Xh, 3)
+    dRh0 = ca.jacobian(ca.cross(w, ca.mtimes(J, w)), w)                    # the hub's own Euler rows
+    rhs_h = ca.horzcat(-dRh0 + sum(Pk[:, :3] for Pk in Ps), *[Pk[:, 3:] for Pk in Ps])
+    Yh = ca.solve(S, rhs_h)
+    rows = [Yh]
+    for j in range(N):
+        own = [Es[j][:, :3]] + [Es[j][:, 3:] if k == j else ca.MX(ne, 2 * ne) for k in range(N)]
+        rows.append(ca.horzcat(*own) - ca.mtimes(Xhs[j], Yh))
+    return ca.Function("structured_jac", [w, eta, etad, p], [ca.vertcat(*rows)])
 
 
 def compare(N, seed=3, timed=True):
@@ -124,20 +188,36 @@ def compare(N, seed=3, timed=True):
                                                      for d in "yz" for i in range(1, MODES + 1)]
     err = np.max(np.abs(vs - vd[order])) / max(1.0, np.max(np.abs(vd)))
     same = beam_type()[0].serialize() == F.serialize()
+    GJ = structured_jacobian(N, F, beam_jacobian_type(), ne)
+    cols = [nq + sidx[f"hub_w{k}"] for k in (1, 2, 3)]
+    for j in range(N):
+        cols += [idx[f"b{j}_{d}{i}"] for d in "yz" for i in range(1, MODES + 1)]
+        cols += [nq + sidx[f"b{j}_{d}{i}_dot"] for d in "yz" for i in range(1, MODES + 1)]
+    rows = [nq + k for k in order]
+    fjac = ca.Function("global_jac", [eq.x, eq.p], [eq.jacobian(eq.x)])
+    Jg = np.array(fjac(x, pval))[np.ix_(rows, cols)]
+    Js = np.array(GJ(w, eta, etad, ps))
+    jerr = np.max(np.abs(Js - Jg)) / max(1.0, np.max(np.abs(Jg)))
     if not timed:
-        return {"N": N, "states": eq.nx, "err": err, "shared": same}
-    fglob = ca.Function("global_rhs", [eq.x, eq.p], [eq.vdot])
-    ns, sizes, t_cc = ctiming.time_casadi_functions(
-        {"structured": G, "global": fglob}, {"structured": [w, eta, etad, ps], "global": [x, pval]})
-    return {"N": N, "states": eq.nx, "err": err, "shared": same, "sizes": sizes, "ns": ns, "t_cc": t_cc}
+        return {"N": N, "states": eq.nx, "err": err, "jerr": jerr, "shared": same}
+    funs = {"structured": G, "global": ca.Function("global_rhs", [eq.x, eq.p], [eq.vdot]), "structured_jac": GJ}
+    vals = {"structured": [w, eta, etad, ps], "global": [x, pval], "structured_jac": [w, eta, etad, ps]}
+    if N <= GLOBAL_JAC_MAX:
+        funs["global_jac"], vals["global_jac"] = fjac, [x, pval]
+    ns, sizes, t_cc = ctiming.time_casadi_functions(funs, vals)
+    return {"N": N, "states": eq.nx, "err": err, "jerr": jerr, "shared": same, "sizes": sizes, "ns": ns,
+            "t_cc": t_cc}
 
 if __name__ == "__main__":
     Ns = [int(a) for a in sys.argv[1:]] or [2, 6, 12]
-    print("| N beams | states | max rel. difference of vdot | one shared type | rhs C structured: KB, us "
-          "| rhs C global: KB, us |")
-    print("|---|---|---|---|---|---|")
+    print("| N beams | states | vdot, d(vdot)/dx vs engine (max rel.) | one shared type "
+          "| rhs C structured: KB, us | rhs C today: KB, us | jac C structured: KB, us | jac C today: KB, us |")
+    print("|---|---|---|---|---|---|---|---|")
     for N in Ns:
         r = compare(N)
         kb, us = r["sizes"], r["ns"]
-        print(f"| {r['N']} | {r['states']} | {r['err']:.1e} | {r['shared']} | {kb['structured'] / 1024:.0f}, "
-              f"{us['structured'] / 1e3:.2f} | {kb['global'] / 1024:.0f}, {us['global'] / 1e3:.2f} |", flush=True)
+
+        def cell(k):
+            return f"{kb[k] / 1024:.0f}, {us[k] / 1e3:.2f}" if k in us else "(not built)"
+        print(f"| {r['N']} | {r['states']} | {r['err']:.1e}, {r['jerr']:.1e} | {r['shared']} | {cell('structured')} "
+              f"| {cell('global')} | {cell('structured_jac')} | {cell('global_jac')} |", flush=True)
