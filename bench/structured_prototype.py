@@ -3,7 +3,8 @@ component, assembled by the block-arrow Schur elimination onto the hub.
 
 A prototype benchmark, not the product path (docs/structured.md).  The
 vehicle: a rigid hub (quaternion attitude, body rates w) with N identical
-``add_beam`` beams (``modes`` per direction) whose roots differ.
+``add_beam`` beams (``modes`` per direction) whose roots and axes differ
+(each radial; root and axes are the per-instance arguments).
 
 * The *global* path is today's engine: one SX Lagrangian, ``eq.xdot``.
 * The *structured* path builds one beam on a scratch model whose frame
@@ -55,13 +56,19 @@ def _root(j, N):
     return (0.5 * np.cos(a), 0.5 * np.sin(a), 0.1 * j)
 
 
+def _axes(j, N):
+    """Beam j's axes C_BA: a1 radial (along the root direction), a3 = z."""
+    a = 2 * np.pi * j / N
+    return np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+
+
 def global_model(N):
     m = generator.Model(f"hub_{N}_beams", "structured prototype")
     L, rhoA, EI = _beam_params(m)
     hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=np.diag([300.0, 350.0, 400.0]), attitude="quaternion")
     for j in range(N):
-        add_beam(m, hub.frame, f"b{j}", L=L, section=Section(rhoA, EI, EI), root=_root(j, N), modes=MODES,
-                 outputs=False)
+        add_beam(m, hub.frame, f"b{j}", L=L, section=Section(rhoA, EI, EI), root=_root(j, N), axes=_axes(j, N),
+                 modes=MODES, outputs=False)
     return m
 
 
@@ -70,10 +77,12 @@ def _beam_local():
     its per-type mass blocks and forcing (module docstring)."""
     m = generator.Model("scratch", "one beam, local symbols")
     L, rhoA, EI = _beam_params(m)
-    w, r0 = ca.SX.sym("w", 3), ca.SX.sym("r0", 3)
-    b = add_beam(m, Frame(w=w), "b", L=L, section=Section(rhoA, EI, EI), root=r0, modes=MODES, outputs=False)
+    w, r0, C = ca.SX.sym("w", 3), ca.SX.sym("r0", 3), ca.SX.sym("C_BA", 3, 3)
+    b = add_beam(m, Frame(w=w), "b", L=L, section=Section(rhoA, EI, EI), root=r0, axes=C, modes=MODES,
+                 outputs=False)
     eta, etad = ca.vertcat(b.P, b.Q), ca.vertcat(b.Pd, b.Qd)
     p = ca.vertcat(L, rhoA, EI)
+    r0 = ca.vertcat(r0, ca.reshape(C, 9, 1))            # the per-instance placement: root and axes
     T, U = b.T, b.U
     z = ca.vertcat(w, etad)
     Mz = ca.hessian(T, z)[0]
@@ -114,12 +123,17 @@ def beam_jacobian_type():
     return ca.Function("beam_jacobian", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae], [P, E, Xh])
 
 
+def _placements(N):
+    """Per-instance arguments: root (3) and axes C_BA column-major (9), one column per beam."""
+    return ca.DM(np.array([np.concatenate([_root(j, N), _axes(j, N).ravel(order="F")]) for j in range(N)]).T)
+
+
 def structured_rhs(N, F, ne):
     """MX rhs of the hub + N beams: vdot = [w_dot; eta_dot_dot per beam]."""
     J = ca.DM(np.diag([300.0, 350.0, 400.0]))
     w = ca.MX.sym("w", 3)
     eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
-    roots = ca.DM(np.array([_root(j, N) for j in range(N)]).T)
+    roots = _placements(N)
     p = ca.MX.sym("p", 3)
     Fm = F.map(N)
     Sb, gb, X = Fm(ca.repmat(w, 1, N), eta, etad, roots, ca.repmat(p, 1, N))
@@ -138,7 +152,7 @@ def structured_jacobian(N, F, FJ, ne):
     J = ca.DM(np.diag([300.0, 350.0, 400.0]))
     w = ca.MX.sym("w", 3)
     eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
-    roots = ca.DM(np.array([_root(j, N) for j in range(N)]).T)
+    roots = _placements(N)
     p = ca.MX.sym("p", 3)
     W, Pp = ca.repmat(w, 1, N), ca.repmat(p, 1, N)
     Sb, gb, X = F.map(N)(W, eta, etad, roots, Pp)

@@ -129,7 +129,7 @@ class Beam:
     Pd: ca.SX
     Qd: ca.SX
     fam: object
-    axes: ca.DM
+    axes: object          # C_BA: a DM, or an SX for per-instance axes (kinematics.axes_matrix)
     root: ca.SX
     A: ca.SX = None           # torsion coordinates
     T: ca.SX = 0
@@ -177,7 +177,7 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
                     f"beam {name!r}: option {opt} is not available for a deploying beam "
                     "(its convective slope rates are not modelled)")
     fam = family(shape, modes) if modes else None
-    axes = ca.DM.eye(3) if axes is None else ca.DM(axes)
+    axes = kinematics.axes_matrix(axes)
     root = ca.vertcat(*root) if isinstance(root, (list, tuple)) else root
     beam = Beam(name, L, *_bending_coordinates(m, name, modes), fam, axes, root)
     small = [beam.P, beam.Q, beam.Pd, beam.Qd]

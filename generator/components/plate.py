@@ -39,7 +39,7 @@ import functools
 import casadi as ca
 import numpy as np
 
-from ..core import shapes
+from ..core import kinematics, shapes
 from .beam import _deployment_rate, family as beam_family
 from ..core.continuum import Domain, truncate
 from .deploy import Continuum, Deployment, Rigid
@@ -78,7 +78,7 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     psi = beam_family("clamped_free", modes_length)
     phi = shapes.FreeFree(modes_width) if modes_width not in _FF else _FF[modes_width]
     _FF[modes_width] = phi
-    axes = ca.DM.eye(3) if axes is None else ca.DM(axes)
+    axes = kinematics.axes_matrix(axes)
     root = ca.vertcat(*root) if isinstance(root, (list, tuple)) else root
     H, Hd = {}, {}
     for i in range(modes_width):

@@ -37,6 +37,20 @@ def _vector3(value, what, frame):
     return v
 
 
+def axes_matrix(axes):
+    """A component's axes ``C_BA`` (columns a1, a2, a3 in the parent's axes)
+    as CasADi: the identity for ``None``, a DM when every entry is a number,
+    else an SX.  Symbolic axes let one component function serve instances
+    that differ only in orientation (Modi's beams along +-x, +-y, +-z), the
+    axes then being a per-instance argument (docs/structured.md)."""
+    if axes is None:
+        return ca.DM.eye(3)
+    A = ca.SX(axes)
+    if A.shape != (3, 3):
+        raise ModelDefinitionError(f"axes must be 3x3, got shape {A.shape}")
+    return ca.DM(A) if A.is_constant() else A
+
+
 @dataclass(frozen=True)
 class Frame:
     """The frame a component hangs on: the motion of its parent body, in that
