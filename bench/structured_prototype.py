@@ -72,17 +72,21 @@ def global_model(N):
     return m
 
 
-def _beam_local():
+def _beam_local(outside=False):
     """One beam from the real component on a scratch model: local symbols and
-    its per-type mass blocks and forcing (module docstring)."""
+    its per-type mass blocks and forcing (module docstring).  ``outside``:
+    the beam is built in its own axes (axes = identity, root and frame rates
+    in beam axes, r_A = C_BA^T r0, w_A = C_BA^T w); the assembly rotates
+    (docs/structured.md).  Otherwise root and axes are per-instance symbols."""
     m = generator.Model("scratch", "one beam, local symbols")
     L, rhoA, EI = _beam_params(m)
     w, r0, C = ca.SX.sym("w", 3), ca.SX.sym("r0", 3), ca.SX.sym("C_BA", 3, 3)
-    b = add_beam(m, Frame(w=w), "b", L=L, section=Section(rhoA, EI, EI), root=r0, axes=C, modes=MODES,
-                 outputs=False)
+    b = add_beam(m, Frame(w=w), "b", L=L, section=Section(rhoA, EI, EI), root=r0, axes=None if outside else C,
+                 modes=MODES, outputs=False)
     eta, etad = ca.vertcat(b.P, b.Q), ca.vertcat(b.Pd, b.Qd)
     p = ca.vertcat(L, rhoA, EI)
-    r0 = ca.vertcat(r0, ca.reshape(C, 9, 1))            # the per-instance placement: root and axes
+    if not outside:
+        r0 = ca.vertcat(r0, ca.reshape(C, 9, 1))        # the per-instance placement: root and axes
     T, U = b.T, b.U
     z = ca.vertcat(w, etad)
     Mz = ca.hessian(T, z)[0]
@@ -93,10 +97,10 @@ def _beam_local():
     return dict(w=w, eta=eta, etad=etad, r0=r0, p=p, Mhh=Mhh, Mhe=Mhe, Mee=Mee, fe=fe, fh=fh)
 
 
-def beam_type():
+def beam_type(outside=False):
     """The per-type elimination Function of one beam: (S_b, g_b, X) with
     X = M_ee^-1 [M_eh, f_e] (unrolled LDL^T), S_b and g_b its Schur terms."""
-    b = _beam_local()
+    b = _beam_local(outside)
     X = linalg.ldl_solve(linalg.ldl(b["Mee"]), ca.horzcat(b["Mhe"].T, b["fe"]))
     Sb = b["Mhh"] - ca.mtimes(b["Mhe"], X[:, :3])
     gb = b["fh"] - ca.mtimes(b["Mhe"], X[:, 3])
@@ -104,13 +108,13 @@ def beam_type():
     return F, b["eta"].numel()
 
 
-def beam_jacobian_type():
+def beam_jacobian_type(outside=False):
     """The per-type Jacobian Function of one beam (stage 3, implicit
     differentiation at fixed accelerations a_h, a_e): with the local residuals
     R_e = M_ee a_e + M_eh a_h - f_e and R_h = M_he a_e + M_hh a_h - f_h and
     z = (w, eta, eta_dot): E = -M_ee^-1 dR_e/dz, P = -dR_h/dz - M_he E (its
     Schur term), X_h = M_ee^-1 M_eh."""
-    b = _beam_local()
+    b = _beam_local(outside)
     ne = b["eta"].numel()
     ah, ae = ca.SX.sym("ah", 3), ca.SX.sym("ae", ne)
     z = ca.vertcat(b["w"], b["eta"], b["etad"])
@@ -123,46 +127,64 @@ def beam_jacobian_type():
     return ca.Function("beam_jacobian", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae], [P, E, Xh])
 
 
-def _placements(N):
-    """Per-instance arguments: root (3) and axes C_BA column-major (9), one column per beam."""
+def _placements(N, outside=False):
+    """Per-instance arguments, one column per beam: root (3) and axes C_BA
+    column-major (9); with ``outside`` the root in beam axes C_BA^T r0 (3)."""
+    if outside:
+        return ca.DM(np.array([_axes(j, N).T @ np.array(_root(j, N)) for j in range(N)]).T)
     return ca.DM(np.array([np.concatenate([_root(j, N), _axes(j, N).ravel(order="F")]) for j in range(N)]).T)
 
 
-def structured_rhs(N, F, ne):
-    """MX rhs of the hub + N beams: vdot = [w_dot; eta_dot_dot per beam]."""
+def _rotations(N, outside):
+    """C_BA of each beam (identity when the function carries its own axes)."""
+    return [ca.DM(_axes(j, N)) if outside else ca.DM.eye(3) for j in range(N)]
+
+
+def _to_beam_axes(v, Cs):
+    """3 x N: C_k^T v for each beam k (v: MX 3-vector)."""
+    return ca.horzcat(*[ca.mtimes(C.T, v) for C in Cs])
+
+
+def _hub_terms(F, N, w, eta, etad, p, outside):
+    """Per-beam elimination and the hub solve: (a_h, a_e (ne x N), S, Xs, Cs)."""
     J = ca.DM(np.diag([300.0, 350.0, 400.0]))
-    w = ca.MX.sym("w", 3)
-    eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
-    roots = _placements(N)
-    p = ca.MX.sym("p", 3)
-    Fm = F.map(N)
-    Sb, gb, X = Fm(ca.repmat(w, 1, N), eta, etad, roots, ca.repmat(p, 1, N))
-    S = J + sum(ca.horzsplit(Sb, 3))
-    g = -ca.cross(w, ca.mtimes(J, w)) + ca.sum2(gb)
+    Cs = _rotations(N, outside)
+    Sb, gb, X = F.map(N)(_to_beam_axes(w, Cs), eta, etad, _placements(N, outside), ca.repmat(p, 1, N))
+    Sbs, gbs = ca.horzsplit(Sb, 3), ca.horzsplit(gb, 1)
+    S = J + sum(ca.mtimes([C, Sk, C.T]) for C, Sk in zip(Cs, Sbs))
+    g = -ca.cross(w, ca.mtimes(J, w)) + sum(ca.mtimes(C, gk) for C, gk in zip(Cs, gbs))
     ah = ca.solve(S, g)
     Xs = ca.horzsplit(X, 4)                                                 # [M_ee^-1 M_eh | M_ee^-1 f_e] per beam
-    ae = [Xk[:, 3] - ca.mtimes(Xk[:, :3], ah) for Xk in Xs]
-    return ca.Function("structured_rhs", [w, eta, etad, p], [ca.vertcat(ah, *ae)])
+    ae = ca.horzcat(*[Xk[:, 3] - ca.mtimes(Xk[:, :3], ca.mtimes(C.T, ah)) for Xk, C in zip(Xs, Cs)])
+    return ah, ae, S, Cs, J
 
 
-def structured_jacobian(N, F, FJ, ne):
-    """MX dense d(vdot)/d(w, eta_1, eta_dot_1, ..., eta_N, eta_dot_N): the
-    per-instance Jacobians plus the rank-3 coupling through the hub
-    acceleration (docs/structured.md, stage 3), never AD of the mapped graph."""
-    J = ca.DM(np.diag([300.0, 350.0, 400.0]))
+def structured_rhs(N, F, ne, outside=False):
+    """MX rhs of the hub + N beams: vdot = [w_dot; eta_dot_dot per beam]."""
     w = ca.MX.sym("w", 3)
     eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
-    roots = _placements(N)
     p = ca.MX.sym("p", 3)
-    W, Pp = ca.repmat(w, 1, N), ca.repmat(p, 1, N)
-    Sb, gb, X = F.map(N)(W, eta, etad, roots, Pp)
-    S = J + sum(ca.horzsplit(Sb, 3))
-    ah = ca.solve(S, -ca.cross(w, ca.mtimes(J, w)) + ca.sum2(gb))
-    Xs = ca.horzsplit(X, 4)
-    ae = ca.horzcat(*[Xk[:, 3] - ca.mtimes(Xk[:, :3], ah) for Xk in Xs])
-    P, E, Xh = FJ.map(N)(W, eta, etad, roots, Pp, ca.repmat(ah, 1, N), ae)
+    ah, ae, _, _, _ = _hub_terms(F, N, w, eta, etad, p, outside)
+    return ca.Function("structured_rhs", [w, eta, etad, p], [ca.vertcat(ah, ca.vec(ae))])
+
+
+def structured_jacobian(N, F, FJ, ne, outside=False):
+    """MX dense d(vdot)/d(w, eta_1, eta_dot_1, ..., eta_N, eta_dot_N): the
+    per-instance Jacobians plus the rank-3 coupling through the hub
+    acceleration (docs/structured.md, stage 3), never AD of the mapped graph.
+    With ``outside`` the beam functions work in beam axes and the w columns
+    and hub rows are rotated here (d/dw = d/dw_A C^T, hub rows C .)."""
+    w = ca.MX.sym("w", 3)
+    eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
+    p = ca.MX.sym("p", 3)
+    ah, ae, S, Cs, J = _hub_terms(F, N, w, eta, etad, p, outside)
+    P, E, Xh = FJ.map(N)(_to_beam_axes(w, Cs), eta, etad, _placements(N, outside), ca.repmat(p, 1, N),
+                         _to_beam_axes(ah, Cs), ae)
     nz = 3 + 2 * ne
     Ps, Es, Xhs = ca.horzsplit(P, nz), ca.horzsplit(E, nz), ca.horzsplit(Xh, 3)
+    Ps = [ca.horzcat(ca.mtimes([C, Pk[:, :3], C.T]), ca.mtimes(C, Pk[:, 3:])) for C, Pk in zip(Cs, Ps)]
+    Es = [ca.horzcat(ca.mtimes(Ek[:, :3], C.T), Ek[:, 3:]) for C, Ek in zip(Cs, Es)]
+    Xhs = [ca.mtimes(Xk, C.T) for C, Xk in zip(Cs, Xhs)]
     dRh0 = ca.jacobian(ca.cross(w, ca.mtimes(J, w)), w)                    # the hub's own Euler rows
     rhs_h = ca.horzcat(-dRh0 + sum(Pk[:, :3] for Pk in Ps), *[Pk[:, 3:] for Pk in Ps])
     Yh = ca.solve(S, rhs_h)
@@ -173,13 +195,14 @@ def structured_jacobian(N, F, FJ, ne):
     return ca.Function("structured_jac", [w, eta, etad, p], [ca.vertcat(*rows)])
 
 
-def compare(N, seed=3, timed=True):
+def compare(N, seed=3, timed=True, outside=False):
     """``{"err", "shared", ...}`` for hub + N beams; with ``timed`` also the C
-    unit sizes, ns per call and compile time of both rhs."""
+    unit sizes, ns per call and compile time of both rhs.  ``outside``: the
+    beam functions in beam axes, rotated by the assembly."""
     m = global_model(N)
     eq = m.equations()
-    F, ne = beam_type()
-    G = structured_rhs(N, F, ne)
+    F, ne = beam_type(outside)
+    G = structured_rhs(N, F, ne, outside)
     rng = np.random.default_rng(seed)
     x = 0.05 * rng.standard_normal(eq.nx)
     nq = eq.q.numel()
@@ -201,8 +224,8 @@ def compare(N, seed=3, timed=True):
     order = [sidx[f"hub_w{k}"] for k in (1, 2, 3)] + [sidx[f"b{j}_{d}{i}_dot"] for j in range(N)
                                                      for d in "yz" for i in range(1, MODES + 1)]
     err = np.max(np.abs(vs - vd[order])) / max(1.0, np.max(np.abs(vd)))
-    same = beam_type()[0].serialize() == F.serialize()
-    GJ = structured_jacobian(N, F, beam_jacobian_type(), ne)
+    same = beam_type(outside)[0].serialize() == F.serialize()
+    GJ = structured_jacobian(N, F, beam_jacobian_type(outside), ne, outside)
     cols = [nq + sidx[f"hub_w{k}"] for k in (1, 2, 3)]
     for j in range(N):
         cols += [idx[f"b{j}_{d}{i}"] for d in "yz" for i in range(1, MODES + 1)]
@@ -223,15 +246,17 @@ def compare(N, seed=3, timed=True):
             "t_cc": t_cc}
 
 if __name__ == "__main__":
-    Ns = [int(a) for a in sys.argv[1:]] or [2, 6, 12]
-    print("| N beams | states | vdot, d(vdot)/dx vs engine (max rel.) | one shared type "
+    Ns = [int(a) for a in sys.argv[1:]] or [2, 6, 12, 24]
+    print("| N beams | states | axes | vdot, d(vdot)/dx vs engine (max rel.) | one shared type "
           "| rhs C structured: KB, us | rhs C today: KB, us | jac C structured: KB, us | jac C today: KB, us |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for N in Ns:
-        r = compare(N)
-        kb, us = r["sizes"], r["ns"]
+        for outside in (False, True):
+            r = compare(N, outside=outside)
+            kb, us = r["sizes"], r["ns"]
 
-        def cell(k):
-            return f"{kb[k] / 1024:.0f}, {us[k] / 1e3:.2f}" if k in us else "(not built)"
-        print(f"| {r['N']} | {r['states']} | {r['err']:.1e}, {r['jerr']:.1e} | {r['shared']} | {cell('structured')} "
-              f"| {cell('global')} | {cell('structured_jac')} | {cell('global_jac')} |", flush=True)
+            def cell(k):
+                return f"{kb[k] / 1024:.0f}, {us[k] / 1e3:.2f}" if k in us else "(not built)"
+            print(f"| {r['N']} | {r['states']} | {'rotated outside' if outside else 'per-instance argument'} "
+                  f"| {r['err']:.1e}, {r['jerr']:.1e} | {r['shared']} | {cell('structured')} "
+                  f"| {cell('global')} | {cell('structured_jac')} | {cell('global_jac')} |", flush=True)

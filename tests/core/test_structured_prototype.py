@@ -14,9 +14,12 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "bench"))
 import structured_prototype as sp  # noqa: E402
 
 
+@pytest.mark.parametrize("outside", [False, True], ids=["axes-argument", "axes-outside"])
 @pytest.mark.parametrize("N", [1, 3])
-def test_per_type_elimination_equals_the_engine(N):
-    r = sp.compare(N, seed=7, timed=False)
+def test_per_type_elimination_equals_the_engine(N, outside):
+    """Both placements: root and axes as per-instance arguments of the shared
+    function, or the function in beam axes with the assembly rotating."""
+    r = sp.compare(N, seed=7, timed=False, outside=outside)
     assert r["shared"]
     assert r["err"] < 1e-13
     assert r["jerr"] < 1e-13          # stage 3: the dense d(vdot)/dx from per-type Jacobians
