@@ -15,8 +15,9 @@ vehicle: a rigid hub (quaternion attitude, body rates w) with N identical
   evaluates that one Function per instance with ``map``; the hub block is
   factored last: ``S a_h = g``, then ``a_e = X_f - X_h a_h``.
 
-Stage 3 the same way: the dense d(vdot)/d(w, eta, eta_dot) from a per-type
-Jacobian Function (implicit differentiation at fixed accelerations, each
+Stage 3 the same way: a jvp from a per-type forward-mode Function (one
+direction, against ``derivatives.jvp``) and the dense d(vdot)/d(w, eta,
+eta_dot) from a per-type Jacobian Function (implicit differentiation at fixed accelerations, each
 beam's block eliminated) plus the rank-3 coupling through the hub
 acceleration, against the engine's ``Equations.jacobian`` (the quaternion
 columns and q_dot rows, zero and trivial here, left out).
@@ -35,7 +36,7 @@ import numpy as np
 
 import generator
 from generator import Frame, Section, add_beam, add_rigid_body
-from generator.core import linalg
+from generator.core import derivatives, linalg
 
 sys.path.insert(0, os.path.dirname(__file__))
 import ctiming  # noqa: E402
@@ -125,6 +126,40 @@ def beam_jacobian_type(outside=False):
     Xh = linalg.ldl_solve(fac, b["Mhe"].T)
     P = -ca.jacobian(Rh, z) - ca.mtimes(b["Mhe"], E)
     return ca.Function("beam_jacobian", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae], [P, E, Xh])
+
+
+def beam_jvp_type(outside=False):
+    """The per-type jvp Function of one beam (one direction dz of its local
+    z = (w, eta, eta_dot), forward mode): r_e = -dR_e/dz dz, r_h = -dR_h/dz dz;
+    returns E = M_ee^-1 r_e, P = r_h - M_he E and X_h = M_ee^-1 M_eh."""
+    b = _beam_local(outside)
+    ne = b["eta"].numel()
+    ah, ae, dz = ca.SX.sym("ah", 3), ca.SX.sym("ae", ne), ca.SX.sym("dz", 3 + 2 * ne)
+    z = ca.vertcat(b["w"], b["eta"], b["etad"])
+    Re = ca.mtimes(b["Mee"], ae) + ca.mtimes(b["Mhe"].T, ah) - b["fe"]
+    Rh = ca.mtimes(b["Mhe"], ae) + ca.mtimes(b["Mhh"], ah) - b["fh"]
+    fac = linalg.ldl(b["Mee"])
+    E = linalg.ldl_solve(fac, -ca.jtimes(Re, z, dz))
+    Xh = linalg.ldl_solve(fac, b["Mhe"].T)
+    P = -ca.jtimes(Rh, z, dz) - ca.mtimes(b["Mhe"], E)
+    return ca.Function("beam_jvp", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae, dz], [P, E, Xh])
+
+
+def structured_jvp(N, F, FV, ne, outside=False):
+    """MX d(vdot) = J dz for one direction dz = (dw, deta (ne x N), detad (ne x N))."""
+    w = ca.MX.sym("w", 3)
+    eta, etad = ca.MX.sym("eta", ne, N), ca.MX.sym("etad", ne, N)
+    dw, deta, detad = ca.MX.sym("dw", 3), ca.MX.sym("deta", ne, N), ca.MX.sym("detad", ne, N)
+    p = ca.MX.sym("p", 3)
+    ah, ae, S, Cs, J = _hub_terms(F, N, w, eta, etad, p, outside)
+    dz = ca.vertcat(_to_beam_axes(dw, Cs), deta, detad)
+    P, E, Xh = FV.map(N)(_to_beam_axes(w, Cs), eta, etad, _placements(N, outside), ca.repmat(p, 1, N),
+                         _to_beam_axes(ah, Cs), ae, dz)
+    Ps, Xhs = ca.horzsplit(P, 1), ca.horzsplit(Xh, 3)
+    dRh0 = ca.jtimes(ca.cross(w, ca.mtimes(J, w)), w, dw)
+    Yh = ca.solve(S, -dRh0 + sum(ca.mtimes(C, Pk) for C, Pk in zip(Cs, Ps)))
+    Ye = E - ca.horzcat(*[ca.mtimes(Xk, ca.mtimes(C.T, Yh)) for C, Xk in zip(Cs, Xhs)])
+    return ca.Function("structured_jvp", [w, eta, etad, p, dw, deta, detad], [ca.vertcat(Yh, ca.vec(Ye))])
 
 
 def _placements(N, outside=False):
@@ -235,28 +270,49 @@ def compare(N, seed=3, timed=True, outside=False):
     Jg = np.array(fjac(x, pval))[np.ix_(rows, cols)]
     Js = np.array(GJ(w, eta, etad, ps))
     jerr = np.max(np.abs(Js - Jg)) / max(1.0, np.max(np.abs(Jg)))
+    GV = structured_jvp(N, F, beam_jvp_type(outside), ne, outside)
+    seed = rng.standard_normal(len(cols))
+    dxg = np.zeros(eq.nx)
+    dxg[cols] = seed
+    dx_s, u0 = ca.SX.sym("dx", eq.nx), ca.SX.zeros(eq.u.numel())
+    fjvp = ca.Function("global_jvp", [eq.x, eq.p, dx_s],
+                       [derivatives.jvp(eq, dx_s, u0, ca.SX.zeros(eq.p.numel()))[nq:]])
+    vg = np.array(fjvp(x, pval, dxg)).ravel()[order]
+    nb = 2 * ne
+    dw = seed[:3]
+    blocks = seed[3:].reshape(N, nb)
+    deta, detad = blocks[:, :ne].T, blocks[:, ne:].T
+    vsj = np.array(GV(w, eta, etad, ps, dw, deta, detad)).ravel()
+    verr = np.max(np.abs(vsj - vg)) / max(1.0, np.max(np.abs(vg)))
     if not timed:
-        return {"N": N, "states": eq.nx, "err": err, "jerr": jerr, "shared": same}
-    funs = {"structured": G, "global": ca.Function("global_rhs", [eq.x, eq.p], [eq.vdot]), "structured_jac": GJ}
-    vals = {"structured": [w, eta, etad, ps], "global": [x, pval], "structured_jac": [w, eta, etad, ps]}
+        return {"N": N, "states": eq.nx, "err": err, "jerr": jerr, "verr": verr, "shared": same}
+    funs = {"structured": G, "global": ca.Function("global_rhs", [eq.x, eq.p], [eq.vdot]), "structured_jac": GJ,
+            "structured_jvp": GV, "global_jvp": fjvp}
+    vals = {"structured": [w, eta, etad, ps], "global": [x, pval], "structured_jac": [w, eta, etad, ps],
+            "structured_jvp": [w, eta, etad, ps, dw, deta, detad], "global_jvp": [x, pval, dxg]}
     if N <= GLOBAL_JAC_MAX:
         funs["global_jac"], vals["global_jac"] = fjac, [x, pval]
     ns, sizes, t_cc = ctiming.time_casadi_functions(funs, vals)
-    return {"N": N, "states": eq.nx, "err": err, "jerr": jerr, "shared": same, "sizes": sizes, "ns": ns,
-            "t_cc": t_cc}
+    return {"N": N, "states": eq.nx, "err": err, "jerr": jerr, "verr": verr, "shared": same, "sizes": sizes,
+            "ns": ns, "t_cc": t_cc}
 
 if __name__ == "__main__":
     Ns = [int(a) for a in sys.argv[1:]] or [2, 6, 12, 24]
-    print("| N beams | states | axes | vdot, d(vdot)/dx vs engine (max rel.) | one shared type "
-          "| rhs C structured: KB, us | rhs C today: KB, us | jac C structured: KB, us | jac C today: KB, us |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| N beams | states | axes | vdot, d(vdot)/dx, jvp vs engine (max rel.) | one shared type "
+          "| rhs C structured: KB, us | rhs C today: KB, us | jvp C structured: KB, us, / rhs "
+          "| jvp C today: KB, us, / rhs | jac C structured: KB, us | jac C today: KB, us |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for N in Ns:
         for outside in (False, True):
             r = compare(N, outside=outside)
             kb, us = r["sizes"], r["ns"]
 
-            def cell(k):
-                return f"{kb[k] / 1024:.0f}, {us[k] / 1e3:.2f}" if k in us else "(not built)"
-            print(f"| {r['N']} | {r['states']} | {'rotated outside' if outside else 'per-instance argument'} "
-                  f"| {r['err']:.1e}, {r['jerr']:.1e} | {r['shared']} | {cell('structured')} "
-                  f"| {cell('global')} | {cell('structured_jac')} | {cell('global_jac')} |", flush=True)
+            def cell(k, base=None):
+                if k not in us:
+                    return "(not built)"
+                out = f"{kb[k] / 1024:.0f}, {us[k] / 1e3:.2f}"
+                return out + (f", {us[k] / us[base]:.1f}x" if base else "")
+            print(f"| {r['N']} | {r['states']} | {'rotated outside' if outside else 'argument'} "
+                  f"| {r['err']:.1e}, {r['jerr']:.1e}, {r['verr']:.1e} | {r['shared']} | {cell('structured')} "
+                  f"| {cell('global')} | {cell('structured_jvp', 'structured')} | {cell('global_jvp', 'global')} "
+                  f"| {cell('structured_jac')} | {cell('global_jac')} |", flush=True)
