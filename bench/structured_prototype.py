@@ -115,6 +115,15 @@ def beam_jacobian_type(outside=False):
     R_e = M_ee a_e + M_eh a_h - f_e and R_h = M_he a_e + M_hh a_h - f_h and
     z = (w, eta, eta_dot): E = -M_ee^-1 dR_e/dz, P = -dR_h/dz - M_he E (its
     Schur term), X_h = M_ee^-1 M_eh."""
+    b, ah, ae, z, Re, Rh, fac, Xh = _residuals(outside)
+    E = linalg.ldl_solve(fac, -ca.jacobian(Re, z))
+    P = -ca.jacobian(Rh, z) - ca.mtimes(b["Mhe"], E)
+    return ca.Function("beam_jacobian", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae], [P, E, Xh])
+
+
+def _residuals(outside):
+    """The local residuals at fixed accelerations (beam_jacobian_type) and
+    the factor of M_ee: (beam, a_h, a_e, z, R_e, R_h, LDL^T of M_ee, X_h)."""
     b = _beam_local(outside)
     ne = b["eta"].numel()
     ah, ae = ca.SX.sym("ah", 3), ca.SX.sym("ae", ne)
@@ -122,25 +131,16 @@ def beam_jacobian_type(outside=False):
     Re = ca.mtimes(b["Mee"], ae) + ca.mtimes(b["Mhe"].T, ah) - b["fe"]
     Rh = ca.mtimes(b["Mhe"], ae) + ca.mtimes(b["Mhh"], ah) - b["fh"]
     fac = linalg.ldl(b["Mee"])
-    E = linalg.ldl_solve(fac, -ca.jacobian(Re, z))
-    Xh = linalg.ldl_solve(fac, b["Mhe"].T)
-    P = -ca.jacobian(Rh, z) - ca.mtimes(b["Mhe"], E)
-    return ca.Function("beam_jacobian", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae], [P, E, Xh])
+    return b, ah, ae, z, Re, Rh, fac, linalg.ldl_solve(fac, b["Mhe"].T)
 
 
 def beam_jvp_type(outside=False):
     """The per-type jvp Function of one beam (one direction dz of its local
     z = (w, eta, eta_dot), forward mode): r_e = -dR_e/dz dz, r_h = -dR_h/dz dz;
     returns E = M_ee^-1 r_e, P = r_h - M_he E and X_h = M_ee^-1 M_eh."""
-    b = _beam_local(outside)
-    ne = b["eta"].numel()
-    ah, ae, dz = ca.SX.sym("ah", 3), ca.SX.sym("ae", ne), ca.SX.sym("dz", 3 + 2 * ne)
-    z = ca.vertcat(b["w"], b["eta"], b["etad"])
-    Re = ca.mtimes(b["Mee"], ae) + ca.mtimes(b["Mhe"].T, ah) - b["fe"]
-    Rh = ca.mtimes(b["Mhe"], ae) + ca.mtimes(b["Mhh"], ah) - b["fh"]
-    fac = linalg.ldl(b["Mee"])
+    b, ah, ae, z, Re, Rh, fac, Xh = _residuals(outside)
+    dz = ca.SX.sym("dz", z.numel())
     E = linalg.ldl_solve(fac, -ca.jtimes(Re, z, dz))
-    Xh = linalg.ldl_solve(fac, b["Mhe"].T)
     P = -ca.jtimes(Rh, z, dz) - ca.mtimes(b["Mhe"], E)
     return ca.Function("beam_jvp", [b["w"], b["eta"], b["etad"], b["r0"], b["p"], ah, ae, dz], [P, E, Xh])
 
