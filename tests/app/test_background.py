@@ -98,7 +98,8 @@ def _alive(pid):
 
 
 @needs_fork
-@pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="needs Linux /proc to find the child")
+@pytest.mark.skipif(not os.path.exists(f"/proc/self/task/{os.getpid()}/children"),
+                    reason="needs Linux /proc/<pid>/task/<tid>/children (CONFIG_PROC_CHILDREN) to find the child")
 def test_sigterm_during_a_report_leaves_no_child_and_no_report(tmp_path):
     """SIGTERM to ``report`` while its response child runs: exit 143, the
     child gone (killed by the parent or by PR_SET_PDEATHSIG), no index.html
