@@ -46,6 +46,13 @@ MODES = 2
 #: it grows as n^2 and beyond ~55 states takes minutes to compile.
 GLOBAL_JAC_MAX = 6
 PARAMS = {"L": 10.0, "rhoA": 2.0, "EI": 400.0}
+#: The hub's central inertia (kg m^2).
+HUB_INERTIA = np.diag([300.0, 350.0, 400.0])
+
+
+def _modal(j):
+    """The coordinate names of beam j's modes: y1.., then z1.. (add_beam's order)."""
+    return [f"b{j}_{d}{i}" for d in "yz" for i in range(1, MODES + 1)]
 
 
 def _beam_params(m):
@@ -66,7 +73,7 @@ def _axes(j, N):
 def global_model(N):
     m = generator.Model(f"hub_{N}_beams", "structured prototype")
     L, rhoA, EI = _beam_params(m)
-    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=np.diag([300.0, 350.0, 400.0]), attitude="quaternion")
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=HUB_INERTIA, attitude="quaternion")
     for j in range(N):
         add_beam(m, hub.frame, f"b{j}", L=L, section=Section(rhoA, EI, EI), root=_root(j, N), axes=_axes(j, N),
                  modes=MODES, outputs=False)
@@ -182,7 +189,7 @@ def _to_beam_axes(v, Cs):
 
 def _hub_terms(F, N, w, eta, etad, p, outside):
     """Per-beam elimination and the hub solve: (a_h, a_e (ne x N), S, Xs, Cs)."""
-    J = ca.DM(np.diag([300.0, 350.0, 400.0]))
+    J = ca.DM(HUB_INERTIA)
     Cs = _rotations(N, outside)
     Sb, gb, X = F.map(N)(_to_beam_axes(w, Cs), eta, etad, _placements(N, outside), ca.repmat(p, 1, N))
     Sbs, gbs = ca.horzsplit(Sb, 3), ca.horzsplit(gb, 1)
@@ -252,19 +259,17 @@ def compare(N, seed=3, timed=True, outside=False):
     w = v[:3]
     idx = {n: k for k, n in enumerate(names)}
     sidx = {n: k for k, n in enumerate(speeds)}
-    eta = np.array([[x[idx[f"b{j}_{d}{i}"]] for d in "yz" for i in range(1, MODES + 1)] for j in range(N)]).T
-    etad = np.array([[v[sidx[f"b{j}_{d}{i}_dot"]] for d in "yz" for i in range(1, MODES + 1)] for j in range(N)]).T
+    eta = np.array([[x[idx[n]] for n in _modal(j)] for j in range(N)]).T
+    etad = np.array([[v[sidx[n + "_dot"]] for n in _modal(j)] for j in range(N)]).T
     ps = np.array([PARAMS[k] for k in ("L", "rhoA", "EI")])
     vs = np.array(G(w, eta, etad, ps)).ravel()
-    order = [sidx[f"hub_w{k}"] for k in (1, 2, 3)] + [sidx[f"b{j}_{d}{i}_dot"] for j in range(N)
-                                                     for d in "yz" for i in range(1, MODES + 1)]
+    order = [sidx[f"hub_w{k}"] for k in (1, 2, 3)] + [sidx[n + "_dot"] for j in range(N) for n in _modal(j)]
     err = np.max(np.abs(vs - vd[order])) / max(1.0, np.max(np.abs(vd)))
     same = beam_type(outside)[0].serialize() == F.serialize()
     GJ = structured_jacobian(N, F, beam_jacobian_type(outside), ne, outside)
     cols = [nq + sidx[f"hub_w{k}"] for k in (1, 2, 3)]
     for j in range(N):
-        cols += [idx[f"b{j}_{d}{i}"] for d in "yz" for i in range(1, MODES + 1)]
-        cols += [nq + sidx[f"b{j}_{d}{i}_dot"] for d in "yz" for i in range(1, MODES + 1)]
+        cols += [idx[n] for n in _modal(j)] + [nq + sidx[n + "_dot"] for n in _modal(j)]
     rows = [nq + k for k in order]
     fjac = ca.Function("global_jac", [eq.x, eq.p], [eq.jacobian(eq.x)])
     Jg = np.array(fjac(x, pval))[np.ix_(rows, cols)]

@@ -158,7 +158,8 @@ def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=None, atol=No
     atol in (0, 1], max_step finite > 0), the method, known and finite
     ``init`` values, the ``inputs`` (:func:`generator.analysis.inputs.describe`:
     names, shapes, finiteness), ``x0`` of the right length and finite, and
-    the memory of the result.  Returns the grid."""
+    the memory of the result.  Returns the grid and the normalized inputs
+    ``(kind, value)`` of ``describe`` (a table is then validated once)."""
     grid = sample_times(t_end, dt)
     finite_number(_setting("rtol", rtol, RTOL), "rtol (relative tolerance)", ge=1e-15, le=0.1)
     finite_number(_setting("atol", atol, ATOL), "atol (absolute tolerance)", gt=0, le=1.0)
@@ -167,7 +168,7 @@ def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=None, atol=No
     if method is not None and method not in METHODS:
         raise UnknownNameError("integration method", method, METHODS, model.name)
     _finite_values(init, model.state_names, "state", model.name, "initial value")
-    input_schedules.describe(model, inputs, control_period, input_hold, grid[-1])
+    described = input_schedules.describe(model, inputs, control_period, input_hold, grid[-1])
     nx = len(model.state_names)
     if x0 is not None:
         x = np.asarray(x0, dtype=object).ravel()
@@ -179,7 +180,7 @@ def check_arguments(model, t_end, dt, init=None, inputs=None, rtol=None, atol=No
     if need > MAX_BYTES:
         raise DomainError(f"simulating {model.name} ({nx} states) at {len(grid):,} samples needs about "
                           f"{need / 2**30:.1f} GiB, at most {MAX_BYTES / 2**30:.0f} GiB allowed: raise dt")
-    return grid
+    return grid, described
 
 
 def _finite_values(values, names, kind, where, what):
@@ -214,11 +215,10 @@ def simulate(model, t_end, dt, params=None, init=None, inputs=None, rtol=None, a
     Functions with the function table's rhs and jac signatures, e.g.
     ``casadi.external`` ones of a compiled library
     (:func:`generator.analysis.integrator.plant_function`)."""
-    grid = check_arguments(model, t_end, dt, init, inputs, rtol, atol, x0, method, max_step, control_period,
-                           input_hold)
+    grid, (kind, value) = check_arguments(model, t_end, dt, init, inputs, rtol, atol, x0, method, max_step,
+                                          control_period, input_hold)
     rtol, atol = _setting("rtol", rtol, RTOL), _setting("atol", atol, ATOL)
     max_step = _setting("max_step", max_step, None)
-    kind, value = input_schedules.describe(model, inputs, control_period, input_hold, grid[-1])
     eq = model.equations()
     pv = model.resolve_params(params)
     p = np.array([pv[n] for n in model.param_names], float)

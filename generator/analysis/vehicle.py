@@ -124,7 +124,7 @@ class Model(Description):
         ``max_step``, ``method``, ``x0``, ``control_period``, ``input_hold``,
         ``progress``, ``plant``."""
         check_params_argument(params, self.name)
-        check_arguments(self, t_end, dt, init, inputs, **{k: v for k, v in kw.items()
-                                                          if k not in ("progress", "plant")})
-        model, params = self.rebuilt_for(params)
+        _, (_, inputs) = check_arguments(self, t_end, dt, init, inputs, **{k: v for k, v in kw.items()
+                                                                       if k not in ("progress", "plant")})
+        model, params = self.rebuilt_for(params)          # inputs normalized: a table is not parsed again
         return simulate(model, t_end, dt, params, init, inputs, **kw)

@@ -20,9 +20,8 @@ def _rotation(seed):
 
 def _energies(build, axes):
     m = generator.Model("axes_check")
-    w = ca.SX.sym("w", 3)
-    part = build(m, Frame(w=w), axes)
-    return part.T, part.U, w, m
+    part = build(m, Frame(w=ca.SX.sym("w", 3)), axes)
+    return part.T, part.U, m
 
 
 def _values(T, U, subs):
@@ -43,17 +42,18 @@ BUILDERS = {
 def test_symbolic_axes_equal_numeric_axes(kind):
     R = _rotation(4)
     C = ca.SX.sym("C", 3, 3)
-    Ts, Us, _, ms = _energies(BUILDERS[kind], C)
-    Tn, Un, _, mn = _energies(BUILDERS[kind], R)
+    Ts, Us, ms = _energies(BUILDERS[kind], C)
+    Tn, Un, mn = _energies(BUILDERS[kind], R)
     rng = np.random.default_rng(2)
     coords = [c.name for c in mn.coords] + [s.name for s in mn.speeds]
     vals = {n: 0.05 * rng.standard_normal() for n in coords}
     w = 0.3 * rng.standard_normal(3)
 
     def subs(Tx, Ux, mx):
-        table = {s: None for s in ca.symvar(ca.vertcat(Tx, Ux))}
+        """Each symbol of T and U at its number: states, w, C (column-major, as SX.sym("C", 3, 3)), parameters."""
+        defaults = {p.name: p.default for p in mx.params}
         out = {}
-        for s in table:
+        for s in ca.symvar(ca.vertcat(Tx, Ux)):
             n = s.name()
             if n in vals:
                 out[s] = vals[n]
@@ -61,9 +61,9 @@ def test_symbolic_axes_equal_numeric_axes(kind):
                 out[s] = w[int(n[2:])]
             elif n.startswith("C_"):
                 i = int(n[2:])
-                out[s] = R[i % 3, i // 3]                   # column-major, as SX.sym("C", 3, 3)
+                out[s] = R[i % 3, i // 3]
             else:
-                out[s] = {p.name: p.default for p in mx.params}[n]
+                out[s] = defaults[n]
         return out
     a = _values(Ts, Us, subs(Ts, Us, ms))
     b = _values(Tn, Un, subs(Tn, Un, mn))
