@@ -1,11 +1,12 @@
 """Shared set-up of the C export tests (test_codegen*.py, test_fmu.py).
 
 Everything expensive happens once per session and is cached here (the test
-modules import the same cache): the catalogue plus four extra variants (the
+modules import the same cache): the catalogue plus five extra variants (the
 double pendulum with compressed-column Jacobians, a constrained Cartesian
 pendulum that exercises the KKT path, an oscillator without inputs or
-parameters, and the angle form of samin_flap in the mean frame: a constrained
-all-Lagrange model) are generated into one temporary folder, and each is
+parameters, the angle form of samin_flap in the mean frame: a constrained
+all-Lagrange model, and hub_beams: a hub with beams and a plate on the
+structured path) are generated into one temporary folder, and each is
 built once with ``make`` under the strictest flags (``-std=c99 -Wall -Wextra
 -Werror -pedantic``, -O2, or -O1 for a CasADi unit above 256 KB), which
 yields the demo and the shared library loaded by ctypes.  A test module may
@@ -21,6 +22,7 @@ import numpy as np
 
 import generator
 import models
+import structured_models
 from generator import codegen
 from generator.app import export
 from generator import Model
@@ -83,6 +85,7 @@ def _jobs():
     out.append(("cart_pendulum", cartesian_pendulum, "auto"))
     out.append(("osc", oscillator, "auto"))
     out.append(("coupled_probe", coupled_probe, "auto"))
+    out.append(("hub_beams", structured_models.hub_beams, "auto"))      # the structured path (issue 14)
     out.append(("samin_flap_mean_angle",
                 lambda: generator.load("samin_flap", frame="mean", form="angle"), "auto"))
     return out

@@ -59,6 +59,7 @@ import sympy as sp
 
 from ..core import kinematics, shapes
 from ..core.continuum import Domain, truncate
+from . import shared
 from .deploy import Continuum, Deployment, Rigid
 from ..core.errors import DomainError, ModelDefinitionError
 
@@ -162,6 +163,7 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     omitted and the independent variable is time; ``rate=0`` with a varying
     L drops the deployment-rate terms); ``deployment.stowed_mass``: mass of
     the undeployed part, a point mass at the root."""
+    since = len(m.lagrange_coordinates)
     sec, dmp = section, damping or Damping()
     tip, dep = tip or TipBody(), deployment or Deployment()
     if not isinstance(modes, int) or isinstance(modes, bool) or modes < 0:
@@ -195,10 +197,11 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     if tip.inertia is not None:
         T = T + _tip_inertia(beam, tip, wA, twist, small)
     R = _damping(name, beam, sec, dmp)
-    m.add_kinetic_energy(T)
-    m.add_potential_energy(U)
-    if not (isinstance(R, int) and R == 0):
-        m.add_dissipation(R)
+    eta, eta_dot = shared.own_coordinates(m, since)
+    fixed = dict(modes=modes, shape=shape, stiffening=stiffening, torsion_modes=torsion_modes, outputs=False)
+    local = None if deployment is not None else shared.local_builder(
+        m, frame, add_beam, dict(L=L, section=section, root=root, damping=damping, tip=tip), fixed, axes=axes)
+    m.add_instance(name, T, U, R, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     beam.T, beam.U = T, U
     if outputs and modes:
         _tip_outputs(m, beam)

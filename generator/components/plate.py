@@ -40,6 +40,7 @@ import casadi as ca
 import numpy as np
 
 from ..core import kinematics, shapes
+from . import shared
 from .beam import _deployment_rate, family as beam_family
 from ..core.continuum import Domain, truncate
 from .deploy import Continuum, Deployment, Rigid
@@ -74,6 +75,7 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     for k, v in (("modes_length", modes_length), ("modes_width", modes_width)):
         if not isinstance(v, int) or isinstance(v, bool) or v < 1:
             raise DomainError(f"plate {name!r}: {k} must be an integer >= 1, got {v!r}")
+    since = len(m.lagrange_coordinates)
     dep = deployment or Deployment()
     psi = beam_family("clamped_free", modes_length)
     phi = shapes.FreeFree(modes_width) if modes_width not in _FF else _FF[modes_width]
@@ -103,8 +105,11 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     if dep.stowed_mass is not None:
         T = T + _stowed_part(name, dep.stowed_mass, frame, b, axes, root, placed, wA, vO, elements)
     U = _strain_energy(name, H, keys, phi, psi, a, b, D, nu)
-    m.add_kinetic_energy(T)
-    m.add_potential_energy(U)
+    eta, eta_dot = shared.own_coordinates(m, since)
+    local = None if deployment is not None else shared.local_builder(
+        m, frame, add_plate, dict(a=a, b=b, rho_h=rho_h, D=D, nu=nu, root=root),
+        dict(modes_length=modes_length, modes_width=modes_width, stiffening=stiffening, outputs=False), axes=axes)
+    m.add_instance(name, T, U, 0, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     if outputs:
         tip = psi.values(np.array([1.0]), 0)[:, 0]
         mid = phi.values(np.array([0.5]), 0)[:, 0]

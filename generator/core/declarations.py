@@ -224,6 +224,47 @@ class Attitude:
 
 
 @dataclass
+class InstanceTerm:
+    """One component instance's energies, recorded by
+    :meth:`Model.add_instance` for the structured path
+    (:mod:`generator.core.structured`, docs/structured.md): ``T``, ``V``,
+    ``R`` in the model's symbols, its own Lagrange coordinates ``eta`` and
+    speeds ``eta_dot``, the angular velocity ``w`` of the frame it hangs on,
+    and ``local``: ``None``, or a callable returning a :class:`LocalForm`
+    of the same energies in local symbols, so that identical instances share
+    one function."""
+    name: str
+    T: ca.SX
+    V: ca.SX
+    R: ca.SX
+    eta: ca.SX
+    eta_dot: ca.SX
+    w: ca.SX
+    local: object = None
+
+
+@dataclass
+class LocalForm:
+    """A component instance's energies in local symbols: frame rates ``w``
+    (3), own coordinates ``eta`` and speeds ``eta_dot``, time ``t`` and the
+    per-instance argument vector ``pi`` (parameters, root, axes), with
+    ``pi_value``, the value of ``pi`` for this instance (SX of the model's
+    ``p`` and ``t``).  ``C``: the instance's axes in its frame (``C_BA``, an
+    expression of ``p``) when the local form is written in its own axes
+    (``w`` then stands for ``C^T w_B``), ``None`` when in the frame's."""
+    T: ca.SX
+    V: ca.SX
+    R: ca.SX
+    w: ca.SX
+    eta: ca.SX
+    eta_dot: ca.SX
+    t: ca.SX
+    pi: ca.SX
+    pi_value: ca.SX
+    C: object = None
+
+
+@dataclass
 class Constraint:
     name: str
     expr: ca.SX

@@ -38,7 +38,7 @@ The Jacobians of ``jac`` are dense or hold only their structural non-zeros
 """
 import casadi as ca
 
-from . import derivatives
+from . import derivatives, schur, structured
 from .errors import ModelDefinitionError
 from .linearize import operating_point_expr
 
@@ -56,7 +56,7 @@ def jacobian_layout(eq, mode="auto"):
         raise ModelDefinitionError(f"jacobian mode must be one of {JACOBIAN_MODES}, got {mode!r}")
     if mode != "auto":
         return mode
-    if eq.nx < AUTO_SPARSE_NX:
+    if eq.nx < AUTO_SPARSE_NX or not isinstance(structured.plan(eq), str):   # the structured jac is dense
         return "dense"
     nnz = ca.sparsify(eq.jacobian(eq.x)).nnz()
     return "sparse" if nnz <= 0.5 * eq.nx * eq.nx else "dense"
@@ -72,22 +72,30 @@ def build(eq, jacobian="auto", prefix="flexgen_", cse=False):
     their order are unchanged, so are the values; it roughly halves the
     instructions and takes seconds on a large model."""
     F = {}
-    for key, (ins, names_in, outs, names_out) in _specs(eq, jacobian_layout(eq, jacobian)).items():
+    layout = jacobian_layout(eq, jacobian)
+    pl = structured.plan(eq)
+    fast = {} if isinstance(pl, str) else schur.functions(eq, pl, prefix, jac=layout == "dense")
+    for key, spec in _specs(eq, layout, skip=set(fast)).items():
+        if key in fast:
+            F[key] = fast[key]
+            continue
+        ins, names_in, outs, names_out = spec
         if cse:
             outs = ca.cse([ca.SX(o) for o in outs])
         F[key] = ca.Function(prefix + key, ins, outs, names_in, names_out)
     return F
 
 
-def _specs(eq, layout):
-    """name -> (inputs, input names, outputs, output names) of every function."""
+def _specs(eq, layout, skip=()):
+    """name -> (inputs, input names, outputs, output names) of every function
+    (those in ``skip`` are built elsewhere: their entry is None)."""
     t, x, u, p = eq.t, eq.x, eq.u, eq.p
     T4, N4 = [t, x, u, p], ["t", "x", "u", "p"]
     T3, N3 = [t, x, p], ["t", "x", "p"]
     piv, psc = eq.pivots, derivatives.pivot_scales(eq)
     PS = ["pivots", "pivot_scale"]
     shape = ca.densify if layout == "dense" else ca.sparsify
-    J = [shape(eq.jacobian(w)) for w in (x, u, p)]
+    J = [] if "jac" in skip else [shape(eq.jacobian(w)) for w in (x, u, p)]
     dx, du, dp = (ca.SX.sym(n, w.numel()) for n, w in (("dx", x), ("du", u), ("dp", p)))
     xb = ca.SX.sym("xdot_bar", eq.nx)
     x0, u0 = _operating_point(eq)
@@ -97,11 +105,12 @@ def _specs(eq, layout):
         # factorization, one function: rhs and multipliers agree bit for bit)
         "rhs": (T4, N4, [eq.xdot, piv, psc] + ([eq.lam] if eq.nc else []),
                 ["xdot"] + PS + (["z"] if eq.nc else [])),
-        "jac": (T4, N4, J + [piv, psc], ["dfdx", "dfdu", "dfdp"] + PS),
-        "jvp": (T4 + [dx, du, dp], N4 + ["dx", "du", "dp"],
-                [eq.xdot, derivatives.jvp(eq, dx, du, dp), piv, psc], ["xdot", "dxdot"] + PS),
-        "vjp": (T4 + [xb], N4 + ["xdot_bar"], [*derivatives.vjp(eq, xb), piv, psc],
-                ["x_bar", "u_bar", "p_bar"] + PS),
+        "jac": None if "jac" in skip else (T4, N4, J + [piv, psc], ["dfdx", "dfdu", "dfdp"] + PS),
+        "jvp": None if "jvp" in skip else (T4 + [dx, du, dp], N4 + ["dx", "du", "dp"],
+                                           [eq.xdot, derivatives.jvp(eq, dx, du, dp), piv, psc],
+                                           ["xdot", "dxdot"] + PS),
+        "vjp": None if "vjp" in skip else (T4 + [xb], N4 + ["xdot_bar"], [*derivatives.vjp(eq, xb), piv, psc],
+                                           ["x_bar", "u_bar", "p_bar"] + PS),
         "mass_matrix": (T3, N3, [ca.densify(eq.M), derivatives.mass_pivots(eq),
                                                psc[:eq.v.numel()]],
                         ["M"] + PS),

@@ -229,16 +229,18 @@ def _structural_forces(m, pv, dLdq):
     return ca.vertcat(*Qs) if Qs else ca.SX(0, 1)
 
 
-def _forcing(m, qdot, L, pv, Qa):
+def _forcing(m, qdot, L, pv, Qa, R=None):
     """``f = Q_s - dp_v/dq q_dot - dp_v/dt + Q_a - dR/dv`` (docs/engine.md):
     the total time derivative of the momenta ``p_v`` without its ``M v_dot``
     part, formed at fixed v by one forward sweep through (q, t) -- the same
-    values as ``jacobian(p_v, q) q_dot + dp_v/dt`` without forming dp_v/dq."""
+    values as ``jacobian(p_v, q) q_dot + dp_v/dt`` without forming dp_v/dq.
+    ``R``: the Rayleigh function (``m.R`` unless given; the structured path
+    forms the forcing of part of the energies)."""
     q, v, t = m.q, m.v, m.t
     dLdq = ca.gradient(L, q)
     dpdt = ca.jtimes(pv, ca.vertcat(q, t), ca.vertcat(qdot, 1))
     Qs = _structural_forces(m, pv, dLdq)
-    return Qs - dpdt + Qa - ca.gradient(m.R, v)
+    return Qs - dpdt + Qa - ca.gradient(m.R if R is None else R, v)
 
 
 def _apply_drives(m, M, f):
@@ -360,3 +362,12 @@ def derive(model, baumgarte=0.0):
                      holonomic=con.holonomic, vdot=vdot, lam=lam, pivots=implicit.kkt.pivots,
                      xdot=ca.vertcat(qdot, vdot), T=m.T, V=m.V, jacobi=jacobi,
                      h_inertial=h_in, h_body=h_b, has_momentum=has_h, y=y, implicit=implicit)
+
+
+def mass_and_forcing(m, T, V, R, Qa):
+    """``(M, f)`` of part of a model's energies (``T``, ``V``, ``R``) with the
+    applied forces ``Qa``, over all the model's speeds: the terms of
+    :func:`derive` before drives and constraints, for the structured path
+    (:mod:`generator.core.structured`), which forms the rest per instance."""
+    pv = ca.gradient(T, m.v)
+    return ca.hessian(T, m.v)[0], _forcing(m, m.qdot(), T - V, pv, Qa, R)

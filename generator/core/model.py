@@ -19,7 +19,8 @@ equations of motion.
 import casadi as ca
 
 from . import kinematics
-from .declarations import _NAME, _STRUCTURAL, DOMAINS, Attitude, Constraint, OperatingPoint, Parameter, Signal
+from .declarations import (_NAME, _STRUCTURAL, DOMAINS, Attitude, Constraint, InstanceTerm, OperatingPoint, Parameter,
+                           Signal)
 from .errors import DomainError, ModelDefinitionError, UnknownNameError
 
 class Model:
@@ -32,6 +33,10 @@ class Model:
     def __setattr__(self, name, value):
         if name not in Model._CACHES:
             self._changed()
+        if name in ("T", "V", "R") and "_instances" in self.__dict__:
+            # an energy set directly (not through add_*): the recorded split of
+            # the energies into instance terms and the rest no longer holds
+            object.__setattr__(self, "_instances", None)
         object.__setattr__(self, name, value)
 
     def _changed(self):
@@ -62,6 +67,8 @@ class Model:
         self.T = ca.SX(0)
         self.V = ca.SX(0)
         self.R = ca.SX(0)
+        self._instances = []          # InstanceTerm records (None: energies set directly)
+        self._rest = {"T": ca.SX(0), "V": ca.SX(0), "R": ca.SX(0)}   # the energies outside them
         self.Q = None                 # applied generalized forces, aligned with speeds
         self._powers = ca.SX(0)
         self._forces = []             # (force, velocity) pairs
@@ -222,20 +229,49 @@ class Model:
         self.angle_form = False
         return att
 
+    def _add_energy(self, key, term, rest=True):
+        self._changed()
+        object.__setattr__(self, key, getattr(self, key) + term)
+        if rest:
+            self._rest[key] = self._rest[key] + term
+
     def add_kinetic_energy(self, T):
         """Add a term to T(q, v, t, p)."""
-        self._changed()
-        self.T = self.T + T
+        self._add_energy("T", T)
 
     def add_potential_energy(self, V):
         """Add a term to V(q, t, p) (must not depend on speeds)."""
-        self._changed()
-        self.V = self.V + V
+        self._add_energy("V", V)
 
     def add_dissipation(self, R):
         """Add a term to the Rayleigh function R(q, v); the force is -dR/dv."""
-        self._changed()
-        self.R = self.R + R
+        self._add_energy("R", R)
+
+    def add_instance(self, name, T, V, R, *, eta, eta_dot, frame_w, local=None):
+        """Add the energies ``T``, ``V``, ``R`` of the component instance
+        ``name``, whose own Lagrange coordinates and speeds are ``eta`` and
+        ``eta_dot`` and which hangs on a frame of angular velocity
+        ``frame_w``, and record them as one instance term (an
+        :class:`~generator.core.declarations.InstanceTerm`).  The equations
+        are those of adding the three energies; the record lets the
+        structured path (:mod:`generator.core.structured`) differentiate
+        each instance apart and share one function between identical ones.
+        ``local``: a callable returning the instance's
+        :class:`~generator.core.declarations.LocalForm`, or ``None``."""
+        for key, term in (("T", T), ("V", V), ("R", R)):
+            self._add_energy(key, term, rest=False)
+        if self._instances is not None:
+            self._instances.append(InstanceTerm(name, ca.SX(T), ca.SX(V), ca.SX(R), ca.SX(eta), ca.SX(eta_dot),
+                                                ca.SX(frame_w), local))
+
+    @property
+    def instances(self):
+        """The recorded instance terms (:meth:`add_instance`) and the
+        energies outside them, ``(terms, {"T", "V", "R"})``, or ``None``
+        when an energy was set directly (``m.T = ...``) after them."""
+        if self._instances is None:
+            return None
+        return list(self._instances), dict(self._rest)
 
     def add_force(self, force, velocity):
         """Add an applied force (or torque) ``force`` acting where the velocity

@@ -1,0 +1,99 @@
+"""Per-instance arguments: building a component once in local symbols so that
+identical instances share one function (docs/structured.md, stage 2).
+
+A component such as :func:`~generator.components.beam.add_beam` records its
+energies with :meth:`Model.add_instance` and passes :func:`local_builder`'s
+callable.  Called, it builds the same component again on a scratch model
+whose frame rates are the symbols ``w`` and whose per-instance arguments
+(parameters, root, axes, section, ...) are symbols ``pi``; their values for
+this instance are ``pi_value``.  Two instances that differ only in these
+values then have the same local form, and the structured path
+(:mod:`generator.core.structured`) emits it once.
+"""
+import dataclasses
+
+import casadi as ca
+
+from ..core.declarations import LocalForm
+from ..core.kinematics import Frame
+from ..core.model import Model
+
+
+#: The name every local build gets (symbol names enter the serialized
+#: function, which decides what instances share).
+LOCAL_NAME = "instance"
+
+
+def _is_value(v):
+    return isinstance(v, (ca.SX, ca.DM, float, int)) and not isinstance(v, bool)
+
+
+def _symbolize(key, value, syms, vals):
+    """``value`` with its numbers and expressions replaced by new symbols
+    (appended to ``syms``, their values to ``vals``); ``None`` and
+    non-numeric entries (shape profiles) stay."""
+    if value is None:
+        return None
+    if dataclasses.is_dataclass(value):
+        new = {f.name: _symbolize(f"{key}_{f.name}", getattr(value, f.name), syms, vals)
+               for f in dataclasses.fields(value)}
+        return dataclasses.replace(value, **new)
+    if isinstance(value, (list, tuple)) and all(_is_value(e) for e in value):
+        return ca.vertcat(*[_symbolize(f"{key}{k}", e, syms, vals) for k, e in enumerate(value)])
+    if not _is_value(value):
+        return value
+    v = ca.SX(value)
+    s = ca.SX.sym(key, *v.shape)
+    syms.append(ca.vec(s))
+    vals.append(ca.vec(v))
+    return s
+
+
+def own_coordinates(m, since):
+    """``(eta, eta_dot)``: the Lagrange coordinates and speeds declared on
+    ``m`` after the first ``since`` (a component's own)."""
+    new = m.lagrange_coordinates[since:]
+    return ca.vertcat(*[q for q, _ in new]), ca.vertcat(*[v for _, v in new])
+
+
+def local_builder(m, frame, build, args, fixed, axes=None):
+    """A callable returning the :class:`~generator.core.declarations.LocalForm` of
+    ``build(scratch, Frame(w), LOCAL_NAME, **args, **fixed)`` with ``args`` made
+    symbolic, or ``None`` when the component cannot be shared: a frame that
+    translates (``frame.v``), or an argument that varies in time (a
+    deploying length).  ``fixed``: the build options (mode counts, shape
+    family, switches), the same for every instance of a type.  ``axes``:
+    the component's axes ``C_BA`` in its frame, for a component that enters
+    its frame only through ``C_BA^T w`` and ``C_BA^T root`` (beams, plates):
+    the local form is then built in its own axes (``axes`` identity,
+    ``root`` rotated, :attr:`LocalForm.C` = ``axes``), so that it holds no
+    rotation and instances along different axes share it."""
+    if frame.v is not None or any(_depends_on_time(m, v) for v in args.values()) \
+            or _depends_on_time(m, axes):
+        return None
+    if axes is not None:
+        args = dict(args, axes=None, root=ca.mtimes(ca.SX(axes).T, ca.SX(args["root"])))
+
+    def local():
+        scratch = Model("scratch", "one component in local symbols")
+        w = ca.SX.sym("w", 3)
+        syms, vals = [], []
+        sym_args = {k: _symbolize(k, v, syms, vals) for k, v in args.items()}
+        build(scratch, Frame(w, name=frame.name), LOCAL_NAME, **sym_args, **fixed)
+        terms, _ = scratch.instances
+        term = terms[-1]
+        pi = ca.vertcat(*syms) if syms else ca.SX(0, 1)
+        pi_value = ca.vertcat(*vals) if vals else ca.SX(0, 1)
+        return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
+                         None if axes is None else ca.SX(axes))
+    return local
+
+
+def _depends_on_time(m, value):
+    if value is None:
+        return False
+    if dataclasses.is_dataclass(value):
+        return any(_depends_on_time(m, getattr(value, f.name)) for f in dataclasses.fields(value))
+    if isinstance(value, (list, tuple)):
+        return any(_depends_on_time(m, e) for e in value)
+    return isinstance(value, ca.SX) and ca.depends_on(value, m.t)

@@ -1,0 +1,583 @@
+"""The block-arrow elimination of the structured path (docs/structured.md):
+per-type SX functions of one instance in local symbols and the MX graphs
+that call them, for the rhs, its jvp and its vjp.
+
+Per instance, in its own axes, with the local arguments
+``l = (w, eta, eta_dot, t, pi, q_e, alpha)`` (frame rates, coordinates,
+speeds, time, per-instance arguments, applied forces on its speeds, frame
+angular acceleration) and its accelerations ``a_e``:
+
+    r_e = M_ee a_e + M_ew alpha - f_e,    f_e = dL/deta - d/dt|_a dT/deta_dot - dR/deta_dot + q_e
+    r_w = M_we a_e + M_ww alpha - f_w,    f_w = -w x H - d/dt|_a H - dR/dw,  H = dT/dw
+
+(Lagrange's equations of its coordinates, and its reaction on the frame,
+Euler-Poincare, Samin 1975 sec. 1; ``d/dt|_a`` is the time derivative at
+zero accelerations).  The frame's angular acceleration is
+``alpha = B a_h + alpha_0`` with ``B = C^T E`` (``w = E(q) v + w_0``, ``C``
+the instance's axes) and ``alpha_0 = C^T dw/dt|_a``.  The hub rows are
+``R_h = M0 a_h - f0 + sum_k B_k^T r_w^k`` (``M0``, ``f0``: the energies
+outside the instances, and the applied forces).
+
+rhs: ``X = M_ee^-1 [M_ew, f_e - M_ew alpha_0]`` per instance, the Schur
+system ``(M0 + sum B^T S_k B) a_h = f0 + sum B^T g_k`` with
+``S_k = M_ww - M_we X_w``, ``g_k = f_w - M_ww alpha_0 - M_we X_f``, factored
+last, then ``a_e = X_f - X_w B a_h``.
+
+jvp (implicit differentiation at fixed accelerations, ``M da = -dR``):
+per instance ``Y = -M_ee^-1 dr_e`` and ``Q = -dr_w - M_we Y``; on the hub
+``S da_h = -dr0 - sum dB^T r_w + sum B^T Q``; then ``da_e = Y - X_w B da_h``.
+
+vjp (M is symmetric: ``lambda = M^-1 vbar`` by the same elimination, then
+``z_bar = qdot_z^T qbar - R_z^T lambda``): per instance
+``Y = M_ee^-1 vbar_e``; on the hub ``S lambda_h = vbar_h - sum B^T X_w^T vbar_e``;
+``lambda_e = Y - X_w B lambda_h``; then each instance's reverse-mode
+product ``l_bar = r_e,l^T lambda_e + r_w,l^T B lambda_h`` and, on the hub,
+the reverse of the gathering and of ``M0 a_h - f0 + sum B^T r_w``.
+"""
+import casadi as ca
+
+from . import linalg
+from .lagrange import mass_and_forcing
+
+#: The local arguments of every per-type function, in order (module docstring).
+LOCAL = ("w", "eta", "eta_dot", "t", "pi", "q_e", "alpha")
+#: Those that vary with (x, u, p): the directions of the jvp and the
+#: adjoints of the vjp (time is not differentiated).
+VARYING = ("w", "eta", "eta_dot", "pi", "q_e", "alpha")
+
+
+class Local:
+    """One instance's equations in local symbols (module docstring), built
+    from its :class:`~generator.core.declarations.LocalForm`."""
+
+    def __init__(self, loc):
+        w, eta, etad, t = loc.w, loc.eta, loc.eta_dot, loc.t
+        self.ne = ne = eta.numel()
+        self.sym = dict(w=w, eta=eta, eta_dot=etad, t=t, pi=loc.pi, q_e=ca.SX.sym("q_e", ne),
+                        alpha=ca.SX.sym("alpha", 3))
+        self.args = [self.sym[k] for k in LOCAL]
+        Mz = ca.hessian(loc.T, ca.vertcat(w, etad))[0]
+        self.Mww, self.Mwe, self.Mee = Mz[:3, :3], Mz[:3, 3:], Mz[3:, 3:]
+        pe, H = ca.gradient(loc.T, etad), ca.gradient(loc.T, w)
+        along, rate = ca.vertcat(eta, t), ca.vertcat(etad, 1)
+        alpha = self.sym["alpha"]
+        self.fe0 = ca.gradient(loc.T - loc.V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(loc.R, etad) \
+            + self.sym["q_e"]
+        self.fw0 = -ca.cross(w, H) - ca.jtimes(H, along, rate) - ca.gradient(loc.R, w)
+        self.fe = self.fe0 - ca.mtimes(self.Mwe.T, alpha)
+        self.fw = self.fw0 - ca.mtimes(self.Mww, alpha)
+        self.fac = linalg.ldl(self.Mee)
+        self.a_e = ca.SX.sym("a_e", ne)
+        self.r_e = ca.mtimes(self.Mee, self.a_e) - self.fe
+        self.r_w = ca.mtimes(self.Mwe, self.a_e) - self.fw
+
+    def varying(self):
+        return ca.vertcat(*[self.sym[k] for k in VARYING])
+
+    def function(self, name, extra_in, outs, names_in, names_out):
+        outs = ca.cse([ca.SX(o) for o in outs])
+        return ca.Function(name, self.args + list(extra_in), outs, list(LOCAL) + list(names_in), list(names_out))
+
+    def eliminate(self):
+        """The rhs per-type Function: ``S``, ``g``, ``X`` (ne x 4), the pivots
+        and diagonal of ``M_ee``, and ``M_ww`` (alpha stands for alpha_0)."""
+        X = linalg.ldl_solve(self.fac, ca.horzcat(self.Mwe.T, self.fe))
+        S = self.Mww - ca.mtimes(self.Mwe, X[:, :3])
+        g = self.fw - ca.mtimes(self.Mwe, X[:, 3])
+        return self.function("type", [], [S, g, X, ca.vertcat(*self.fac.pivots), ca.diag(self.Mee), self.Mww],
+                             [], ["S", "g", "X", "pivots", "diag_Mee", "M_ww"])
+
+    def eliminate_tangent(self):
+        """The rhs per-type Function with, in the direction ``dl`` of the
+        varying arguments but alpha (known before the hub solve), the
+        tangents of the mass blocks and of the alpha-free forcing, and
+        ``M_ee^-1``: what :meth:`jvp_finish` needs once the accelerations are
+        known (one pass over the local graph for the rhs and the jvp)."""
+        F = self.eliminate()
+        y = ca.vertcat(*[self.sym[k] for k in VARYING[:-1]])
+        dy = ca.SX.sym("dl", y.numel())
+        d = [ca.jtimes(e, y, dy) for e in (self.Mee, self.Mwe, self.Mww, self.fe0, self.fw0)]
+        Minv = linalg.ldl_solve(self.fac, ca.SX.eye(self.ne))
+        outs = F.call(self.args) + [Minv, self.Mwe, self.fw0] + d
+        return self.function("type_t", [dy], outs, ["dl"], list(F.name_out()) + [
+            "M_ee_inv", "M_we", "f_w0", "dM_ee", "dM_we", "dM_ww", "df_e0", "df_w0"])
+
+    def jvp_finish(self):
+        """(a_e, alpha, d alpha, and the outputs of eliminate_tangent) ->
+        Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w (module docstring)."""
+        ne = self.ne
+        a_e, al, dal = ca.SX.sym("a_e", ne), ca.SX.sym("alpha", 3), ca.SX.sym("d_alpha", 3)
+        Minv, Mwe, Mww, fw0 = ca.SX.sym("Mi", ne, ne), ca.SX.sym("Mwe", 3, ne), ca.SX.sym("Mww", 3, 3), \
+            ca.SX.sym("fw0", 3)
+        dMee, dMwe, dMww = ca.SX.sym("dMee", ne, ne), ca.SX.sym("dMwe", 3, ne), ca.SX.sym("dMww", 3, 3)
+        dfe0, dfw0 = ca.SX.sym("dfe0", ne), ca.SX.sym("dfw0", 3)
+        dre = ca.mtimes(dMee, a_e) + ca.mtimes(dMwe.T, al) + ca.mtimes(Mwe.T, dal) - dfe0
+        drw = ca.mtimes(dMwe, a_e) + ca.mtimes(dMww, al) + ca.mtimes(Mww, dal) - dfw0
+        Y = -ca.mtimes(Minv, dre)
+        Q = -drw - ca.mtimes(Mwe, Y)
+        rw = ca.mtimes(Mwe, a_e) + ca.mtimes(Mww, al) - fw0
+        ins = [a_e, al, dal, Minv, Mwe, Mww, fw0, dMee, dMwe, dMww, dfe0, dfw0]
+        names = ["a_e", "alpha", "d_alpha", "M_ee_inv", "M_we", "M_ww", "f_w0", "dM_ee", "dM_we", "dM_ww",
+                 "df_e0", "df_w0"]
+        return ca.Function("finish", ins, ca.cse([Y, Q, rw]), names, ["Y", "Q", "r_w"])
+
+    def jvp(self):
+        """(l, a_e, dl) -> Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w."""
+        z = self.varying()
+        dz = ca.SX.sym("dl", z.numel())
+        Y = linalg.ldl_solve(self.fac, -ca.jtimes(self.r_e, z, dz))
+        Q = -ca.jtimes(self.r_w, z, dz) - ca.mtimes(self.Mwe, Y)
+        return self.function("type_jvp", [self.a_e, dz], [Y, Q, self.r_w], ["a_e", "dl"], ["Y", "Q", "r_w"])
+
+    def jac(self, mask):
+        """(l, a_e) -> P = -M_ee^-1 dr_e/dl, Q = -dr_w/dl - M_we P, r_w, for
+        the columns of the varying arguments with ``pi`` restricted to the
+        entries ``mask`` (those that depend on the parameters: a numeric root
+        or axis has no column)."""
+        pi = self.sym["pi"]
+        y = ca.vertcat(self.sym["w"], self.sym["eta"], self.sym["eta_dot"], *[pi[k] for k in mask])
+        ne = self.ne
+        # r is linear in q_e (-I on r_e) and alpha (M_ew, M_ww): those columns in closed form
+        Je = ca.horzcat(ca.jacobian(self.r_e, y), -ca.SX.eye(ne), self.Mwe.T)
+        Jw = ca.horzcat(ca.jacobian(self.r_w, y), ca.SX.zeros(3, ne), self.Mww)
+        P = linalg.ldl_solve(self.fac, -Je)
+        Q = -Jw - ca.mtimes(self.Mwe, P)
+        return self.function("type_jac", [self.a_e], [P, Q, self.r_w], ["a_e"], ["P", "Q", "r_w"])
+
+    def solve(self):
+        """(l, b) -> M_ee^-1 b."""
+        b = ca.SX.sym("b", self.ne)
+        return self.function("type_solve", [b], [linalg.ldl_solve(self.fac, b)], ["b"], ["y"])
+
+    def vjp(self):
+        """(l, a_e, lambda_e, lambda_w) -> l_bar (the varying arguments), r_w."""
+        z = self.varying()
+        le, lw = ca.SX.sym("lambda_e", self.ne), ca.SX.sym("lambda_w", 3)
+        zbar = ca.jtimes(self.r_e, z, le, True) + ca.jtimes(self.r_w, z, lw, True)
+        return self.function("type_vjp", [self.a_e, le, lw], [zbar, self.r_w], ["a_e", "lambda_e", "lambda_w"],
+                             ["l_bar", "r_w"])
+
+
+def coupling(m, inst, H):
+    """``B = C^T E_H``: the instance's frame rates in its axes as a function
+    of the hub speeds (``C^T w = B v_H + ...``), or ``None`` for a frame
+    that moves with no speed (a prescribed rotation)."""
+    E = ca.sparsify(ca.jacobian(inst.w, m.v)[:, H])
+    if E.nnz() == 0:
+        return None
+    return ca.mtimes(inst.C.T, E)
+
+
+def _columns(m, pl, Qa, a_h=None):
+    """Per type, the local arguments of its instances as matrices (one column
+    each), in the order of :data:`VARYING`: alpha is alpha_0 (``a_h`` None)
+    or ``B a_h + alpha_0``."""
+    out = []
+    for ty in pl.types:
+        cols = {k: [] for k in VARYING}
+        for inst in ty.members:
+            cols["w"].append(ca.mtimes(inst.C.T, inst.w))
+            cols["eta"].append(ca.vertcat(*[m.q[i] for i in inst.coords]))
+            cols["eta_dot"].append(ca.vertcat(*[m.v[i] for i in inst.speeds]))
+            cols["pi"].append(inst.local.pi_value)
+            cols["q_e"].append(ca.vertcat(*[Qa[i] for i in inst.speeds]))
+            alpha = ca.mtimes(inst.C.T, inst.wdot)
+            B = None if a_h is None else coupling(m, inst, pl.hub)
+            cols["alpha"].append(alpha if B is None else alpha + ca.mtimes(B, a_h))
+        out.append([ca.densify(ca.horzcat(*cols[k])) for k in VARYING])    # dense: no integer work in C
+    return out
+
+
+class Assembly:
+    """The MX graphs of one structured model (module docstring): built with
+    the model's symbols once, each method adds one public function."""
+
+    def __init__(self, eq, pl, name):
+        self.eq, self.pl, self.name, self.m = eq, pl, name, eq.model
+        self.Qa = self.m.generalized_forces
+        self.H = pl.hub
+        self.t, self.x, self.u, self.p = (ca.MX.sym(k, s.numel())
+                                          for k, s in (("t", eq.t), ("x", eq.x), ("u", eq.u), ("p", eq.p)))
+        self.std = [self.t, self.x, self.u, self.p]
+        self.locals = [Local(ty.members[0].local) for ty in pl.types]
+        self.B = [[coupling(self.m, inst, self.H) for inst in ty.members] for ty in pl.types]
+        self._rhs = None
+
+    # ----- SX helpers ---------------------------------------------------
+    def _sx(self, name, extra_in, outs, names_in, names_out):
+        eq = self.eq
+        outs = ca.cse([ca.SX(o) for o in outs])
+        return ca.Function(f"{self.name}_{name}", [eq.t, eq.x, eq.u, eq.p] + list(extra_in), outs,
+                           ["t", "x", "u", "p"] + list(names_in), list(names_out))
+
+    def _per_type(self, j, F, suffix):
+        ty = self.pl.types[j]
+        ins = F.sx_in()
+        return ca.Function(f"{self.name}_{suffix}{j}", ins, F.call(ins), F.name_in(), F.name_out()).map(
+            len(ty.members))
+
+    def _call_type(self, j, F, suffix, cols, *extra):
+        n = len(self.pl.types[j].members)
+        w, eta, etad, pi, qe, alpha = cols
+        return self._per_type(j, F, suffix).call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha, *extra])
+
+    def _schur(self, S_in):
+        """``S = M0_HH + sum B^T S_k B`` (SX) from per-type S inputs."""
+        M0, _ = self._rest()
+        S = ca.SX(M0[self.H, self.H])
+        for j, ty in enumerate(self.pl.types):
+            for c, B in enumerate(self.B[j]):
+                if B is not None:
+                    S = S + ca.mtimes([B.T, S_in[j][:, 3 * c:3 * c + 3], B])
+        return S
+
+    def _rest(self):
+        if not hasattr(self, "_M0f0"):
+            r = self.pl.rest
+            self._M0f0 = mass_and_forcing(self.m, r["T"], r["V"], r["R"], self.Qa)
+        return self._M0f0
+
+    def _lift(self, vecs):
+        """``sum_k B_k^T v_k`` (SX), ``vecs[j]`` a 3 x n matrix per type."""
+        out = ca.SX.zeros(len(self.H))
+        for j in range(len(self.pl.types)):
+            for c, B in enumerate(self.B[j]):
+                if B is not None:
+                    out = out + ca.mtimes(B.T, vecs[j][:, c])
+        return out
+
+    def _down(self, a):
+        """Per type, ``B_k a`` for each instance (3 x n; zero for prescribed frames)."""
+        return [ca.horzcat(*[ca.SX.zeros(3) if B is None else ca.mtimes(B, a) for B in Bs]) for Bs in self.B]
+
+    def _syms(self, base, rows, times=1):
+        return [ca.SX.sym(f"{base}_{j}", rows(j), times * len(ty.members)) for j, ty in enumerate(self.pl.types)]
+
+    def _order(self):
+        """The permutation from [hub speeds, instance speeds per type] to v:
+        speed v is entry ``perm[v]`` of the stacked vector."""
+        return _inverse(list(self.H) + [i for ty in self.pl.types for inst in ty.members for i in inst.speeds])
+
+    def _stack(self, hub, per_type):
+        return ca.vertcat(hub, *[ca.vec(a) for a in per_type])[self._order()]
+
+    # ----- the three graphs ---------------------------------------------
+    def rhs(self, dz=None):
+        """MX: xdot, pivots, pivot scales, and the intermediate values the
+        derivatives reuse (cached).  With ``dz`` (an MX direction of
+        (x, u, p)) the per-type pass also gives the tangents of
+        :meth:`Local.eliminate_tangent` (key ``tangents``)."""
+        if self._rhs is not None:
+            return self._rhs
+        eq, m, T = self.eq, self.m, self.pl.types
+        cols0 = sum(_columns(m, self.pl, self.Qa), [])
+        names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
+        if dz is None:
+            gather = self._sx("gather", [], cols0 + [eq.qdot], [], names + ["qdot"])
+            G = gather(*self.std)
+        else:
+            z, dzs = ca.vertcat(eq.x, eq.u, eq.p), ca.SX.sym("dz", eq.x.numel() + eq.u.numel() + eq.p.numel())
+            dcols = [ca.densify(ca.vertcat(*[ca.reshape(ca.jtimes(ca.vec(c), z, dzs), c.size1(), c.size2())
+                                             for c in cols0[6 * j:6 * j + 5]])) for j in range(len(T))]
+            gather = self._sx("gather_t", [dzs], cols0 + [eq.qdot] + dcols, ["dz"],
+                              names + ["qdot"] + [f"dl_{j}" for j in range(len(T))])
+            G = gather(*self.std, dz)
+        cols = [G[6 * j:6 * j + 6] for j in range(len(T))]
+        if dz is None:
+            outs = [self._call_type(j, L.eliminate(), "type", cols[j]) for j, L in enumerate(self.locals)]
+        else:
+            nG = 6 * len(T) + 1
+            outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], G[nG + j])
+                    for j, L in enumerate(self.locals)]
+            G = G[:nG]
+        S_in = self._syms("S", lambda j: 3, 3)
+        g_in = self._syms("g", lambda j: 3)
+        M_in = self._syms("M_ww", lambda j: 3, 3)
+        _, f0 = self._rest()
+        S = self._schur(S_in)
+        fac = linalg.ldl(S)
+        a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + self._lift(g_in))
+        diag = ca.diag(ca.SX(self._rest()[0][self.H, self.H])) + ca.diag(self._schur_diag(M_in))
+        piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
+        hub = self._sx("hub", S_in + g_in + M_in, [a, piv, ca.fabs(diag)] + self._down(a),
+                       [f"S_{j}" for j in range(len(T))] + [f"g_{j}" for j in range(len(T))]
+                       + [f"M_ww_{j}" for j in range(len(T))],
+                       ["a_h", "pivots", "scale"] + [f"a_w_{j}" for j in range(len(T))])
+        Hout = hub(*self.std, *[o[0] for o in outs], *[o[1] for o in outs], *[o[5] for o in outs])
+        a_h = Hout[0]
+        a_e = [self._back(j, "back", outs[j][2], None, Hout[3 + j]) for j in range(len(T))]
+        xdot = ca.vertcat(G[-1], self._stack(a_h, a_e))
+        pivots = self._stack(Hout[1], [o[3] for o in outs])
+        scale = self._stack(Hout[2], [ca.fabs(o[4]) for o in outs])
+        self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
+                         S=[o[0] for o in outs], M_ww=[o[5] for o in outs], cols=cols,
+                         tangents=[o[6:] for o in outs])
+        return self._rhs
+
+    def _schur_diag(self, M_in):
+        D = ca.SX.zeros(len(self.H), len(self.H))
+        for j in range(len(self.pl.types)):
+            for c, B in enumerate(self.B[j]):
+                if B is not None:
+                    D = D + ca.mtimes([B.T, M_in[j][:, 3 * c:3 * c + 3], B])
+        return D
+
+    def _back(self, j, suffix, X, Y, b):
+        """Per instance ``Y - X_w b`` (``Y`` None: ``X_f``), mapped."""
+        ne = self.locals[j].ne
+        Xs, bs = ca.SX.sym("X", ne, 4), ca.SX.sym("b", 3)
+        if Y is None:
+            F = ca.Function("back", [Xs, bs], [Xs[:, 3] - ca.mtimes(Xs[:, :3], bs)], ["X", "b"], ["a_e"])
+            return self._per_type(j, F, suffix)(X, b)
+        Ys = ca.SX.sym("Y", ne)
+        F = ca.Function("back", [Xs, Ys, bs], [Ys - ca.mtimes(Xs[:, :3], bs)], ["X", "Y", "b"], ["a_e"])
+        return self._per_type(j, F, suffix)(X, Y, b)
+
+    def jvp(self, dx, du, dp):
+        """MX d(xdot) for the MX directions (dx, du, dp): the rhs pass with
+        tangents (:meth:`rhs` with ``dz``), then per instance
+        :meth:`Local.jvp_finish` and the hub solve with the same Schur
+        complement."""
+        eq, m, T = self.eq, self.m, self.pl.types
+        dzm = ca.vertcat(dx, du, dp)
+        r = self.rhs(dzm)
+        z = ca.vertcat(eq.x, eq.u, eq.p)
+        dz = ca.SX.sym("dz", z.numel())
+        ah = ca.SX.sym("a_h", len(self.H))
+        alphas = [cs[5] for cs in _columns(m, self.pl, self.Qa, ah)]
+        dal = [ca.densify(ca.reshape(ca.jtimes(ca.vec(a), z, dz), 3, a.size2())) for a in alphas]
+        ga = self._sx("gather_alpha", [ah, dz], alphas + dal, ["a_h", "dz"],
+                      [f"alpha_{j}" for j in range(len(T))] + [f"d_alpha_{j}" for j in range(len(T))])
+        A = ga(*self.std, r["a_h"], dzm)
+        outs = []
+        for j, L in enumerate(self.locals):
+            Mi, Mwe, fw0, dMee, dMwe, dMww, dfe0, dfw0 = r["tangents"][j]
+            F = self._per_type(j, L.jvp_finish(), "finish")
+            outs.append(F.call([r["a_e"][j], A[j], A[len(T) + j], Mi, Mwe, r["M_ww"][j], fw0,
+                                dMee, dMwe, dMww, dfe0, dfw0]))
+        S_in = self._syms("S", lambda j: 3, 3)
+        Q_in = self._syms("Q", lambda j: 3)
+        rw_in = self._syms("r_w", lambda j: 3)
+        M0, f0 = self._rest()
+        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
+        lift = self._lift(rw_in)                      # sum B^T r_w at fixed r_w: its z-derivative is dB^T r_w
+        rho = -ca.jtimes(r0 + lift, z, dz) + self._lift(Q_in)
+        fac = linalg.ldl(self._schur(S_in))
+        da = linalg.ldl_solve(fac, rho)
+        dq = ca.jtimes(eq.qdot, z, dz) if eq.q.numel() else ca.SX(0, 1)
+        hub = self._sx("hub_jvp", [ah, dz] + S_in + Q_in + rw_in, [da, dq] + self._down(da),
+                       ["a_h", "dz"] + [f"S_{j}" for j in range(len(T))] + [f"Q_{j}" for j in range(len(T))]
+                       + [f"r_w_{j}" for j in range(len(T))],
+                       ["da_h", "dqdot"] + [f"b_{j}" for j in range(len(T))])
+        Hout = hub(*self.std, r["a_h"], dzm, *r["S"], *[o[1] for o in outs], *[o[2] for o in outs])
+        da_e = [self._back(j, "back_jvp", r["X"][j], outs[j][0], Hout[2 + j]) for j in range(len(T))]
+        return ca.vertcat(Hout[1], self._stack(Hout[0], da_e))
+
+    def vjp(self, xbar):
+        """MX (x_bar, u_bar, p_bar) for the MX adjoint ``xbar``."""
+        eq, m, T = self.eq, self.m, self.pl.types
+        r = self.rhs()
+        nq, nx, nu = eq.q.numel(), eq.nx, eq.u.numel()
+        vbar = xbar[nq:]
+        perm = self._order()
+        inv = [0] * len(perm)
+        for v, k in enumerate(perm):
+            inv[k] = v
+        vb = vbar[inv]                                # [hub, instances per type] order
+        nH = len(self.H)
+        vb_h, k0, vb_e = vb[:nH], nH, []
+        for j, ty in enumerate(T):
+            n, ne = len(ty.members), self.locals[j].ne
+            vb_e.append(ca.reshape(vb[k0:k0 + n * ne], ne, n))
+            k0 += n * ne
+        Y = [self._call_type(j, L.solve(), "type_solve", r["cols"][j], vb_e[j])[0]
+             for j, L in enumerate(self.locals)]
+        # hub: S lambda_h = vbar_h - sum B^T X_w^T vbar_e
+        s_in = [self._proj(j, r["X"][j], vb_e[j]) for j in range(len(T))]
+        S_in = self._syms("S", lambda j: 3, 3)
+        sv_in = self._syms("s", lambda j: 3)
+        vh = ca.SX.sym("vbar_h", nH)
+        fac = linalg.ldl(self._schur(S_in))
+        lam_h = linalg.ldl_solve(fac, vh - self._lift(sv_in))
+        hub = self._sx("hub_vjp_solve", [vh] + S_in + sv_in, [lam_h] + self._down(lam_h),
+                       ["vbar_h"] + [f"S_{j}" for j in range(len(T))] + [f"s_{j}" for j in range(len(T))],
+                       ["lambda_h"] + [f"b_{j}" for j in range(len(T))])
+        Hout = hub(*self.std, vb_h, *r["S"], *s_in)
+        lam_e = [self._back(j, "back_vjp", r["X"][j], Y[j], Hout[1 + j]) for j in range(len(T))]
+        lbar, rw = [], []
+        ah_s = ca.SX.sym("a_h", nH)
+        ga = self._sx("gather_a", [ah_s], sum(_columns(m, self.pl, self.Qa, ah_s), []), ["a_h"],
+                      [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
+        full = ga(*self.std, r["a_h"])
+        for j, L in enumerate(self.locals):
+            o = self._call_type(j, L.vjp(), "type_vjp", full[6 * j:6 * j + 6], r["a_e"][j], lam_e[j], Hout[1 + j])
+            lbar.append(o[0])
+            rw.append(o[1])
+        # the reverse of the gathering and of the hub residual, at fixed a_h
+        z = ca.vertcat(eq.x, eq.u, eq.p)
+        ah = ca.SX.sym("a_h", nH)
+        lh = ca.SX.sym("lambda_h", nH)
+        qb = ca.SX.sym("qbar", nq)
+        cols = _columns(m, self.pl, self.Qa, ah)
+        sizes = [sum(c.size1() for c in cs) for cs in cols]
+        lb_in = [ca.SX.sym(f"l_bar_{j}", sizes[j], len(ty.members)) for j, ty in enumerate(T)]
+        rw_in = self._syms("r_w", lambda j: 3)
+        M0, f0 = self._rest()
+        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
+        zbar = -ca.jtimes(r0 + self._lift(rw_in), z, lh, True)
+        for j, cs in enumerate(cols):
+            stacked = ca.vertcat(*cs)               # rows: the VARYING arguments, stacked per instance column
+            zbar = zbar - ca.jtimes(ca.vec(stacked), z, ca.vec(lb_in[j]), True)
+        if nq:
+            zbar = zbar + ca.jtimes(eq.qdot, z, qb, True)
+        out = self._sx("hub_vjp", [ah, lh, qb] + lb_in + rw_in, [zbar[:nx], zbar[nx:nx + nu], zbar[nx + nu:]],
+                       ["a_h", "lambda_h", "qbar"] + [f"l_bar_{j}" for j in range(len(T))]
+                       + [f"r_w_{j}" for j in range(len(T))], ["x_bar", "u_bar", "p_bar"])
+        return out(*self.std, r["a_h"], Hout[0], xbar[:nq], *lbar, *rw)
+
+    def _full_columns(self, r):
+        """MX: the local arguments at the solution (alpha = B a_h + alpha_0)."""
+        T = self.pl.types
+        ah = ca.SX.sym("a_h", len(self.H))
+        ga = self._sx("gather_a", [ah], sum(_columns(self.m, self.pl, self.Qa, ah), []), ["a_h"],
+                      [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
+        full = ga(*self.std, r["a_h"])
+        return [full[6 * j:6 * j + 6] for j in range(len(T))]
+
+    def jac(self):
+        """MX d(xdot)/d(x, u, p) as one dense nx x (nx + nu + np) matrix,
+        assembled from the per-type local Jacobians (module docstring):
+        each instance's block through its own columns, the hub's coupling of
+        rank dim(a_h) through dense products."""
+        eq, m, T = self.eq, self.m, self.pl.types
+        r = self.rhs()
+        full = self._full_columns(r)
+        masks = [[k for k in range(L.sym["pi"].numel())
+                  if any(ca.depends_on(inst.local.pi_value[k], eq.p) for inst in ty.members)]
+                 for L, ty in zip(self.locals, T)]
+        nls = [3 + 3 * L.ne + len(mk) + 3 for L, mk in zip(self.locals, masks)]
+        outs = [self._call_type(j, L.jac(masks[j]), "type_jac", full[j], r["a_e"][j])
+                for j, L in enumerate(self.locals)]
+        z = ca.vertcat(eq.x, eq.u, eq.p)
+        nz, nq, nH = z.numel(), eq.q.numel(), len(self.H)
+        own, order_rows = [], []
+        for ty in T:
+            for inst in ty.members:
+                own += list(inst.coords) + [nq + i for i in inst.speeds]
+        shared = [k for k in range(nz) if k not in set(own)]
+        ah = ca.SX.sym("a_h", nH)
+        cols = _columns(m, self.pl, self.Qa, ah)
+        P_in = [ca.SX.sym(f"P_{j}", L.ne, nls[j] * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
+        Q_in = [ca.SX.sym(f"Q_{j}", 3, nls[j] * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
+        rw_in = self._syms("r_w", lambda j: 3)
+        S_in = self._syms("S", lambda j: 3, 3)
+        X_in = [ca.SX.sym(f"X_{j}", L.ne, 4 * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
+        M0, f0 = self._rest()
+        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
+        D = ca.jacobian(r0 + self._lift(rw_in), z)
+        Rs, Ro = -D[:, shared], [-D[:, own]]
+        Ys, Yo, U = [], [], []
+        k_own = 0
+        for j, (ty, cs) in enumerate(zip(T, cols)):
+            nl = nls[j]
+            for c, inst in enumerate(ty.members):
+                w_, eta_, etad_, pi_, qe_, al_ = (cc[:, c] for cc in cs)
+                lk = ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_)
+                G = ca.jacobian(lk, z)
+                P, Q = P_in[j][:, nl * c:nl * (c + 1)], Q_in[j][:, nl * c:nl * (c + 1)]
+                Y = ca.mtimes(P, G)
+                Ys.append(Y[:, shared])
+                Yo.append(Y[:, own[k_own:k_own + 2 * len(inst.speeds)]])
+                k_own += 2 * len(inst.speeds)
+                B = self.B[j][c]
+                Xw = X_in[j][:, 4 * c:4 * c + 3]
+                if B is None:
+                    U.append(ca.SX.zeros(self.locals[j].ne, nH))
+                    continue
+                BQG = ca.mtimes([B.T, Q, G])
+                Rs = Rs + BQG[:, shared]
+                Ro.append(BQG[:, own])
+                U.append(ca.mtimes(Xw, B))
+        Ro = sum(Ro[1:], Ro[0])
+        fac = linalg.ldl(self._schur(S_in))
+        Sinv = linalg.ldl_solve(fac, ca.SX.eye(nH)) if nH else ca.SX(0, 0)
+        dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
+        hub = self._sx("hub_jac", [ah] + P_in + Q_in + rw_in + S_in + X_in,
+                       [ca.vertcat(*Ys), ca.diagcat(*Yo), ca.vertcat(*U), Rs, Ro, Sinv, dq],
+                       ["a_h"] + [f"P_{j}" for j in range(len(T))] + [f"Q_{j}" for j in range(len(T))]
+                       + [f"r_w_{j}" for j in range(len(T))] + [f"S_{j}" for j in range(len(T))]
+                       + [f"X_{j}" for j in range(len(T))],
+                       ["Y_shared", "Y_own", "U", "R_shared", "R_own", "S_inv", "dqdot"])
+        Ysh, Yow, Um, Rsh, Row, Si, dqm = hub(*self.std, r["a_h"], *[o[0] for o in outs], *[o[1] for o in outs],
+                                               *[o[2] for o in outs], *r["S"], *r["X"])
+        Ysh, Yow, Um, Rsh, Row, Si = (ca.densify(a) for a in (Ysh, Yow, Um, Rsh, Row, Si))
+        dah_s, dah_o = ca.mtimes(Si, Rsh), ca.mtimes(Si, Row)
+        Jv = ca.vertcat(ca.horzcat(dah_s, dah_o),
+                        ca.horzcat(Ysh - ca.mtimes(Um, dah_s), Yow - ca.mtimes(Um, dah_o)))
+        # rows [hub, instances] -> v, columns [shared, own] -> z: contiguous
+        # runs of rows and columns (copy loops in C, no index tables)
+        Jv = _runs(Jv, self._order(), 0)
+        return ca.densify(ca.vertcat(ca.densify(dqm), _runs(Jv, _inverse(shared + own), 1)))
+
+    def _proj(self, j, X, vb):
+        """Per instance ``X_w^T vbar_e`` (3 x n), mapped."""
+        ne = self.locals[j].ne
+        Xs, v = ca.SX.sym("X", ne, 4), ca.SX.sym("v", ne)
+        F = ca.Function("proj", [Xs, v], [ca.mtimes(Xs[:, :3].T, v)], ["X", "v"], ["s"])
+        return self._per_type(j, F, "proj")(X, vb)
+
+
+def _inverse(order):
+    """``perm`` with ``perm[order[k]] = k``."""
+    perm = [0] * len(order)
+    for k, v in enumerate(order):
+        perm[v] = k
+    return perm
+
+
+def _runs(J, src, axis):
+    """``J`` with its rows (``axis`` 0) or columns (1) reordered, the new
+    k-th taken from ``src[k]``, assembled from maximal contiguous runs."""
+    pieces, k = [], 0
+    while k < len(src):
+        e = k + 1
+        while e < len(src) and src[e] == src[e - 1] + 1:
+            e += 1
+        a, b = src[k], src[k] + (e - k)
+        pieces.append(J[a:b, :] if axis == 0 else J[:, a:b])
+        k = e
+    if not pieces:
+        return J
+    return ca.vertcat(*pieces) if axis == 0 else ca.horzcat(*pieces)
+
+
+def functions(eq, pl, prefix, jac=True):
+    """The structured rhs, jvp, vjp and (``jac``) dense jac as MX Functions
+    named ``prefix + name``, with the inputs and outputs of the straight-line
+    ones (:mod:`generator.core.functions`)."""
+    A = Assembly(eq, pl, prefix + "rhs")
+    r = A.rhs()
+    std, names = A.std, ["t", "x", "u", "p"]
+    out = {"rhs": ca.Function(prefix + "rhs", std, [r["xdot"], r["pivots"], r["scale"]], names,
+                              ["xdot", "pivots", "pivot_scale"])}
+    J = Assembly(eq, pl, prefix + "jvp")
+    d = [ca.MX.sym(k, s.numel()) for k, s in (("dx", eq.x), ("du", eq.u), ("dp", eq.p))]
+    dxdot = J.jvp(*d)
+    rj = J.rhs()
+    out["jvp"] = ca.Function(prefix + "jvp", J.std + d, [rj["xdot"], dxdot, rj["pivots"], rj["scale"]],
+                             names + ["dx", "du", "dp"], ["xdot", "dxdot", "pivots", "pivot_scale"])
+    V = Assembly(eq, pl, prefix + "vjp")
+    rv = V.rhs()
+    xb = ca.MX.sym("xdot_bar", eq.nx)
+    out["vjp"] = ca.Function(prefix + "vjp", V.std + [xb], list(V.vjp(xb)) + [rv["pivots"], rv["scale"]],
+                             names + ["xdot_bar"], ["x_bar", "u_bar", "p_bar", "pivots", "pivot_scale"])
+    if not jac:
+        return out
+    Jb = Assembly(eq, pl, prefix + "jac")
+    rj = Jb.rhs()
+    J = Jb.jac()
+    nx, nu = eq.nx, eq.u.numel()
+    out["jac"] = ca.Function(prefix + "jac", Jb.std, [J[:, :nx], J[:, nx:nx + nu], J[:, nx + nu:], rj["pivots"],
+                                                    rj["scale"]],
+                             names, ["dfdx", "dfdu", "dfdp", "pivots", "pivot_scale"])
+    return out

@@ -1,0 +1,216 @@
+"""The structured path: the right-hand side of a body with appendages from
+per-type functions and a block-arrow elimination (issue 14 stage 2,
+docs/structured.md).
+
+A model whose components recorded their energies as instance terms
+(:meth:`Model.add_instance`) splits into the *hub* (every speed that is not
+an instance's own) and the instances.  Each instance ``k`` contributes, in
+local symbols (its frame rates ``w``, coordinates ``eta``, speeds
+``eta_dot``, time, per-instance arguments ``pi``):
+
+* mass blocks ``M_ww``, ``M_we``, ``M_ee`` (``T`` is quadratic in
+  ``(w, eta_dot)``);
+* the Lagrange rows of ``eta``: ``f_e = dL/deta - d/dt|_a dT/deta_dot - dR/deta_dot``;
+* its part of the body-rate rows, Euler-Poincare (Samin 1975 sec. 1):
+  ``f_w = -w x H - d/dt|_a H - dR/dw`` with ``H = dT/dw``.
+
+Its block is eliminated locally, ``X = M_ee^-1 [M_ew, f_e]`` (the unrolled
+LDL^T of :mod:`generator.core.linalg`), leaving the Schur terms
+``S_k = M_ww - M_we X_w`` and ``g_k = f_w - M_we X_f`` on the hub.  The hub
+system ``(M0 + sum S_k) a_h = f0 + sum g_k`` (``M0``, ``f0``: the energies
+outside the instances and the applied forces) is factored last, and
+``a_e = X_f - X_w a_w`` gives each instance's accelerations.  A frame whose
+rates are prescribed (no speeds) does not couple: its known ``w_dot``
+enters ``f_e`` and the instance is solved on its own.
+
+Instances whose per-type function is the same (byte-identical
+serialization) share it: the rhs is an MX graph of one ``map`` call per
+type around two small SX functions (gathering the instance arguments from
+``(t, x, u, p)``, and the hub solve), so CasADi's code generator emits each
+type once and loops over its instances.  :func:`plan` decides whether a
+model takes this path (:data:`MIN_INSTANCES`) and says why not otherwise.
+"""
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import schur
+from .declarations import LocalForm
+
+#: The structured path is taken by a model with at least this many instance
+#: terms ...
+MIN_INSTANCES = 2
+#: ... and this many states.  Below it the straight-line code is about as
+#: small and up to 2x faster (measured on hub + N beams: at 23 states 52
+#: against 64 KB of rhs C, 1.0 against 0.7 us; at 55 states 66 against 205
+#: KB, 3.1 against 2.5 us, and the Jacobian unit 314 KB against 1.3 MB;
+#: docs/structured.md, "Which path").
+MIN_STATES = 40
+#: Relative tolerance of the check that a shared local form reproduces its
+#: instance's energies (at one random point; values of order 1).
+LOCAL_CHECK_TOL = 1e-9
+
+
+@dataclass
+class Instance:
+    """An instance term placed in the model: its speed indices (in ``v``)
+    and coordinate indices (in ``q``), its frame's angular velocity ``w``
+    (linear in the speeds: ``w = E(q) v + w_0(q, t)``) and the part
+    ``w_dot`` of its rate that does not depend on the accelerations
+    (``dw/dt`` at ``v_dot = 0``), its :class:`LocalForm` and
+    ``C``, the rotation from the local form's axes to the frame's
+    (``LocalForm.C``, the identity when ``None``)."""
+    name: str
+    speeds: list
+    coords: list
+    w: ca.SX
+    wdot: ca.SX
+    local: LocalForm
+    C: ca.SX
+
+
+@dataclass
+class Type:
+    """The instances that share one per-type function (the local form of
+    the first is the type's)."""
+    members: list
+    ne: int
+    npi: int
+
+
+@dataclass
+class Plan:
+    """The block structure of a model on the structured path: ``hub`` the
+    hub speed indices, ``types`` the per-type functions with their
+    instances, and the energies outside the instances."""
+    hub: list
+    types: list
+    rest: dict
+
+
+def plan(eq, min_states=MIN_STATES):
+    """The :class:`Plan` of ``eq``'s model, or a string saying why it does
+    not take the structured path (``min_states``: :data:`MIN_STATES`; 0
+    builds the plan of any model that has the structure)."""
+    m = eq.model
+    rec = m.instances
+    if rec is None:
+        return "its energies were set directly after components recorded them"
+    terms, rest = rec
+    if len(terms) < MIN_INSTANCES:
+        return f"it has {len(terms)} instance term(s), fewer than {MIN_INSTANCES}"
+    if eq.nx < min_states:
+        return f"it has {eq.nx} states, fewer than {min_states}"
+    if eq.nc or m.drives:
+        return "it has constraints or driven coordinates"
+    placed = []
+    for term in terms:
+        inst = _place(m, term)
+        if isinstance(inst, str):
+            return f"instance {term.name!r}: {inst}"
+        placed.append(inst)
+    own = sorted(i for inst in placed for i in inst.speeds)
+    if len(set(own)) != len(own):
+        return "two instances share a speed"
+    mine = ca.vertcat(*[m.v[i] for i in own], *[m.q[i] for inst in placed for i in inst.coords])
+    if any(ca.depends_on(inst.w, mine) for inst in placed):
+        return "a frame's angular velocity depends on an instance's coordinates or speeds"
+    for key in ("T", "V", "R"):
+        if ca.depends_on(ca.SX(rest[key]), mine):
+            return f"an energy outside the instances ({key}) depends on an instance's coordinates"
+    hub = [i for i in range(m.v.numel()) if i not in set(own)]
+    return Plan(hub, _types(placed), rest)
+
+
+def _place(m, term):
+    """An :class:`Instance` for ``term``, or why it cannot be one."""
+    vi = {m.v[i].name(): i for i in range(m.v.numel())}
+    qi = {m.q[i].name(): i for i in range(m.q.numel())}
+    kin = {vs.name(): qs.name() for qs, vs in m.lagrange_coordinates}
+    speeds, coords = [], []
+    for k in range(term.eta_dot.numel()):
+        s = term.eta_dot[k]
+        if not s.is_symbolic() or s.name() not in kin or kin[s.name()] != term.eta[k].name():
+            return "its speeds are not the rates of its coordinates"
+        speeds.append(vi[s.name()])
+        coords.append(qi[term.eta[k].name()])
+    w = term.w
+    if ca.depends_on(ca.jacobian(w, m.v), m.v):
+        return "its frame's angular velocity is not linear in the speeds"
+    qdot = m.qdot()
+    wdot = ca.jtimes(w, ca.vertcat(m.q, m.t), ca.vertcat(qdot, 1)) if m.q.numel() else ca.jacobian(w, m.t)
+    allowed = ca.vertcat(term.eta, term.eta_dot, m.p, m.t, *ca.symvar(w))
+    rest = [s for s in ca.symvar(ca.vertcat(term.T, term.V, term.R)) if not _member(s, allowed)]
+    if rest:
+        return f"its energies depend on {rest[0].name()!r}, neither its own nor its frame's"
+    local = _checked_local(m, term, w)
+    if local is None:
+        return ("its frame's angular velocity is an expression of the coordinates or speeds and the "
+                "component gives no local form that reproduces its energies")
+    C = ca.SX.eye(3) if local.C is None else ca.SX(local.C)
+    return Instance(term.name, speeds, coords, w, wdot, local, C)
+
+
+def _member(s, vec):
+    return any(ca.is_equal(s, vec[k]) for k in range(vec.numel()))
+
+
+def _substituted(m, term, w):
+    """The instance's energies in local symbols by substitution (no sharing:
+    its constants stay baked in), ``pi`` being the model's whole ``p``; or
+    ``None`` when ``w`` depends on speeds but is not made of speed symbols
+    (it cannot be replaced by a local symbol)."""
+    ne = term.eta.numel()
+    wl, eta, etad = ca.SX.sym("w", 3), ca.SX.sym("eta", ne), ca.SX.sym("eta_dot", ne)
+    t, pi = ca.SX.sym("t"), ca.SX.sym("pi", m.p.numel())
+    old, new = [term.eta, term.eta_dot, m.p, m.t], [eta, etad, pi, t]
+    if ca.depends_on(w, ca.vertcat(m.q, m.v)):
+        if not all(w[k].is_symbolic() for k in range(3)):
+            return None
+        old.append(w)
+        new.append(wl)
+    T, V, R = ca.substitute([term.T, term.V, term.R], [ca.vertcat(*old)], [ca.vertcat(*new)])
+    return LocalForm(T, V, R, wl, eta, etad, t, pi, m.p)
+
+
+def _checked_local(m, term, w):
+    """The component's shared local form when it reproduces the instance's
+    energies (one random point, :data:`LOCAL_CHECK_TOL`), else the
+    substituted one."""
+    if term.local is not None:
+        try:
+            loc = term.local()
+        except Exception:       # a component argument that cannot be made symbolic
+            loc = None
+        if loc is not None and _agrees(m, term, w, loc):
+            return loc
+    return _substituted(m, term, w)
+
+
+def _agrees(m, term, w, loc):
+    ne = term.eta.numel()
+    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel():
+        return False
+    rng = np.random.default_rng(7)
+    wl = w if loc.C is None else ca.mtimes(ca.SX(loc.C).T, w)
+    glob = ca.Function("g", [m.x, m.p, m.t], [ca.vertcat(term.T, term.V, term.R), wl, loc.pi_value])
+    x, p, t = rng.uniform(0.5, 1.0, m.x.numel()), np.array(m.param_vector()), 0.3
+    e, wv, piv = glob(x, p, t)
+    vals = ca.Function("v", [m.x], [term.eta, term.eta_dot])(x)
+    lf = ca.Function("l", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi], [ca.vertcat(loc.T, loc.V, loc.R)])
+    e2 = lf(wv, vals[0], vals[1], t, piv)
+    e, e2 = np.array(e).ravel(), np.array(e2).ravel()
+    return bool(np.all(np.isfinite(e2)) and np.max(np.abs(e - e2)) <= LOCAL_CHECK_TOL * max(1.0, np.max(np.abs(e))))
+
+
+def _types(placed):
+    """Group the instances by their per-type function (equal serialization)."""
+    out, index = [], {}
+    for inst in placed:
+        key = schur.Local(inst.local).eliminate().serialize()
+        if key not in index:
+            index[key] = len(out)
+            out.append(Type([], inst.local.eta.numel(), inst.local.pi.numel()))
+        out[index[key]].members.append(inst)
+    return out

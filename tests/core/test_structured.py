@@ -1,0 +1,159 @@
+"""The structured rhs (generator.core.structured, issue 14 stage 2) against
+the engine's straight-line ODE on the same model.
+
+The two are the same equations solved in a different order (per-instance
+blocks eliminated onto the hub, against one minimum-degree LDL^T of the
+whole M), so they agree to round-off: the tolerance, 1e-12 relative to
+max(1, |xdot|), is ~1e3 times the measured differences (2e-17 to 1e-14)
+and far below any modelling error (a wrong Euler-Poincare or w_dot term
+gives differences of order 1).  Pivot scales are |diag M| in both."""
+import os
+import sys
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import generator
+from generator import Frame, Section, add_beam, add_rigid_body
+from generator.core import derivatives, schur, structured
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+import structured_models as sm  # noqa: E402
+
+TOL = 1e-12
+
+
+def _engine(eq):
+    return ca.Function("engine", [eq.t, eq.x, eq.u, eq.p], [eq.xdot, derivatives.pivot_scales(eq), eq.pivots])
+
+
+def _rel(a, b):
+    a, b = np.array(a).ravel(), np.array(b).ravel()
+    if not b.size:
+        return 0.0 if not a.size else np.inf
+    return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b))))
+
+
+BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams],
+                                 ids=["attitude-rates", "lagrange-angles", "prescribed-spin"])
+
+
+def _structured(m):
+    """The structured functions of ``m`` whatever its size (plan with no
+    state threshold), and the model's equations."""
+    eq = m.equations()
+    pl = structured.plan(eq, min_states=0)
+    assert not isinstance(pl, str), pl
+    return schur.functions(eq, pl, "s_"), eq
+
+
+def _points(m, eq, n=3):
+    rng = np.random.default_rng(3)
+    p = np.array(m.param_vector()) * rng.uniform(0.9, 1.1, eq.p.numel())
+    for seed in range(n):
+        yield rng.uniform(0, 5), sm.random_state(m, seed), rng.standard_normal(eq.u.numel()), p, rng
+
+
+@BUILDS
+def test_structured_rhs_equals_the_engine(build):
+    m = build()
+    F, eq = _structured(m)
+    E = _engine(eq)
+    for t, x, u, p, _ in _points(m, eq, 4):
+        xdot, piv, scale = F["rhs"](t, x, u, p)
+        ref, ref_scale, ref_piv = E(t, x, u, p)
+        assert _rel(xdot, ref) < TOL
+        assert _rel(scale, ref_scale) < TOL
+        # Sylvester's law of inertia: any LDL^T of M has as many negative
+        # pivots as M has negative eigenvalues, whatever the order (M can be
+        # indefinite at these large random deformations: T is of second order)
+        assert np.sum(np.array(piv) < 0) == np.sum(np.array(ref_piv) < 0)
+
+
+@BUILDS
+def test_structured_derivatives_equal_the_engine(build):
+    """jvp, vjp and the dense jac (implicit differentiation of the block
+    system, per-type local derivatives) against the engine's
+    derivatives.jvp / vjp and Equations.jacobian, same tolerance."""
+    m = build()
+    F, eq = _structured(m)
+    dx, du, dp = (ca.SX.sym(n, w.numel()) for n, w in (("dx", eq.x), ("du", eq.u), ("dp", eq.p)))
+    xb = ca.SX.sym("xb", eq.nx)
+    std = [eq.t, eq.x, eq.u, eq.p]
+    jvp = ca.Function("jvp", std + [dx, du, dp], [derivatives.jvp(eq, dx, du, dp)])
+    vjp = ca.Function("vjp", std + [xb], list(derivatives.vjp(eq, xb)))
+    jac = ca.Function("engine_jac", std, [eq.jacobian(w) for w in (eq.x, eq.u, eq.p)])
+    for t, x, u, p, rng in _points(m, eq):
+        x = 0.3 * x if m.name != "hub_beams" else x           # keep the gimbal away from M's indefinite region
+        d = [rng.standard_normal(n) for n in (eq.nx, eq.u.numel(), eq.p.numel())]
+        assert _rel(F["jvp"](t, x, u, p, *d)[1], jvp(t, x, u, p, *d)) < TOL
+        bar = rng.standard_normal(eq.nx)
+        for a, b in zip(F["vjp"](t, x, u, p, bar)[:3], vjp(t, x, u, p, bar)):
+            assert _rel(a, b) < TOL
+        for a, b in zip(F["jac"](t, x, u, p)[:3], jac(t, x, u, p)):
+            assert _rel(a, b) < TOL
+
+
+def test_model_functions_take_the_structured_path():
+    """hub_beams (51 states, 5 instances) takes the path for rhs, jac, jvp
+    and vjp, with a dense Jacobian layout; the rest stays straight-line."""
+    m = sm.hub_beams()
+    F = m.functions()
+    assert {k for k, f in F.items() if f.is_a("MXFunction")} == {"rhs", "jac", "jvp", "vjp"}
+    assert F["jac"].sparsity_out(0).is_dense()
+
+
+def test_identical_instances_share_one_function():
+    """hub_beams: b1, b2, b3 differ in root, axes and stiffness (per-instance
+    arguments) and share one type; b4 (3 modes) and the plate are two more."""
+    pl = structured.plan(sm.hub_beams().equations())
+    assert [[i.name for i in ty.members] for ty in pl.types] == [["b1", "b2", "b3"], ["b4"], ["panel"]]
+    assert [ty.ne for ty in pl.types] == [4, 6, 4]
+
+
+def test_c_code_holds_each_type_once(tmp_path):
+    """The emitted rhs of 3 and of 9 identical beams holds the beam function
+    once; the code grows only by the per-instance gathering and hub algebra,
+    under 5 KB per beam (the beam function alone is ~50 KB, and the
+    straight-line rhs grows by ~35 KB per beam)."""
+    from generator.codegen import casadi_units
+    sizes = []
+    for n in (3, 9):
+        c, _ = casadi_units.codegen(f"u{n}", [_structured(_hub_with(n))[0]["rhs"]])
+        sizes.append(len(c))
+        assert c.count("/* s_rhs_type0:(") == 1 and "_type1" not in c
+    assert (sizes[1] - sizes[0]) / 6 < 5000, sizes
+
+
+def _hub_with(n, **kw):
+    m = generator.Model("hub_n", "hub with n beams")
+    L = m.parameter("L", 5.0, "m", "length", ">0")
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=np.diag([300.0, 350.0, 400.0]), attitude="quaternion")
+    for j in range(n):
+        a = 2 * np.pi * j / n
+        add_beam(m, hub.frame, f"b{j}", L=L, section=Section(2.0, 300.0, 300.0),
+                 root=(0.5 * np.cos(a), 0.5 * np.sin(a), 0.0), axes=sm._rot_z(a), modes=2, **kw)
+    return m
+
+
+def test_straight_line_path_where_the_plan_declines():
+    """One instance, an energy set directly, or a constraint: the rhs stays
+    the straight-line SX function, and plan() says why."""
+    one = _hub_with(1)
+    assert "instance term(s), fewer than" in structured.plan(one.equations())
+    assert "states, fewer than" in structured.plan(_hub_with(2).equations())
+    assert one.functions()["rhs"].is_a("SXFunction")
+    direct = _hub_with(2)
+    direct.T = direct.T * 1.0
+    assert "set directly" in structured.plan(direct.equations(), 0)
+    con = _hub_with(2)
+    con.add_holonomic_constraint("lock", con.q[4])
+    assert "constraints" in structured.plan(con.equations(), 0)
+
+
+def test_energy_coupling_instances_declines():
+    """A spring between two beams' modes couples them outside their terms."""
+    m = _hub_with(2)
+    m.add_potential_energy(5.0 * (m.q[4] - m.q[8]) ** 2)
+    assert "depends on an instance" in structured.plan(m.equations(), 0)

@@ -1,0 +1,90 @@
+"""Vehicles on the structured path (generator.core.structured): a hub with
+beams and plates along different axes, on the three kinds of frame the path
+handles (body rates of an attitude, Lagrange angles whose rates enter w
+through E(q), a prescribed time-varying spin)."""
+import casadi as ca
+import numpy as np
+
+import generator
+from generator import Damping, Frame, Section, TipBody, add_beam, add_plate, add_rigid_body
+
+
+def _rot_z(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _beam_parameters(m):
+    L = m.parameter("L", 6.0, "m", "beam length", ">0")
+    rhoA = m.parameter("rhoA", 2.0, "kg/m", "beam mass per length", ">0")
+    EI = m.parameter("EI", 300.0, "N*m^2", "beam bending stiffness", ">0")
+    zeta = m.parameter("zeta", 0.01, "1", "modal damping ratio", ">=0")
+    tip = m.parameter("m_tip", 0.5, "kg", "tip mass", ">=0")
+    return L, rhoA, EI, zeta, tip
+
+
+def _beams(m, frame, P, specs):
+    """Beams (name, root, axes, modes, stiffer): the first two share a type."""
+    L, rhoA, EI, zeta, tip = P
+    for name, root, axes, modes, stiff in specs:
+        add_beam(m, frame, name, L=L, section=Section(rhoA, stiff * EI, 1.5 * stiff * EI), root=root, axes=axes,
+                 modes=modes, damping=Damping(zeta=zeta), tip=TipBody(mass=tip))
+
+
+SPECS = [("b1", (0.8, 0.0, 0.1), _rot_z(0.0), 2, 1.0),
+         ("b2", (0.0, 0.8, -0.1), _rot_z(np.pi / 2), 2, 1.0),
+         ("b3", (-0.8, 0.0, 0.0), _rot_z(np.pi), 2, 2.0),
+         ("b4", (0.0, -0.8, 0.0), _rot_z(-np.pi / 2), 3, 1.0)]
+
+
+def hub_beams():
+    """A free hub (quaternion, body rates) with four beams (two share one
+    type, the third differs in stiffness only, so it shares it too; the
+    fourth has 3 modes), a square plate, and a body torque input."""
+    m = generator.Model("hub_beams", "rigid hub with four beams and a plate (structured path)")
+    P = _beam_parameters(m)
+    J = [m.parameter(f"J{k}", v, "kg*m^2", f"hub inertia {k}", ">0") for k, v in ((1, 300.0), (2, 350.0), (3, 400.0))]
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=ca.diag(ca.vertcat(*J)), attitude="quaternion")
+    _beams(m, hub.frame, P, SPECS)
+    add_plate(m, hub.frame, "panel", a=2.0, b=1.0, rho_h=3.0, D=200.0, nu=0.3, root=(0.0, 0.0, 0.7),
+              axes=np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), modes_length=2, modes_width=2)
+    tau = [m.input(f"tau{k}", "N*m", f"body torque about axis {k}") for k in (1, 2, 3)]
+    m.add_force(ca.vertcat(*tau), hub.frame.w)
+    return m
+
+
+def gimbal_beams():
+    """A hub on a two-axis gimbal with Lagrange angles (roll phi, then
+    pitch theta): w = (phi_dot, theta_dot cos phi, -theta_dot sin phi), so the
+    frame rates are E(q) q_dot with E depending on the coordinates."""
+    m = generator.Model("gimbal_beams", "gimballed hub with two beams (structured path)")
+    P = _beam_parameters(m)
+    phi, phid = m.coordinate("hub", "phi", "rad", "gimbal roll")
+    th, thd = m.coordinate("hub", "theta", "rad", "gimbal pitch")
+    w = ca.vertcat(phid, thd * ca.cos(phi), -thd * ca.sin(phi))
+    J = ca.diag(ca.DM([30.0, 35.0, 40.0]))
+    m.add_kinetic_energy(0.5 * ca.dot(w, ca.mtimes(J, w)))
+    m.add_potential_energy(20.0 * (1 - ca.cos(phi)) + 15.0 * (1 - ca.cos(th)))
+    _beams(m, Frame(w, name="hub"), P, SPECS[:2])
+    return m
+
+
+def spun_beams():
+    """Two beams on a hub whose spin is prescribed, Omega (1 + 0.2 sin t)
+    about axis 3: no hub speeds at all, each beam on its own."""
+    m = generator.Model("spun_beams", "two beams on a prescribed time-varying spin (structured path)")
+    P = _beam_parameters(m)
+    Om = m.parameter("Omega", 1.5, "rad/s", "mean spin rate")
+    w = ca.vertcat(0, 0, Om * (1 + 0.2 * ca.sin(m.t)))
+    _beams(m, Frame(w, name="hub"), P, SPECS[:2])
+    return m
+
+
+def random_state(m, seed, scale=0.3):
+    """A random state with a unit quaternion (first four coordinates for the
+    quaternion hub), speeds of order ``scale``."""
+    rng = np.random.default_rng(seed)
+    x = scale * rng.standard_normal(m.x.numel())
+    if m.attitudes and m.attitudes[0].parametrization == "quaternion":
+        x[:4] = x[:4] / np.linalg.norm(x[:4])
+    return x
