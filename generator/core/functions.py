@@ -111,9 +111,8 @@ def _specs(eq, layout, skip=()):
                                            ["xdot", "dxdot"] + PS),
         "vjp": None if "vjp" in skip else (T4 + [xb], N4 + ["xdot_bar"], [*derivatives.vjp(eq, xb), piv, psc],
                                            ["x_bar", "u_bar", "p_bar"] + PS),
-        "mass_matrix": (T3, N3, [ca.densify(eq.M), derivatives.mass_pivots(eq),
-                                               psc[:eq.v.numel()]],
-                        ["M"] + PS),
+        "mass_matrix": None if "mass_matrix" in skip else (
+            T3, N3, [ca.densify(eq.M), derivatives.mass_pivots(eq), psc[:eq.v.numel()]], ["M"] + PS),
         "forcing": (T4, N4, [eq.f], ["f"]),
         "energy": (T3, N3, [E], ["e"]),
         "momentum": (T3, N3, [eq.h_inertial], ["h_inertial"]),

@@ -44,6 +44,9 @@ LOCAL = ("w", "eta", "eta_dot", "t", "pi", "q_e", "alpha")
 #: Those that vary with (x, u, p): the directions of the jvp and the
 #: adjoints of the vjp (time is not differentiated).
 VARYING = ("w", "eta", "eta_dot", "pi", "q_e", "alpha")
+#: The arguments of the functions of the position and speeds only (mass
+#: matrix, energy, momentum).
+POSITION = ("w", "eta", "eta_dot", "t", "pi")
 
 
 class Local:
@@ -56,6 +59,7 @@ class Local:
         self.sym = dict(w=w, eta=eta, eta_dot=etad, t=t, pi=loc.pi, q_e=ca.SX.sym("q_e", ne),
                         alpha=ca.SX.sym("alpha", 3))
         self.args = [self.sym[k] for k in LOCAL]
+        self._T, self._V = loc.T, loc.V
         Mz = ca.hessian(loc.T, ca.vertcat(w, etad))[0]
         self.Mww, self.Mwe, self.Mee = Mz[:3, :3], Mz[:3, 3:], Mz[3:, 3:]
         pe, H = ca.gradient(loc.T, etad), ca.gradient(loc.T, w)
@@ -70,6 +74,31 @@ class Local:
         self.a_e = ca.SX.sym("a_e", ne)
         self.r_e = ca.mtimes(self.Mee, self.a_e) - self.fe
         self.r_w = ca.mtimes(self.Mwe, self.a_e) - self.fw
+
+    def _plain(self, name, outs, names_out):
+        """A per-type Function of (w, eta, eta_dot, t, pi) only."""
+        ins = [self.sym[k] for k in POSITION]
+        return ca.Function(name, ins, ca.cse([ca.SX(o) for o in outs]), list(POSITION), list(names_out))
+
+    def mass(self):
+        """(w, eta, eta_dot, t, pi) -> M_ee, M_we, M_ww, X_w = M_ee^-1 M_ew, the
+        pivots and diagonal of M_ee."""
+        Xw = linalg.ldl_solve(self.fac, self.Mwe.T)
+        return self._plain("type_mass", [self.Mee, self.Mwe, self.Mww, Xw, ca.vertcat(*self.fac.pivots),
+                                         ca.diag(self.Mee)], ["M_ee", "M_we", "M_ww", "X_w", "pivots", "diag_Mee"])
+
+    def energy(self):
+        """(w, eta, eta_dot, t, pi) -> T, V, H . w + p_e . eta_dot and H = dT/dw
+        (the first is ``p_v . v`` once the part of ``w`` that is not a speed
+        is taken off, :meth:`Assembly.energy`)."""
+        loc_T = self._T
+        H, pe = ca.gradient(loc_T, self.sym["w"]), ca.gradient(loc_T, self.sym["eta_dot"])
+        pv = ca.dot(H, self.sym["w"]) + ca.dot(pe, self.sym["eta_dot"])
+        return self._plain("type_energy", [loc_T, self._V, pv, H], ["T", "V", "pv", "H"])
+
+    def forcing(self):
+        """(l) -> f_e and f_w (alpha stands for alpha_0: the forcing at zero accelerations)."""
+        return self.function("type_forcing", [], [self.fe, self.fw], [], ["f_e", "f_w"])
 
     def varying(self):
         return ca.vertcat(*[self.sym[k] for k in VARYING])
@@ -199,6 +228,7 @@ class Assembly:
         self.t, self.x, self.u, self.p = (ca.MX.sym(k, s.numel())
                                           for k, s in (("t", eq.t), ("x", eq.x), ("u", eq.u), ("p", eq.p)))
         self.std = [self.t, self.x, self.u, self.p]
+        self.std0 = [self.t, self.x, ca.MX.zeros(eq.u.numel()), self.p]     # for the functions of (t, x, p)
         self.locals = [Local(ty.members[0].local) for ty in pl.types]
         self.B = [[coupling(self.m, inst, self.H) for inst in ty.members] for ty in pl.types]
         self._rhs = None
@@ -519,6 +549,118 @@ class Assembly:
         Jv = _runs(Jv, self._order(), 0)
         return ca.densify(ca.vertcat(ca.densify(dqm), _runs(Jv, _inverse(shared + own), 1)))
 
+    def _position_call(self, j, F):
+        """A per-type Function of (w, eta, eta_dot, t, pi) over the instances."""
+        T = self.pl.types
+        if not hasattr(self, "_posG"):
+            cols = _columns(self.m, self.pl, self.Qa)
+            outs = [c for cs in cols for c in cs[:4]]
+            g = self._sx("gather_x", [], outs, [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING[:4]])
+            self._posG = g(*self.std0)
+        w, eta, etad, pi = self._posG[4 * j:4 * j + 4]
+        n = len(T[j].members)
+        return self._per_type(j, F, F.name()).call([w, eta, etad, ca.repmat(self.t, 1, n), pi])
+
+    def _square(self, hub_block, coupling, diag_blocks):
+        """The dense nv x nv matrix [[hub, C], [C^T, blockdiag]] in v order."""
+        Mb = ca.diagcat(*[b for blocks in diag_blocks for b in blocks])
+        M = ca.vertcat(ca.horzcat(hub_block, coupling), ca.horzcat(coupling.T, ca.densify(Mb)))
+        order = self._order()
+        return ca.densify(_runs(_runs(ca.densify(M), order, 0), order, 1))
+
+    def mass_matrix(self):
+        """MX: M (dense, v order), its pivots and their scales (those of the rhs)."""
+        T = self.pl.types
+        outs = [self._position_call(j, L.mass()) for j, L in enumerate(self.locals)]
+        M0, _ = self._rest()
+        Mww_in = self._syms("M_ww", lambda j: 3, 3)
+        Mwe_in = [ca.SX.sym(f"M_we_{j}", 3, L.ne * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
+        Xw_in = [ca.SX.sym(f"X_w_{j}", L.ne, 3 * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
+        Mhh = ca.SX(M0[self.H, self.H])
+        S = ca.SX(Mhh)
+        cpl = []
+        for j, L in enumerate(self.locals):
+            for c, B in enumerate(self.B[j]):
+                Mwe = Mwe_in[j][:, L.ne * c:L.ne * (c + 1)]
+                if B is None:
+                    cpl.append(ca.SX.zeros(len(self.H), L.ne))
+                    continue
+                Mww = Mww_in[j][:, 3 * c:3 * c + 3]
+                Mhh = Mhh + ca.mtimes([B.T, Mww, B])
+                S = S + ca.mtimes([B.T, Mww - ca.mtimes(Mwe, Xw_in[j][:, 3 * c:3 * c + 3]), B])
+                cpl.append(ca.mtimes(B.T, Mwe))
+        fac = linalg.ldl(S)
+        piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
+        names = [f"M_ww_{j}" for j in range(len(T))] + [f"M_we_{j}" for j in range(len(T))] \
+            + [f"X_w_{j}" for j in range(len(T))]
+        hub = self._sx("hub_mass", Mww_in + Mwe_in + Xw_in,
+                       [Mhh, ca.horzcat(*cpl) if cpl else ca.SX(len(self.H), 0), piv, ca.fabs(ca.diag(Mhh))],
+                       names, ["M_hh", "M_he", "pivots", "scale"])
+        Ho = hub(*self.std0, *[o[2] for o in outs], *[o[1] for o in outs], *[o[3] for o in outs])
+        ne = [L.ne for L in self.locals]
+        blocks = [ca.horzsplit(o[0], list(range(0, ne[j] * len(T[j].members) + 1, ne[j]))) for j, o in enumerate(outs)]
+        M = self._square(ca.densify(Ho[0]), ca.densify(Ho[1]), blocks)
+        pivots = self._stack(Ho[2], [o[4] for o in outs])
+        scale = self._stack(Ho[3], [ca.fabs(o[5]) for o in outs])
+        return M, pivots, scale
+
+    def forcing(self):
+        """MX: f of M v_dot = f (v order)."""
+        T = self.pl.types
+        G = _columns(self.m, self.pl, self.Qa)
+        g = self._sx("gather_f", [], sum(G, []), [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
+        cols = g(*self.std)
+        outs = [self._call_type(j, L.forcing(), "type_forcing", cols[6 * j:6 * j + 6])
+                for j, L in enumerate(self.locals)]
+        _, f0 = self._rest()
+        fw_in = self._syms("f_w", lambda j: 3)
+        hub = self._sx("hub_forcing", fw_in, [ca.SX(f0[self.H]) + self._lift(fw_in)],
+                       [f"f_w_{j}" for j in range(len(T))], ["f_h"])
+        fh = hub.call([*self.std, *[o[1] for o in outs]])[0]
+        return self._stack(fh, [o[0] for o in outs])
+
+    def energy(self):
+        """MX: [T, V, T + V, Jacobi] and the body momentum rows ``dT/dv_H``."""
+        T = self.pl.types
+        outs = [self._position_call(j, L.energy()) for j, L in enumerate(self.locals)]
+        r = self.pl.rest
+        v = self.m.v
+        pv0 = ca.gradient(r["T"], v)
+        ins = [ca.SX.sym(f"{k}_{j}", rows, len(ty.members)) for k, rows in (("T", 1), ("V", 1), ("pv", 1), ("H", 3))
+               for j, ty in enumerate(T)]
+        nT = len(T)
+        Tk, Vk, pvk, Hk = (ins[i * nT:(i + 1) * nT] for i in range(4))
+        Tt = r["T"] + sum((ca.sum2(a) for a in Tk), ca.SX(0))
+        Vt = r["V"] + sum((ca.sum2(a) for a in Vk), ca.SX(0))
+        pvv = ca.dot(pv0, v) + sum((ca.sum2(a) for a in pvk), ca.SX(0))
+        for j, ty in enumerate(T):            # p_e . eta_dot + H . w counts H . (C^T w_0), w_0 = w - E v, too
+            for c, inst in enumerate(ty.members):
+                w0 = inst.w - ca.mtimes(ca.jacobian(inst.w, v), v)
+                if not (ca.SX(w0).is_zero()):
+                    pvv = pvv - ca.dot(Hk[j][:, c], ca.mtimes(inst.C.T, w0))
+        pH = ca.SX(pv0[self.H]) + self._lift(Hk)
+        hub = self._sx("hub_energy", ins, [ca.vertcat(Tt, Vt, Tt + Vt, pvv - (Tt - Vt)), pH],
+                       [f"{k}_{j}" for k in ("T", "V", "pv", "H") for j in range(nT)], ["e", "p_h"])
+        return hub.call([*self.std0, *[o[0] for o in outs], *[o[1] for o in outs], *[o[2] for o in outs],
+                         *[o[3] for o in outs]])
+
+    def momentum(self, p_h):
+        """MX h_inertial = C_BN^T dT/dw of the model's single attitude (whose
+        rates are hub speeds), or None when the model declares its momentum
+        or has another structure (the straight-line function then stays)."""
+        m = self.m
+        if m.h_inertial is not None or len(m.attitudes) != 1:
+            return None
+        att = m.attitudes[0]
+        vi = {m.v[i].name(): i for i in range(m.v.numel())}
+        pos = {v: k for k, v in enumerate(self.H)}
+        rows = [pos.get(vi[att.w[k].name()]) for k in range(3)]
+        if None in rows:
+            return None
+        ph = ca.SX.sym("p_h", len(self.H))
+        f = self._sx("hub_momentum", [ph], [ca.mtimes(att.C_BN.T, ph[rows])], ["p_h"], ["h_inertial"])
+        return f.call([*self.std0, p_h])[0]
+
     def _proj(self, j, X, vb):
         """Per instance ``X_w^T vbar_e`` (3 x n), mapped."""
         ne = self.locals[j].ne
@@ -571,6 +713,20 @@ def functions(eq, pl, prefix, jac=True):
     xb = ca.MX.sym("xdot_bar", eq.nx)
     out["vjp"] = ca.Function(prefix + "vjp", V.std + [xb], list(V.vjp(xb)) + [rv["pivots"], rv["scale"]],
                              names + ["xdot_bar"], ["x_bar", "u_bar", "p_bar", "pivots", "pivot_scale"])
+    E = Assembly(eq, pl, prefix + "mass_matrix")
+    M, piv, sc = E.mass_matrix()
+    t3 = [E.t, E.x, E.p]
+    out["mass_matrix"] = ca.Function(prefix + "mass_matrix", t3, [M, piv, sc], ["t", "x", "p"],
+                                     ["M", "pivots", "pivot_scale"])
+    E = Assembly(eq, pl, prefix + "forcing")
+    out["forcing"] = ca.Function(prefix + "forcing", E.std, [E.forcing()], names, ["f"])
+    E = Assembly(eq, pl, prefix + "energy")
+    e, p_h = E.energy()
+    out["energy"] = ca.Function(prefix + "energy", [E.t, E.x, E.p], [e], ["t", "x", "p"], ["e"])
+    E = Assembly(eq, pl, prefix + "momentum")
+    h = E.momentum(E.energy()[1])
+    if h is not None:
+        out["momentum"] = ca.Function(prefix + "momentum", [E.t, E.x, E.p], [h], ["t", "x", "p"], ["h_inertial"])
     if not jac:
         return out
     Jb = Assembly(eq, pl, prefix + "jac")

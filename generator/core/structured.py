@@ -89,10 +89,11 @@ class Plan:
     rest: dict
 
 
-def plan(eq, min_states=MIN_STATES):
+def plan(eq, min_states=None):
     """The :class:`Plan` of ``eq``'s model, or a string saying why it does
-    not take the structured path (``min_states``: :data:`MIN_STATES`; 0
-    builds the plan of any model that has the structure)."""
+    not take the structured path (``min_states``: :data:`MIN_STATES` when
+    None; 0 builds the plan of any model that has the structure)."""
+    min_states = MIN_STATES if min_states is None else min_states
     m = eq.model
     rec = m.instances
     if rec is None:

@@ -95,12 +95,37 @@ def test_structured_derivatives_equal_the_engine(build):
             assert _rel(a, b) < TOL
 
 
+@BUILDS
+def test_structured_evaluations_equal_the_engine(build):
+    """mass_matrix (and its pivots' inertia), forcing, energy [T, V, T + V,
+    Jacobi] and, for the single-attitude hub, the inertial momentum."""
+    m = build()
+    F, eq = _structured(m)
+    E = ca.vertcat(eq.T, eq.V, eq.T + eq.V, eq.jacobi)
+    t3 = [eq.t, eq.x, eq.p]
+    ref = {"mass_matrix": ca.Function("g_M", t3, [ca.densify(eq.M), eq.pivots]),
+           "forcing": ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f]),
+           "energy": ca.Function("g_e", t3, [E]), "momentum": ca.Function("g_h", t3, [eq.h_inertial])}
+    assert ("momentum" in F) == (build is sm.hub_beams)
+    for t, x, u, p, _ in _points(m, eq):
+        M, piv, _ = F["mass_matrix"](t, x, p)
+        M_ref, piv_ref = ref["mass_matrix"](t, x, p)
+        assert _rel(M, M_ref) < TOL
+        assert np.sum(np.array(piv) < 0) == np.sum(np.array(piv_ref) < 0)
+        assert _rel(F["forcing"](t, x, u, p), ref["forcing"](t, x, u, p)) < TOL
+        assert _rel(F["energy"](t, x, p), ref["energy"](t, x, p)) < TOL
+        if "momentum" in F:
+            assert _rel(F["momentum"](t, x, p), ref["momentum"](t, x, p)) < TOL
+
+
 def test_model_functions_take_the_structured_path():
-    """hub_beams (51 states, 5 instances) takes the path for rhs, jac, jvp
-    and vjp, with a dense Jacobian layout; the rest stays straight-line."""
+    """hub_beams (51 states, 5 instances) takes the path for rhs, jac, jvp,
+    vjp, mass_matrix, forcing, energy and momentum, with a dense Jacobian
+    layout; outputs and the operating point stay straight-line."""
     m = sm.hub_beams()
     F = m.functions()
-    assert {k for k, f in F.items() if f.is_a("MXFunction")} == {"rhs", "jac", "jvp", "vjp"}
+    assert {k for k, f in F.items() if f.is_a("MXFunction")} == {"rhs", "jac", "jvp", "vjp", "mass_matrix",
+                                                                 "forcing", "energy", "momentum"}
     assert F["jac"].sparsity_out(0).is_dense()
 
 
