@@ -2,7 +2,8 @@
 
 Environment: BENCH_SYMPY_BUDGET (s per SymPy derivation, default 150),
 BENCH_SYMPY_C_BUDGET (s per SymPy derive + C + compile, default 150),
-BENCH_SKIP (comma-separated: derivation, pipeline, fe, evaluation, scaling, report, montecarlo),
+BENCH_SKIP (comma-separated: derivation, pipeline, fe, evaluation, scaling, structured, report,
+montecarlo),
 BENCH_REPORT_TIMEOUT (s per report, default 300),
 BENCH_COMPILE_BUDGET (s, pipeline compile, default 300), BENCH_FE_COMPILE_BUDGET (s, fe_spacecraft
 compile, default 1500), BENCH_VARIANT_BUDGET (s per
@@ -78,6 +79,13 @@ def main():
         rows = scaling.run(cbudget)
         print(scaling.table(rows, cbudget) + "\n")
         path = scaling.plot(rows, deriv)
+        print(f"Plot: {os.path.relpath(path, os.path.dirname(HERE))}\n")
+    if "structured" not in skip:
+        import structured
+        print("## Structured path against straight-line C: hub + N add_beam beams (issue 14)\n")
+        srows = structured.run(log=lambda line: None)
+        print(structured.table(srows) + "\n", flush=True)
+        path = structured.plot(srows)
         print(f"Plot: {os.path.relpath(path, os.path.dirname(HERE))}\n")
     if "report" not in skip:
         import report

@@ -258,11 +258,15 @@ class Model:
         each instance apart and share one function between identical ones.
         ``local``: a callable returning the instance's
         :class:`~generator.core.declarations.LocalForm`, or ``None``."""
+        eta, eta_dot, frame_w = ca.SX(eta), ca.SX(eta_dot), ca.SX(frame_w)
+        if eta.numel() != eta_dot.numel() or frame_w.numel() != 3:
+            raise ModelDefinitionError(
+                f"add_instance {name!r} of model {self.name}: eta and eta_dot must have the same length "
+                f"(got {eta.numel()} and {eta_dot.numel()}) and frame_w 3 entries (got {frame_w.numel()})")
         for key, term in (("T", T), ("V", V), ("R", R)):
             self._add_energy(key, term, rest=False)
         if self._instances is not None:
-            self._instances.append(InstanceTerm(name, ca.SX(T), ca.SX(V), ca.SX(R), ca.SX(eta), ca.SX(eta_dot),
-                                                ca.SX(frame_w), local))
+            self._instances.append(InstanceTerm(name, ca.SX(T), ca.SX(V), ca.SX(R), eta, eta_dot, frame_w, local))
 
     @property
     def instances(self):

@@ -182,3 +182,12 @@ def test_energy_coupling_instances_declines():
     m = _hub_with(2)
     m.add_potential_energy(5.0 * (m.q[4] - m.q[8]) ** 2)
     assert "depends on an instance" in structured.plan(m.equations(), 0)
+
+
+def test_add_instance_checks_its_arguments():
+    m = generator.Model("bad_instance", "")
+    q, qd = m.coordinate("c", "x", "m", "")
+    with pytest.raises(generator.ModelDefinitionError, match="add_instance 'c'.*same length"):
+        m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=ca.vertcat(qd, qd), frame_w=ca.SX.zeros(3))
+    with pytest.raises(generator.ModelDefinitionError, match="frame_w 3 entries"):
+        m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=qd, frame_w=ca.SX.zeros(2))
