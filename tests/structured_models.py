@@ -34,13 +34,13 @@ def _beams(m, frame, P, specs):
 SPECS = [("b1", (0.8, 0.0, 0.1), _rot_z(0.0), 2, 1.0),
          ("b2", (0.0, 0.8, -0.1), _rot_z(np.pi / 2), 2, 1.0),
          ("b3", (-0.8, 0.0, 0.0), _rot_z(np.pi), 2, 2.0),
-         ("b4", (0.0, -0.8, 0.0), _rot_z(-np.pi / 2), 3, 1.0)]
+         ("b4", (0.0, -0.8, 0.0), _rot_z(-np.pi / 2), 1, 1.0)]
 
 
 def hub_beams():
     """A free hub (quaternion, body rates) with four beams (two share one
     type, the third differs in stiffness only, so it shares it too; the
-    fourth has 3 modes), a square plate, and a body torque input."""
+    fourth has 1 mode), a square plate, and a body torque input."""
     m = generator.Model("hub_beams", "rigid hub with four beams and a plate (structured path)")
     P = _beam_parameters(m)
     J = [m.parameter(f"J{k}", v, "kg*m^2", f"hub inertia {k}", ">0") for k, v in ((1, 300.0), (2, 350.0), (3, 400.0))]

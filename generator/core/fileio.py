@@ -204,10 +204,12 @@ def atomic_directory(target, foreign=None, kept=None):
     if os.path.lexists(target) and not os.path.isdir(target):
         raise OutputError(f"{target!r} exists and is not a directory; remove it or choose another -o")
     mode = new_file_mode(target, 0o777)
-    with signals_deferred():
-        tmp = tempfile.mkdtemp(prefix=f".tmp-{os.path.basename(target)}-", dir=parent)
-    old = None
+    tmp = old = None
     try:
+        # inside the try: a signal held back while the folder was created is
+        # delivered when the block ends, and must find it registered for removal
+        with signals_deferred():
+            tmp = tempfile.mkdtemp(prefix=f".tmp-{os.path.basename(target)}-", dir=parent)
         yield tmp
         check_interrupt()
         budget.check()

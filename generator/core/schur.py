@@ -150,14 +150,6 @@ class Local:
                  "df_e0", "df_w0"]
         return ca.Function("finish", ins, ca.cse([Y, Q, rw]), names, ["Y", "Q", "r_w"])
 
-    def jvp(self):
-        """(l, a_e, dl) -> Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w."""
-        z = self.varying()
-        dz = ca.SX.sym("dl", z.numel())
-        Y = linalg.ldl_solve(self.fac, -ca.jtimes(self.r_e, z, dz))
-        Q = -ca.jtimes(self.r_w, z, dz) - ca.mtimes(self.Mwe, Y)
-        return self.function("type_jvp", [self.a_e, dz], [Y, Q, self.r_w], ["a_e", "dl"], ["Y", "Q", "r_w"])
-
     def jac(self, mask):
         """(l, a_e) -> P = -M_ee^-1 dr_e/dl, Q = -dr_w/dl - M_we P, r_w, for
         the columns of the varying arguments with ``pi`` restricted to the
@@ -251,15 +243,19 @@ class Assembly:
         w, eta, etad, pi, qe, alpha = cols
         return self._per_type(j, F, suffix).call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha, *extra])
 
+    def _congruence(self, blocks):
+        """``sum_k B_k^T X_k B_k`` (SX, nH x nH), ``blocks[j]`` a 3 x 3n matrix per type."""
+        out = ca.SX.zeros(len(self.H), len(self.H))
+        for j in range(len(self.pl.types)):
+            for c, B in enumerate(self.B[j]):
+                if B is not None:
+                    out = out + ca.mtimes([B.T, blocks[j][:, 3 * c:3 * c + 3], B])
+        return out
+
     def _schur(self, S_in):
         """``S = M0_HH + sum B^T S_k B`` (SX) from per-type S inputs."""
         M0, _ = self._rest()
-        S = ca.SX(M0[self.H, self.H])
-        for j, ty in enumerate(self.pl.types):
-            for c, B in enumerate(self.B[j]):
-                if B is not None:
-                    S = S + ca.mtimes([B.T, S_in[j][:, 3 * c:3 * c + 3], B])
-        return S
+        return ca.SX(M0[self.H, self.H]) + self._congruence(S_in)
 
     def _rest(self):
         if not hasattr(self, "_M0f0"):
@@ -291,7 +287,7 @@ class Assembly:
     def _stack(self, hub, per_type):
         return ca.vertcat(hub, *[ca.vec(a) for a in per_type])[self._order()]
 
-    # ----- the three graphs ---------------------------------------------
+    # ----- the public functions' graphs -----------------------------------
     def rhs(self, dz=None):
         """MX: xdot, pivots, pivot scales, and the intermediate values the
         derivatives reuse (cached).  With ``dz`` (an MX direction of
@@ -327,7 +323,7 @@ class Assembly:
         S = self._schur(S_in)
         fac = linalg.ldl(S)
         a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + self._lift(g_in))
-        diag = ca.diag(ca.SX(self._rest()[0][self.H, self.H])) + ca.diag(self._schur_diag(M_in))
+        diag = ca.diag(ca.SX(self._rest()[0][self.H, self.H])) + ca.diag(self._congruence(M_in))
         piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
         hub = self._sx("hub", S_in + g_in + M_in, [a, piv, ca.fabs(diag)] + self._down(a),
                        [f"S_{j}" for j in range(len(T))] + [f"g_{j}" for j in range(len(T))]
@@ -343,14 +339,6 @@ class Assembly:
                          S=[o[0] for o in outs], M_ww=[o[5] for o in outs], cols=cols,
                          tangents=[o[6:] for o in outs])
         return self._rhs
-
-    def _schur_diag(self, M_in):
-        D = ca.SX.zeros(len(self.H), len(self.H))
-        for j in range(len(self.pl.types)):
-            for c, B in enumerate(self.B[j]):
-                if B is not None:
-                    D = D + ca.mtimes([B.T, M_in[j][:, 3 * c:3 * c + 3], B])
-        return D
 
     def _back(self, j, suffix, X, Y, b):
         """Per instance ``Y - X_w b`` (``Y`` None: ``X_f``), mapped."""
@@ -576,19 +564,14 @@ class Assembly:
         Mww_in = self._syms("M_ww", lambda j: 3, 3)
         Mwe_in = [ca.SX.sym(f"M_we_{j}", 3, L.ne * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
         Xw_in = [ca.SX.sym(f"X_w_{j}", L.ne, 3 * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
-        Mhh = ca.SX(M0[self.H, self.H])
-        S = ca.SX(Mhh)
-        cpl = []
-        for j, L in enumerate(self.locals):
-            for c, B in enumerate(self.B[j]):
-                Mwe = Mwe_in[j][:, L.ne * c:L.ne * (c + 1)]
-                if B is None:
-                    cpl.append(ca.SX.zeros(len(self.H), L.ne))
-                    continue
-                Mww = Mww_in[j][:, 3 * c:3 * c + 3]
-                Mhh = Mhh + ca.mtimes([B.T, Mww, B])
-                S = S + ca.mtimes([B.T, Mww - ca.mtimes(Mwe, Xw_in[j][:, 3 * c:3 * c + 3]), B])
-                cpl.append(ca.mtimes(B.T, Mwe))
+        Mwe = [[Mwe_in[j][:, L.ne * c:L.ne * (c + 1)] for c in range(len(T[j].members))]
+               for j, L in enumerate(self.locals)]
+        Sk = [Mww_in[j] - ca.horzcat(*[ca.mtimes(Mwe[j][c], Xw_in[j][:, 3 * c:3 * c + 3])
+                                       for c in range(len(T[j].members))]) for j in range(len(T))]
+        Mhh = ca.SX(M0[self.H, self.H]) + self._congruence(Mww_in)
+        S = ca.SX(M0[self.H, self.H]) + self._congruence(Sk)
+        cpl = [ca.SX.zeros(len(self.H), self.locals[j].ne) if B is None else ca.mtimes(B.T, Mwe[j][c])
+               for j in range(len(T)) for c, B in enumerate(self.B[j])]
         fac = linalg.ldl(S)
         piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
         names = [f"M_ww_{j}" for j in range(len(T))] + [f"M_we_{j}" for j in range(len(T))] \

@@ -119,7 +119,7 @@ def test_structured_evaluations_equal_the_engine(build):
 
 
 def test_model_functions_take_the_structured_path():
-    """hub_beams (51 states, 5 instances) takes the path for rhs, jac, jvp,
+    """hub_beams (43 states, 5 instances) takes the path for rhs, jac, jvp,
     vjp, mass_matrix, forcing, energy and momentum, with a dense Jacobian
     layout; outputs and the operating point stay straight-line."""
     m = sm.hub_beams()
@@ -131,10 +131,10 @@ def test_model_functions_take_the_structured_path():
 
 def test_identical_instances_share_one_function():
     """hub_beams: b1, b2, b3 differ in root, axes and stiffness (per-instance
-    arguments) and share one type; b4 (3 modes) and the plate are two more."""
+    arguments) and share one type; b4 (1 mode) and the plate are two more."""
     pl = structured.plan(sm.hub_beams().equations())
     assert [[i.name for i in ty.members] for ty in pl.types] == [["b1", "b2", "b3"], ["b4"], ["panel"]]
-    assert [ty.ne for ty in pl.types] == [4, 6, 4]
+    assert [ty.ne for ty in pl.types] == [4, 2, 4]
 
 
 def test_c_code_holds_each_type_once(tmp_path):
