@@ -82,10 +82,11 @@ class Local:
 
     def mass(self):
         """(w, eta, eta_dot, t, pi) -> M_ee, M_we, M_ww, X_w = M_ee^-1 M_ew, the
-        pivots and diagonal of M_ee."""
+        pivots and diagonal of M_ee, and the Schur term M_ww - M_we X_w."""
         Xw = linalg.ldl_solve(self.fac, self.Mwe.T)
         return self._plain("type_mass", [self.Mee, self.Mwe, self.Mww, Xw, ca.vertcat(*self.fac.pivots),
-                                         ca.diag(self.Mee)], ["M_ee", "M_we", "M_ww", "X_w", "pivots", "diag_Mee"])
+                                         ca.diag(self.Mee), self.Mww - ca.mtimes(self.Mwe, Xw)],
+                           ["M_ee", "M_we", "M_ww", "X_w", "pivots", "diag_Mee", "S"])
 
     def energy(self):
         """(w, eta, eta_dot, t, pi) -> T, V, H . w + p_e . eta_dot and H = dT/dw
@@ -243,20 +244,6 @@ class Assembly:
         w, eta, etad, pi, qe, alpha = cols
         return self._per_type(j, F, suffix).call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha, *extra])
 
-    def _congruence(self, blocks):
-        """``sum_k B_k^T X_k B_k`` (SX, nH x nH), ``blocks[j]`` a 3 x 3n matrix per type."""
-        out = ca.SX.zeros(len(self.H), len(self.H))
-        for j in range(len(self.pl.types)):
-            for c, B in enumerate(self.B[j]):
-                if B is not None:
-                    out = out + ca.mtimes([B.T, blocks[j][:, 3 * c:3 * c + 3], B])
-        return out
-
-    def _schur(self, S_in):
-        """``S = M0_HH + sum B^T S_k B`` (SX) from per-type S inputs."""
-        M0, _ = self._rest()
-        return ca.SX(M0[self.H, self.H]) + self._congruence(S_in)
-
     def _rest(self):
         if not hasattr(self, "_M0f0"):
             r = self.pl.rest
@@ -316,29 +303,57 @@ class Assembly:
             outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], G[nG + j])
                     for j, L in enumerate(self.locals)]
             G = G[:nG]
-        S_in = self._syms("S", lambda j: 3, 3)
-        g_in = self._syms("g", lambda j: 3)
-        M_in = self._syms("M_ww", lambda j: 3, 3)
-        _, f0 = self._rest()
-        S = self._schur(S_in)
+        nH = len(self.H)
+        sums = self._lifted([(o[0], o[1], o[5]) for o in outs])     # sum B^T S B, sum B^T g, diag sum B^T M_ww B
+        Si, gi, di = ca.SX.sym("S_i", nH, nH), ca.SX.sym("g_i", nH), ca.SX.sym("d_i", nH)
+        M0, f0 = self._rest()
+        S = ca.SX(M0[self.H, self.H]) + Si
         fac = linalg.ldl(S)
-        a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + self._lift(g_in))
-        diag = ca.diag(ca.SX(self._rest()[0][self.H, self.H])) + ca.diag(self._congruence(M_in))
+        a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + gi)
+        diag = ca.diag(ca.SX(M0[self.H, self.H])) + di
         piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
-        hub = self._sx("hub", S_in + g_in + M_in, [a, piv, ca.fabs(diag)] + self._down(a),
-                       [f"S_{j}" for j in range(len(T))] + [f"g_{j}" for j in range(len(T))]
-                       + [f"M_ww_{j}" for j in range(len(T))],
-                       ["a_h", "pivots", "scale"] + [f"a_w_{j}" for j in range(len(T))])
-        Hout = hub(*self.std, *[o[0] for o in outs], *[o[1] for o in outs], *[o[5] for o in outs])
+        hub = self._sx("hub", [Si, gi, di], [a, piv, ca.fabs(diag), S] + self._down(a),
+                       ["S_instances", "g_instances", "diag_instances"],
+                       ["a_h", "pivots", "scale", "S"] + [f"a_w_{j}" for j in range(len(T))])
+        Hout = hub(*self.std, *sums)
+        Hout = list(Hout[:3]) + list(Hout[4:]) + [Hout[3]]
         a_h = Hout[0]
         a_e = [self._back(j, "back", outs[j][2], None, Hout[3 + j]) for j in range(len(T))]
         xdot = ca.vertcat(G[-1], self._stack(a_h, a_e))
         pivots = self._stack(Hout[1], [o[3] for o in outs])
         scale = self._stack(Hout[2], [ca.fabs(o[4]) for o in outs])
         self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
-                         S=[o[0] for o in outs], M_ww=[o[5] for o in outs], cols=cols,
-                         tangents=[o[6:] for o in outs])
+                         S_hub=Hout[-1], M_ww=[o[5] for o in outs], cols=cols, tangents=[o[6:] for o in outs])
         return self._rhs
+
+    def _b_matrices(self, std):
+        """MX per type: the instances' B (3 x nH each, side by side; zero
+        for a prescribed frame), gathered from ``std`` = (t, x, u, p)."""
+        nH = len(self.H)
+        outs = [ca.densify(ca.horzcat(*[ca.SX.zeros(3, nH) if B is None else B for B in Bs])) for Bs in self.B]
+        return self._sx("gather_B", [], outs, [], [f"B_{j}" for j in range(len(self.B))]).call(std)
+
+    def _lifted(self, per_type, std=None):
+        """MX ``[sum B^T A B, sum B^T b, diag sum B^T C B]`` over all instances
+        for per-type ``(A, b, C)`` (3 x 3n, 3 x n, 3 x 3n): one mapped
+        function per type, summed over its instances (no per-instance code)."""
+        nH = len(self.H)
+        out = [ca.MX(nH, nH), ca.MX(nH, 1), ca.MX(nH, 1)]
+        if not nH:
+            return out
+        Bm = self._b_matrices(self.std if std is None else std)
+        for j, (A, b, C) in enumerate(per_type):
+            n = len(self.pl.types[j].members)
+            As, bs, Cs, Bs = ca.SX.sym("A", 3, 3), ca.SX.sym("b", 3), ca.SX.sym("C", 3, 3), ca.SX.sym("B", 3, nH)
+            F = ca.Function("lift", [As, bs, Cs, Bs],
+                            [ca.densify(e) for e in ca.cse([ca.mtimes([Bs.T, As, Bs]), ca.mtimes(Bs.T, bs),
+                                                            ca.diag(ca.mtimes([Bs.T, Cs, Bs]))])],
+                            ["A", "b", "C", "B"], ["BtAB", "Btb", "diag_BtCB"])
+            SA, Sb, SC = self._per_type(j, F, "lift").call([A, b, C, Bm[j]])
+            out[0] = out[0] + ca.reshape(ca.sum2(ca.reshape(SA, nH * nH, n)), nH, nH)
+            out[1] = out[1] + ca.sum2(Sb)
+            out[2] = out[2] + ca.sum2(SC)
+        return out
 
     def _back(self, j, suffix, X, Y, b):
         """Per instance ``Y - X_w b`` (``Y`` None: ``X_f``), mapped."""
@@ -373,21 +388,21 @@ class Assembly:
             F = self._per_type(j, L.jvp_finish(), "finish")
             outs.append(F.call([r["a_e"][j], A[j], A[len(T) + j], Mi, Mwe, r["M_ww"][j], fw0,
                                 dMee, dMwe, dMww, dfe0, dfw0]))
-        S_in = self._syms("S", lambda j: 3, 3)
+        S_in = [ca.SX.sym("S_hub", len(self.H), len(self.H))]
         Q_in = self._syms("Q", lambda j: 3)
         rw_in = self._syms("r_w", lambda j: 3)
         M0, f0 = self._rest()
         r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
         lift = self._lift(rw_in)                      # sum B^T r_w at fixed r_w: its z-derivative is dB^T r_w
         rho = -ca.jtimes(r0 + lift, z, dz) + self._lift(Q_in)
-        fac = linalg.ldl(self._schur(S_in))
+        fac = linalg.ldl(S_in[0])
         da = linalg.ldl_solve(fac, rho)
         dq = ca.jtimes(eq.qdot, z, dz) if eq.q.numel() else ca.SX(0, 1)
         hub = self._sx("hub_jvp", [ah, dz] + S_in + Q_in + rw_in, [da, dq] + self._down(da),
-                       ["a_h", "dz"] + [f"S_{j}" for j in range(len(T))] + [f"Q_{j}" for j in range(len(T))]
+                       ["a_h", "dz", "S_hub"] + [f"Q_{j}" for j in range(len(T))]
                        + [f"r_w_{j}" for j in range(len(T))],
                        ["da_h", "dqdot"] + [f"b_{j}" for j in range(len(T))])
-        Hout = hub(*self.std, r["a_h"], dzm, *r["S"], *[o[1] for o in outs], *[o[2] for o in outs])
+        Hout = hub(*self.std, r["a_h"], dzm, r["S_hub"], *[o[1] for o in outs], *[o[2] for o in outs])
         da_e = [self._back(j, "back_jvp", r["X"][j], outs[j][0], Hout[2 + j]) for j in range(len(T))]
         return ca.vertcat(Hout[1], self._stack(Hout[0], da_e))
 
@@ -412,15 +427,15 @@ class Assembly:
              for j, L in enumerate(self.locals)]
         # hub: S lambda_h = vbar_h - sum B^T X_w^T vbar_e
         s_in = [self._proj(j, r["X"][j], vb_e[j]) for j in range(len(T))]
-        S_in = self._syms("S", lambda j: 3, 3)
+        Sh = ca.SX.sym("S_hub", nH, nH)
         sv_in = self._syms("s", lambda j: 3)
         vh = ca.SX.sym("vbar_h", nH)
-        fac = linalg.ldl(self._schur(S_in))
+        fac = linalg.ldl(Sh)
         lam_h = linalg.ldl_solve(fac, vh - self._lift(sv_in))
-        hub = self._sx("hub_vjp_solve", [vh] + S_in + sv_in, [lam_h] + self._down(lam_h),
-                       ["vbar_h"] + [f"S_{j}" for j in range(len(T))] + [f"s_{j}" for j in range(len(T))],
+        hub = self._sx("hub_vjp_solve", [vh, Sh] + sv_in, [lam_h] + self._down(lam_h),
+                       ["vbar_h", "S_hub"] + [f"s_{j}" for j in range(len(T))],
                        ["lambda_h"] + [f"b_{j}" for j in range(len(T))])
-        Hout = hub(*self.std, vb_h, *r["S"], *s_in)
+        Hout = hub(*self.std, vb_h, r["S_hub"], *s_in)
         lam_e = [self._back(j, "back_vjp", r["X"][j], Y[j], Hout[1 + j]) for j in range(len(T))]
         lbar, rw = [], []
         ah_s = ca.SX.sym("a_h", nH)
@@ -478,64 +493,79 @@ class Assembly:
                 for j, L in enumerate(self.locals)]
         z = ca.vertcat(eq.x, eq.u, eq.p)
         nz, nq, nH = z.numel(), eq.q.numel(), len(self.H)
-        own, order_rows = [], []
+        own = []
         for ty in T:
             for inst in ty.members:
                 own += list(inst.coords) + [nq + i for i in inst.speeds]
         shared = [k for k in range(nz) if k not in set(own)]
         ah = ca.SX.sym("a_h", nH)
         cols = _columns(m, self.pl, self.Qa, ah)
-        P_in = [ca.SX.sym(f"P_{j}", L.ne, nls[j] * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
-        Q_in = [ca.SX.sym(f"Q_{j}", 3, nls[j] * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
         rw_in = self._syms("r_w", lambda j: 3)
-        S_in = self._syms("S", lambda j: 3, 3)
-        X_in = [ca.SX.sym(f"X_{j}", L.ne, 4 * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
+        Sh = ca.SX.sym("S_hub", nH, nH)
         M0, f0 = self._rest()
         r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
         D = ca.jacobian(r0 + self._lift(rw_in), z)
-        Rs, Ro = -D[:, shared], [-D[:, own]]
-        Ys, Yo, U = [], [], []
+        # per instance: G = dl/dz split into the shared columns and its own,
+        # each on the union pattern of its type, and B (3 x nH); the chain
+        # rule itself is one mapped function per type
+        gs, go, bs, chains = [], [], [], []
         k_own = 0
         for j, (ty, cs) in enumerate(zip(T, cols)):
-            nl = nls[j]
+            Gs, Go = [], []
             for c, inst in enumerate(ty.members):
                 w_, eta_, etad_, pi_, qe_, al_ = (cc[:, c] for cc in cs)
-                lk = ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_)
-                G = ca.jacobian(lk, z)
-                P, Q = P_in[j][:, nl * c:nl * (c + 1)], Q_in[j][:, nl * c:nl * (c + 1)]
-                Y = ca.mtimes(P, G)
-                Ys.append(Y[:, shared])
-                Yo.append(Y[:, own[k_own:k_own + 2 * len(inst.speeds)]])
+                G = ca.jacobian(ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_), z)
+                Gs.append(G[:, shared])
+                Go.append(G[:, own[k_own:k_own + 2 * len(inst.speeds)]])
                 k_own += 2 * len(inst.speeds)
-                B = self.B[j][c]
-                Xw = X_in[j][:, 4 * c:4 * c + 3]
-                if B is None:
-                    U.append(ca.SX.zeros(self.locals[j].ne, nH))
-                    continue
-                BQG = ca.mtimes([B.T, Q, G])
-                Rs = Rs + BQG[:, shared]
-                Ro.append(BQG[:, own])
-                U.append(ca.mtimes(Xw, B))
-        Ro = sum(Ro[1:], Ro[0])
-        fac = linalg.ldl(self._schur(S_in))
-        Sinv = linalg.ldl_solve(fac, ca.SX.eye(nH)) if nH else ca.SX(0, 0)
+            ps, po = _union(Gs), _union(Go)
+            gs.append(ca.horzcat(*[ca.project(g, ps) for g in Gs]))
+            go.append(ca.horzcat(*[ca.project(g, po) for g in Go]))
+            bs.append(ca.horzcat(*[ca.SX.zeros(3, nH) if B is None else B for B in self.B[j]]))
+            chains.append(self._chain(j, nls[j], ps, po, nH))
+        Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
-        hub = self._sx("hub_jac", [ah] + P_in + Q_in + rw_in + S_in + X_in,
-                       [ca.vertcat(*Ys), ca.diagcat(*Yo), ca.vertcat(*U), Rs, Ro, Sinv, dq],
-                       ["a_h"] + [f"P_{j}" for j in range(len(T))] + [f"Q_{j}" for j in range(len(T))]
-                       + [f"r_w_{j}" for j in range(len(T))] + [f"S_{j}" for j in range(len(T))]
-                       + [f"X_{j}" for j in range(len(T))],
-                       ["Y_shared", "Y_own", "U", "R_shared", "R_own", "S_inv", "dqdot"])
-        Ysh, Yow, Um, Rsh, Row, Si, dqm = hub(*self.std, r["a_h"], *[o[0] for o in outs], *[o[1] for o in outs],
-                                               *[o[2] for o in outs], *r["S"], *r["X"])
-        Ysh, Yow, Um, Rsh, Row, Si = (ca.densify(a) for a in (Ysh, Yow, Um, Rsh, Row, Si))
+        hub = self._sx("hub_jac", [ah] + rw_in + [Sh], [-D[:, shared], -D[:, own], Sinv, dq] + gs + go + bs,
+                       ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"],
+                       ["R_shared", "R_own", "S_inv", "dqdot"] + [f"G_shared_{j}" for j in range(len(T))]
+                       + [f"G_own_{j}" for j in range(len(T))] + [f"B_{j}" for j in range(len(T))])
+        Ho = hub(*self.std, r["a_h"], *[o[2] for o in outs], r["S_hub"])
+        Rsh, Row, Si, dqm = (ca.densify(a) for a in Ho[:4])
+        nT = len(T)
+        YsT, Yo, UT, Ro = [], [], [], []
+        for j in range(nT):
+            n, ne = len(T[j].members), self.locals[j].ne
+            ysT, yo, rs, ro, uT = chains[j].call([outs[j][0], outs[j][1], Ho[4 + j], Ho[4 + nT + j],
+                                                  Ho[4 + 2 * nT + j], r["X"][j]])
+            YsT.append(ysT)                       # [Y_1^T ... Y_n^T]: the stacked rows, transposed
+            UT.append(uT)
+            Yo += ca.horzsplit(yo, list(range(0, 2 * ne * n + 1, 2 * ne)))
+            Ro.append(ro)
+            Rsh = Rsh + ca.reshape(ca.sum2(ca.reshape(rs, nH * len(shared), n)), nH, len(shared))
+        Ysh, Um = ca.horzcat(*YsT).T, ca.horzcat(*UT).T
+        Row = Row + ca.horzcat(*Ro)
+        Yow = ca.densify(ca.diagcat(*Yo))
         dah_s, dah_o = ca.mtimes(Si, Rsh), ca.mtimes(Si, Row)
         Jv = ca.vertcat(ca.horzcat(dah_s, dah_o),
                         ca.horzcat(Ysh - ca.mtimes(Um, dah_s), Yow - ca.mtimes(Um, dah_o)))
         # rows [hub, instances] -> v, columns [shared, own] -> z: contiguous
         # runs of rows and columns (copy loops in C, no index tables)
         Jv = _runs(Jv, self._order(), 0)
-        return ca.densify(ca.vertcat(ca.densify(dqm), _runs(Jv, _inverse(shared + own), 1)))
+        return ca.densify(ca.vertcat(dqm, _runs(Jv, _inverse(shared + own), 1)))
+
+    def _chain(self, j, nl, ps, po, nH):
+        """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X) ->
+        Y_shared^T, Y_own, B^T Q G_shared, B^T Q G_own, (X_w B)^T with
+        Y = P G (``ps``, ``po``: the patterns of the G blocks)."""
+        ne = self.locals[j].ne
+        P, Q = ca.SX.sym("P", ne, nl), ca.SX.sym("Q", 3, nl)
+        Gs, Go = ca.SX.sym("Gs", ps), ca.SX.sym("Go", po)
+        B, X = ca.SX.sym("B", 3, nH), ca.SX.sym("X", ne, 4)
+        BQ = ca.mtimes(B.T, Q)
+        outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), ca.mtimes(BQ, Gs), ca.mtimes(BQ, Go), ca.mtimes(X[:, :3], B).T]
+        F = ca.Function("chain", [P, Q, Gs, Go, B, X], [ca.densify(o) for o in ca.cse(outs)],
+                        ["P", "Q", "G_shared", "G_own", "B", "X"], ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"])
+        return self._per_type(j, F, "chain")
 
     def _position_call(self, j, F):
         """A per-type Function of (w, eta, eta_dot, t, pi) over the instances."""
@@ -559,32 +589,30 @@ class Assembly:
     def mass_matrix(self):
         """MX: M (dense, v order), its pivots and their scales (those of the rhs)."""
         T = self.pl.types
+        nH = len(self.H)
         outs = [self._position_call(j, L.mass()) for j, L in enumerate(self.locals)]
+        zero = [ca.MX.zeros(3, len(ty.members)) for ty in T]
+        Mi, _, di = self._lifted([(o[2], zero[j], o[2]) for j, o in enumerate(outs)], self.std0)
+        Si = self._lifted([(o[6], zero[j], o[6]) for j, o in enumerate(outs)], self.std0)[0]
+        Bm = self._b_matrices(self.std0)
+        cpl = []
+        for j, (L, o) in enumerate(zip(self.locals, outs)):
+            Bs, Mwe = ca.SX.sym("B", 3, nH), ca.SX.sym("M_we", 3, L.ne)
+            F = ca.Function("couple", [Bs, Mwe], [ca.densify(ca.mtimes(Bs.T, Mwe))], ["B", "M_we"], ["M_he"])
+            cpl.append(self._per_type(j, F, "couple").call([Bm[j], o[1]])[0])
         M0, _ = self._rest()
-        Mww_in = self._syms("M_ww", lambda j: 3, 3)
-        Mwe_in = [ca.SX.sym(f"M_we_{j}", 3, L.ne * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
-        Xw_in = [ca.SX.sym(f"X_w_{j}", L.ne, 3 * len(ty.members)) for j, (L, ty) in enumerate(zip(self.locals, T))]
-        Mwe = [[Mwe_in[j][:, L.ne * c:L.ne * (c + 1)] for c in range(len(T[j].members))]
-               for j, L in enumerate(self.locals)]
-        Sk = [Mww_in[j] - ca.horzcat(*[ca.mtimes(Mwe[j][c], Xw_in[j][:, 3 * c:3 * c + 3])
-                                       for c in range(len(T[j].members))]) for j in range(len(T))]
-        Mhh = ca.SX(M0[self.H, self.H]) + self._congruence(Mww_in)
-        S = ca.SX(M0[self.H, self.H]) + self._congruence(Sk)
-        cpl = [ca.SX.zeros(len(self.H), self.locals[j].ne) if B is None else ca.mtimes(B.T, Mwe[j][c])
-               for j in range(len(T)) for c, B in enumerate(self.B[j])]
-        fac = linalg.ldl(S)
+        Ms, Ss, ds = ca.SX.sym("M_i", nH, nH), ca.SX.sym("S_i", nH, nH), ca.SX.sym("d_i", nH)
+        fac = linalg.ldl(ca.SX(M0[self.H, self.H]) + Ss)
         piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
-        names = [f"M_ww_{j}" for j in range(len(T))] + [f"M_we_{j}" for j in range(len(T))] \
-            + [f"X_w_{j}" for j in range(len(T))]
-        hub = self._sx("hub_mass", Mww_in + Mwe_in + Xw_in,
-                       [Mhh, ca.horzcat(*cpl) if cpl else ca.SX(len(self.H), 0), piv, ca.fabs(ca.diag(Mhh))],
-                       names, ["M_hh", "M_he", "pivots", "scale"])
-        Ho = hub(*self.std0, *[o[2] for o in outs], *[o[1] for o in outs], *[o[3] for o in outs])
+        hub = self._sx("hub_mass", [Ms, Ss, ds],
+                       [ca.SX(M0[self.H, self.H]) + Ms, piv, ca.fabs(ca.diag(ca.SX(M0[self.H, self.H])) + ds)],
+                       ["M_instances", "S_instances", "diag_instances"], ["M_hh", "pivots", "scale"])
+        Ho = hub.call([*self.std0, Mi, Si, di])
         ne = [L.ne for L in self.locals]
         blocks = [ca.horzsplit(o[0], list(range(0, ne[j] * len(T[j].members) + 1, ne[j]))) for j, o in enumerate(outs)]
-        M = self._square(ca.densify(Ho[0]), ca.densify(Ho[1]), blocks)
-        pivots = self._stack(Ho[2], [o[4] for o in outs])
-        scale = self._stack(Ho[3], [ca.fabs(o[5]) for o in outs])
+        M = self._square(ca.densify(Ho[0]), ca.densify(ca.horzcat(*cpl)), blocks)
+        pivots = self._stack(Ho[1], [o[4] for o in outs])
+        scale = self._stack(Ho[2], [ca.fabs(o[5]) for o in outs])
         return M, pivots, scale
 
     def forcing(self):
@@ -650,6 +678,14 @@ class Assembly:
         Xs, v = ca.SX.sym("X", ne, 4), ca.SX.sym("v", ne)
         F = ca.Function("proj", [Xs, v], [ca.mtimes(Xs[:, :3].T, v)], ["X", "v"], ["s"])
         return self._per_type(j, F, "proj")(X, vb)
+
+
+def _union(mats):
+    """The union of the sparsity patterns of same-shape matrices."""
+    sp = mats[0].sparsity()
+    for a in mats[1:]:
+        sp = sp + a.sparsity()
+    return sp
 
 
 def _inverse(order):
