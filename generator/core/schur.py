@@ -208,13 +208,13 @@ def _columns(m, pl, Qa, a_h=None):
     """Per type, the local arguments of its instances as matrices (one column
     each), in the order of :data:`VARYING`: alpha is alpha_0 (``a_h`` None)
     or ``B a_h + alpha_0``."""
-    out = []
+    out, q, v = [], m.q, m.v
     for ty in pl.types:
         cols = {k: [] for k in VARYING}
         for inst in ty.members:
             cols["w"].append(ca.mtimes(inst.C.T, inst.w))
-            cols["eta"].append(ca.vertcat(*[m.q[i] for i in inst.coords]))
-            cols["eta_dot"].append(ca.vertcat(*[m.v[i] for i in inst.speeds]))
+            cols["eta"].append(ca.vertcat(*[q[i] for i in inst.coords]))
+            cols["eta_dot"].append(ca.vertcat(*[v[i] for i in inst.speeds]))
             cols["pi"].append(inst.local.pi_value)
             cols["q_e"].append(ca.vertcat(*[Qa[i] for i in inst.speeds]))
             alpha = ca.mtimes(inst.C.T, inst.wdot)
@@ -677,7 +677,8 @@ class Assembly:
         if m.h_inertial is not None or len(m.attitudes) != 1:
             return None
         att = m.attitudes[0]
-        vi = {m.v[i].name(): i for i in range(m.v.numel())}
+        v = m.v
+        vi = {v[i].name(): i for i in range(v.numel())}
         pos = {v: k for k, v in enumerate(self.H)}
         rows = [pos.get(vi[att.w[k].name()]) for k in range(3)]
         if None in rows:

@@ -94,6 +94,13 @@ def plan(eq, min_states=None):
     not take the structured path (``min_states``: :data:`MIN_STATES` when
     None; 0 builds the plan of any model that has the structure)."""
     min_states = MIN_STATES if min_states is None else min_states
+    cache = eq.__dict__.setdefault("_plan_cache", {})
+    if min_states not in cache:
+        cache[min_states] = _plan(eq, min_states)
+    return cache[min_states]
+
+
+def _plan(eq, min_states):
     m = eq.model
     rec = m.instances
     if rec is None:
@@ -114,20 +121,22 @@ def plan(eq, min_states=None):
     own = sorted(i for inst in placed for i in inst.speeds)
     if len(set(own)) != len(own):
         return "two instances share a speed"
-    mine = ca.vertcat(*[m.v[i] for i in own], *[m.q[i] for inst in placed for i in inst.coords])
+    v, q = m.v, m.q
+    mine = ca.vertcat(*[v[i] for i in own], *[q[i] for inst in placed for i in inst.coords])
     if any(ca.depends_on(inst.w, mine) for inst in placed):
         return "a frame's angular velocity depends on an instance's coordinates or speeds"
     for key in ("T", "V", "R"):
         if ca.depends_on(ca.SX(rest[key]), mine):
             return f"an energy outside the instances ({key}) depends on an instance's coordinates"
-    hub = [i for i in range(m.v.numel()) if i not in set(own)]
+    hub = [i for i in range(v.numel()) if i not in set(own)]
     return Plan(hub, _types(placed), rest)
 
 
 def _place(m, term):
     """An :class:`Instance` for ``term``, or why it cannot be one."""
-    vi = {m.v[i].name(): i for i in range(m.v.numel())}
-    qi = {m.q[i].name(): i for i in range(m.q.numel())}
+    v, q = m.v, m.q
+    vi = {v[i].name(): i for i in range(v.numel())}
+    qi = {q[i].name(): i for i in range(q.numel())}
     kin = {vs.name(): qs.name() for qs, vs in m.lagrange_coordinates}
     speeds, coords = [], []
     for k in range(term.eta_dot.numel()):
@@ -137,10 +146,10 @@ def _place(m, term):
         speeds.append(vi[s.name()])
         coords.append(qi[term.eta[k].name()])
     w = term.w
-    if ca.depends_on(ca.jacobian(w, m.v), m.v):
+    if ca.depends_on(ca.jacobian(w, v), v):
         return "its frame's angular velocity is not linear in the speeds"
     qdot = m.qdot()
-    wdot = ca.jtimes(w, ca.vertcat(m.q, m.t), ca.vertcat(qdot, 1)) if m.q.numel() else ca.jacobian(w, m.t)
+    wdot = ca.jtimes(w, ca.vertcat(q, m.t), ca.vertcat(qdot, 1)) if q.numel() else ca.jacobian(w, m.t)
     allowed = ca.vertcat(term.eta, term.eta_dot, m.p, m.t, *ca.symvar(w))
     rest = [s for s in ca.symvar(ca.vertcat(term.T, term.V, term.R)) if not _member(s, allowed)]
     if rest:
