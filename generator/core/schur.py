@@ -204,22 +204,21 @@ def coupling(m, inst, H):
     return ca.mtimes(inst.C.T, E)
 
 
-def _columns(m, pl, Qa, a_h=None):
+def _columns(m, pl, Qa, Bs, a_h=None):
     """Per type, the local arguments of its instances as matrices (one column
     each), in the order of :data:`VARYING`: alpha is alpha_0 (``a_h`` None)
-    or ``B a_h + alpha_0``."""
+    or ``B a_h + alpha_0`` (``Bs``: per type, each instance's :func:`coupling`)."""
     out, q, v = [], m.q, m.v
-    for ty in pl.types:
+    for ty, Bt in zip(pl.types, Bs):
         cols = {k: [] for k in VARYING}
-        for inst in ty.members:
+        for inst, B in zip(ty.members, Bt):
             cols["w"].append(ca.mtimes(inst.C.T, inst.w))
             cols["eta"].append(ca.vertcat(*[q[i] for i in inst.coords]))
             cols["eta_dot"].append(ca.vertcat(*[v[i] for i in inst.speeds]))
             cols["pi"].append(inst.local.pi_value)
             cols["q_e"].append(ca.vertcat(*[Qa[i] for i in inst.speeds]))
             alpha = ca.mtimes(inst.C.T, inst.wdot)
-            B = None if a_h is None else coupling(m, inst, pl.hub)
-            cols["alpha"].append(alpha if B is None else alpha + ca.mtimes(B, a_h))
+            cols["alpha"].append(alpha if a_h is None or B is None else alpha + ca.mtimes(B, a_h))
         out.append([ca.densify(ca.horzcat(*cols[k])) for k in VARYING])    # dense: no integer work in C
     return out
 
@@ -236,11 +235,14 @@ class Assembly:
                                           for k, s in (("t", eq.t), ("x", eq.x), ("u", eq.u), ("p", eq.p)))
         self.std = [self.t, self.x, self.u, self.p]
         self.std0 = [self.t, self.x, ca.MX.zeros(eq.u.numel()), self.p]     # for the functions of (t, x, p)
-        self.locals = [Local(ty.members[0].local) for ty in pl.types]
+        self.locals = [ty.equations for ty in pl.types]
         self.B = [[coupling(self.m, inst, self.H) for inst in ty.members] for ty in pl.types]
         self._rhs = None
 
     # ----- SX helpers ---------------------------------------------------
+    def _columns(self, a_h=None):
+        return _columns(self.m, self.pl, self.Qa, self.B, a_h)
+
     def _sx(self, name, extra_in, outs, names_in, names_out):
         eq = self.eq
         outs = ca.cse([ca.SX(o) for o in outs])
@@ -297,7 +299,7 @@ class Assembly:
         if self._rhs is not None:
             return self._rhs
         eq, m, T = self.eq, self.m, self.pl.types
-        cols0 = sum(_columns(m, self.pl, self.Qa), [])
+        cols0 = sum(self._columns(), [])
         names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
         if dz is None:
             gather = self._sx("gather", [], cols0 + [eq.qdot], [], names + ["qdot"])
@@ -391,7 +393,7 @@ class Assembly:
         z = ca.vertcat(eq.x, eq.u, eq.p)
         dz = ca.SX.sym("dz", z.numel())
         ah = ca.SX.sym("a_h", len(self.H))
-        alphas = [cs[5] for cs in _columns(m, self.pl, self.Qa, ah)]
+        alphas = [cs[5] for cs in self._columns(ah)]
         dal = [ca.densify(ca.reshape(ca.jtimes(ca.vec(a), z, dz), 3, a.size2())) for a in alphas]
         ga = self._sx("gather_alpha", [ah, dz], alphas + dal, ["a_h", "dz"],
                       [f"alpha_{j}" for j in range(len(T))] + [f"d_alpha_{j}" for j in range(len(T))])
@@ -452,12 +454,9 @@ class Assembly:
         Hout = hub(*self.std, vb_h, r["S_hub"], *s_in)
         lam_e = [self._back(j, "back_vjp", r["X"][j], Y[j], Hout[1 + j]) for j in range(len(T))]
         lbar, rw = [], []
-        ah_s = ca.SX.sym("a_h", nH)
-        ga = self._sx("gather_a", [ah_s], sum(_columns(m, self.pl, self.Qa, ah_s), []), ["a_h"],
-                      [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
-        full = ga(*self.std, r["a_h"])
+        full = self._full_columns(r)
         for j, L in enumerate(self.locals):
-            o = self._call_type(j, L.vjp(), "type_vjp", full[6 * j:6 * j + 6], r["a_e"][j], lam_e[j], Hout[1 + j])
+            o = self._call_type(j, L.vjp(), "type_vjp", full[j], r["a_e"][j], lam_e[j], Hout[1 + j])
             lbar.append(o[0])
             rw.append(o[1])
         # the reverse of the gathering and of the hub residual, at fixed a_h
@@ -465,7 +464,7 @@ class Assembly:
         ah = ca.SX.sym("a_h", nH)
         lh = ca.SX.sym("lambda_h", nH)
         qb = ca.SX.sym("qbar", nq)
-        cols = _columns(m, self.pl, self.Qa, ah)
+        cols = self._columns(ah)
         sizes = [sum(c.size1() for c in cs) for cs in cols]
         lb_in = [ca.SX.sym(f"l_bar_{j}", sizes[j], len(ty.members)) for j, ty in enumerate(T)]
         rw_in = self._syms("r_w", lambda j: 3)
@@ -486,7 +485,7 @@ class Assembly:
         """MX: the local arguments at the solution (alpha = B a_h + alpha_0)."""
         T = self.pl.types
         ah = ca.SX.sym("a_h", len(self.H))
-        ga = self._sx("gather_a", [ah], sum(_columns(self.m, self.pl, self.Qa, ah), []), ["a_h"],
+        ga = self._sx("gather_a", [ah], sum(self._columns(ah), []), ["a_h"],
                       [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
         full = ga(*self.std, r["a_h"])
         return [full[6 * j:6 * j + 6] for j in range(len(T))]
@@ -513,7 +512,7 @@ class Assembly:
                 own += list(inst.coords) + [nq + i for i in inst.speeds]
         shared = [k for k in range(nz) if k not in set(own)]
         ah = ca.SX.sym("a_h", nH)
-        cols = _columns(m, self.pl, self.Qa, ah)
+        cols = self._columns(ah)
         rw_in = self._syms("r_w", lambda j: 3)
         Sh = ca.SX.sym("S_hub", nH, nH)
         M0, f0 = self._rest()
@@ -585,7 +584,7 @@ class Assembly:
         """A per-type Function of (w, eta, eta_dot, t, pi) over the instances."""
         T = self.pl.types
         if not hasattr(self, "_posG"):
-            cols = _columns(self.m, self.pl, self.Qa)
+            cols = self._columns()
             outs = [c for cs in cols for c in cs[:4]]
             g = self._sx("gather_x", [], outs, [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING[:4]])
             self._posG = g(*self.std0)
@@ -632,7 +631,7 @@ class Assembly:
     def forcing(self):
         """MX: f of M v_dot = f (v order)."""
         T = self.pl.types
-        G = _columns(self.m, self.pl, self.Qa)
+        G = self._columns()
         g = self._sx("gather_f", [], sum(G, []), [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
         cols = g(*self.std)
         outs = [self._call_type(j, L.forcing(), "type_forcing", cols[6 * j:6 * j + 6])

@@ -42,10 +42,10 @@ from .declarations import LocalForm
 #: terms ...
 MIN_INSTANCES = 2
 #: ... and this many states.  Below it the straight-line code is about as
-#: small and up to 2x faster (measured on hub + N beams: at 23 states 52
-#: against 64 KB of rhs C, 1.0 against 0.7 us; at 55 states 66 against 205
-#: KB, 3.1 against 2.5 us, and the Jacobian unit 314 KB against 1.3 MB;
-#: docs/structured.md, "Which path").
+#: small and up to 2x faster (bench/structured.py on hub + N beams: at 23
+#: states 760 against 867 KB of C, rhs 1.3 against 0.8 us, dense jac 9.7
+#: against 6.1 us; at 55 states 0.86 against 3.0 MB; docs/structured.md,
+#: "Which path").
 MIN_STATES = 40
 #: Relative tolerance of the check that a shared local form reproduces its
 #: instance's energies (at one random point; values of order 1).
@@ -72,11 +72,15 @@ class Instance:
 
 @dataclass
 class Type:
-    """The instances that share one per-type function (the local form of
-    the first is the type's)."""
+    """The instances that share one per-type function, and that function's
+    equations (:class:`~generator.core.schur.Local`, from the local form of
+    the first member; ``ne`` its number of coordinates)."""
     members: list
-    ne: int
-    npi: int
+    equations: object
+
+    @property
+    def ne(self):
+        return self.equations.ne
 
 
 @dataclass
@@ -215,12 +219,16 @@ def _agrees(m, term, w, loc):
 
 
 def _types(placed):
-    """Group the instances by their per-type function (equal serialization)."""
+    """Group the instances by their local energies (equal serialization of
+    ``(w, eta, eta_dot, t, pi) -> (T, V, R)``, which every per-type function
+    is derived from); each type's equations are derived once."""
     out, index = [], {}
     for inst in placed:
-        key = schur.Local(inst.local).eliminate().serialize()
+        loc = inst.local
+        key = ca.Function("energies", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi],
+                          [ca.vertcat(loc.T, loc.V, loc.R)]).serialize()
         if key not in index:
             index[key] = len(out)
-            out.append(Type([], inst.local.eta.numel(), inst.local.pi.numel()))
+            out.append(Type([], schur.Local(loc)))
         out[index[key]].members.append(inst)
     return out
