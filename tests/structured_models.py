@@ -6,7 +6,8 @@ import casadi as ca
 import numpy as np
 
 import generator
-from generator import Damping, Frame, Section, TipBody, add_beam, add_plate, add_rigid_body
+from generator import (Damping, Deployment, Frame, Section, TipBody, add_beam, add_plate, add_rigid_body,
+                       deployment_profile, stowed_mass)
 
 
 def _rot_z(a):
@@ -77,6 +78,26 @@ def spun_beams():
     Om = m.parameter("Omega", 1.5, "rad/s", "mean spin rate")
     w = ca.vertcat(0, 0, Om * (1 + 0.2 * ca.sin(m.t)))
     _beams(m, Frame(w, name="hub"), P, SPECS[:2])
+    return m
+
+
+def deploying_beams():
+    """A free hub (quaternion) with four beams deploying together on an
+    s-curve profile L(t), their stowed mass at the root (Modi et al. 1983
+    sec. 4.2): one type whose per-instance arguments L, L_dot and the stowed
+    mass vary in time, with their rates as more arguments."""
+    m = generator.Model("deploying_beams", "rigid hub with four deploying beams (structured path)")
+    rhoA = m.parameter("rhoA", 0.5, "kg/m", "beam mass per length", ">0")
+    EI = m.parameter("EI", 400.0, "N*m^2", "beam bending stiffness", ">0")
+    L0 = m.parameter("L0", 2.0, "m", "initial length", ">0")
+    L1 = m.parameter("L1", 8.0, "m", "final length", ">0")
+    td = m.parameter("t_deploy", 10.0, "s", "deployment time", ">0")
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=ca.diag(ca.DM([300.0, 350.0, 400.0])),
+                         attitude="quaternion")
+    prof = deployment_profile("s_curve", m.t, L0, L1, td)
+    for name, root, axes, _, _ in SPECS:
+        add_beam(m, hub.frame, name, L=prof.L, section=Section(rhoA, EI, 1.2 * EI), root=root, axes=axes, modes=2,
+                 deployment=Deployment(prof.L_dot, stowed_mass(rhoA, L1, prof.L)))
     return m
 
 

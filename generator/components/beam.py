@@ -199,8 +199,8 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     R = _damping(name, beam, sec, dmp)
     eta, eta_dot = shared.own_coordinates(m, since)
     fixed = dict(modes=modes, shape=shape, stiffening=stiffening, torsion_modes=torsion_modes, outputs=False)
-    local = None if deployment is not None else shared.local_builder(
-        m, frame, add_beam, dict(L=L, section=section, root=root, damping=damping, tip=tip), fixed, axes=axes)
+    local = shared.local_builder(m, frame, add_beam, dict(L=L, section=section, root=root, damping=damping, tip=tip,
+                                                          deployment=_rated(deploying, L_dot, dep)), fixed, axes=axes)
     m.add_instance(name, T, U, R, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     beam.T, beam.U = T, U
     if outputs and modes:
@@ -209,6 +209,12 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
            + (", foreshortening" if stiffening else ", linear (no stiffening)")
            + (", deploying L(t)" if deploying else ""))
     return beam
+
+
+def _rated(deploying, rate, dep):
+    """The deployment of the local build with its rate filled in (the
+    scratch model's length is a symbol: its rate cannot be differentiated)."""
+    return Deployment(rate, dep.stowed_mass) if deploying else None
 
 
 def _place(frame, r):

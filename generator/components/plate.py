@@ -106,8 +106,9 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
         T = T + _stowed_part(name, dep.stowed_mass, frame, b, axes, root, placed, wA, vO, elements)
     U = _strain_energy(name, H, keys, phi, psi, a, b, D, nu)
     eta, eta_dot = shared.own_coordinates(m, since)
-    local = None if deployment is not None else shared.local_builder(
-        m, frame, add_plate, dict(a=a, b=b, rho_h=rho_h, D=D, nu=nu, root=root),
+    local = shared.local_builder(
+        m, frame, add_plate, dict(a=a, b=b, rho_h=rho_h, D=D, nu=nu, root=root,
+             deployment=Deployment(a_dot, dep.stowed_mass) if deploying else None),
         dict(modes_length=modes_length, modes_width=modes_width, stiffening=stiffening, outputs=False), axes=axes)
     m.add_instance(name, T, U, 0, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     if outputs:

@@ -60,16 +60,22 @@ def local_builder(m, frame, build, args, fixed, axes=None):
     """A callable returning the :class:`~generator.core.declarations.LocalForm` of
     ``build(scratch, Frame(w), LOCAL_NAME, **args, **fixed)`` with ``args`` made
     symbolic, or ``None`` when the component cannot be shared: a frame that
-    translates (``frame.v``), or an argument that varies in time (a
-    deploying length).  ``fixed``: the build options (mode counts, shape
-    family, switches), the same for every instance of a type.  ``axes``:
-    the component's axes ``C_BA`` in its frame, for a component that enters
-    its frame only through ``C_BA^T w`` and ``C_BA^T root`` (beams, plates):
-    the local form is then built in its own axes (``axes`` identity,
-    ``root`` rotated, :attr:`LocalForm.C` = ``axes``), so that it holds no
-    rotation and instances along different axes share it."""
-    if frame.v is not None or any(_depends_on_time(m, v) for v in args.values()) \
-            or _depends_on_time(m, axes):
+    translates (``frame.v``) or axes that vary in time.  ``fixed``: the build
+    options (mode counts, shape family, switches), the same for every
+    instance of a type.  ``axes``: the component's axes ``C_BA`` in its
+    frame, for a component that enters its frame only through ``C_BA^T w``
+    and ``C_BA^T root`` (beams, plates): the local form is then built in its
+    own axes (``axes`` identity, ``root`` rotated, :attr:`LocalForm.C` =
+    ``axes``), so that it holds no rotation and instances along different
+    axes share it.
+
+    An argument that varies in time (a deploying length, its rate, the
+    stowed mass) is a symbol of ``pi`` like any other; its rate is one more
+    entry of ``pi``, valued ``d/dt`` of its value (:attr:`LocalForm.pi_dot`),
+    so that the per-type time derivative ``d/dt|_a`` of the local equations
+    holds ``dL/dpi . pi_dot`` (Modi et al. 1983 sec. 4.2: the deploying
+    appendages share one function)."""
+    if frame.v is not None or _depends_on_time(m, axes):
         return None
     if axes is not None:
         args = dict(args, axes=None, root=ca.mtimes(ca.SX(axes).T, ca.SX(args["root"])))
@@ -84,9 +90,25 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         term = terms[-1]
         pi = ca.vertcat(*syms) if syms else ca.SX(0, 1)
         pi_value = ca.vertcat(*vals) if vals else ca.SX(0, 1)
+        pi, pi_value, pi_dot = _with_rates(m, pi, pi_value)
         return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
-                         None if axes is None else ca.SX(axes))
+                         None if axes is None else ca.SX(axes), pi_dot)
     return local
+
+
+def _with_rates(m, pi, pi_value):
+    """``(pi, pi_value, pi_dot)`` with a rate symbol appended for every entry
+    whose value varies in time (``pi_dot`` None when none does)."""
+    moving = [k for k in range(pi.numel()) if ca.depends_on(pi_value[k], m.t)]
+    if not moving:
+        return pi, pi_value, None
+    rates = ca.SX.sym("pi_rate", len(moving))
+    dot = ca.SX.zeros(pi.numel())
+    for j, k in enumerate(moving):
+        dot[k] = rates[j]
+    pi_dot = ca.vertcat(dot, ca.SX.zeros(len(moving)))
+    values = ca.vertcat(*[ca.jacobian(pi_value[k], m.t) for k in moving])
+    return ca.vertcat(pi, rates), ca.vertcat(pi_value, values), pi_dot
 
 
 def _depends_on_time(m, value):

@@ -251,7 +251,11 @@ class LocalForm:
     ``pi_value``, the value of ``pi`` for this instance (SX of the model's
     ``p`` and ``t``).  ``C``: the instance's axes in its frame (``C_BA``, an
     expression of ``p``) when the local form is written in its own axes
-    (``w`` then stands for ``C^T w_B``), ``None`` when in the frame's."""
+    (``w`` then stands for ``C^T w_B``), ``None`` when in the frame's.
+    ``pi_dot``: the time derivative of ``pi`` as an expression of ``pi``
+    (for an argument that varies in time, a deploying length, the symbol of
+    its rate, itself an entry of ``pi`` whose value is ``d pi_value/dt``),
+    ``None`` when every argument is constant."""
     T: ca.SX
     V: ca.SX
     R: ca.SX
@@ -262,6 +266,7 @@ class LocalForm:
     pi: ca.SX
     pi_value: ca.SX
     C: object = None
+    pi_dot: object = None
 
 
 @dataclass

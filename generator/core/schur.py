@@ -12,7 +12,9 @@ angular acceleration) and its accelerations ``a_e``:
 
 (Lagrange's equations of its coordinates, and its reaction on the frame,
 Euler-Poincare, Samin 1975 sec. 1; ``d/dt|_a`` is the time derivative at
-zero accelerations).  The frame's angular acceleration is
+zero accelerations, through the coordinates, the time and the arguments
+that vary in time at their rates ``pi_dot``: a deploying length, Modi et
+al. 1983 sec. 4.2).  The frame's angular acceleration is
 ``alpha = B a_h + alpha_0`` with ``B = C^T E`` (``w = E(q) v + w_0``, ``C``
 the instance's axes) and ``alpha_0 = C^T dw/dt|_a``.  The hub rows are
 ``R_h = M0 a_h - f0 + sum_k B_k^T r_w^k`` (``M0``, ``f0``: the energies
@@ -63,7 +65,9 @@ class Local:
         Mz = ca.hessian(loc.T, ca.vertcat(w, etad))[0]
         self.Mww, self.Mwe, self.Mee = Mz[:3, :3], Mz[:3, 3:], Mz[3:, 3:]
         pe, H = ca.gradient(loc.T, etad), ca.gradient(loc.T, w)
-        along, rate = ca.vertcat(eta, t), ca.vertcat(etad, 1)
+        # d/dt|_a: along the coordinates, time and the time-varying arguments
+        self.pi_dot = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
+        along, rate = ca.vertcat(eta, t, loc.pi), ca.vertcat(etad, 1, self.pi_dot)
         alpha = self.sym["alpha"]
         self.fe0 = ca.gradient(loc.T - loc.V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(loc.R, etad) \
             + self.sym["q_e"]
@@ -186,7 +190,7 @@ class Local:
         le, lw = ca.SX.sym("lambda_e", self.ne), ca.SX.sym("lambda_w", 3)
         zd, lam, az = ca.vertcat(w, etad), ca.vertcat(lw, le), ca.vertcat(s["alpha"], self.a_e)
         lp = ca.jtimes(self._T, zd, lam)
-        phi = ca.jtimes(lp, ca.vertcat(zd, eta, t), ca.vertcat(az, etad, 1)) + ca.jtimes(self._T, w, ca.cross(lw, w)) \
+        phi = ca.jtimes(lp, ca.vertcat(zd, eta, t, s["pi"]), ca.vertcat(az, etad, 1, self.pi_dot)) + ca.jtimes(self._T, w, ca.cross(lw, w)) \
             - ca.jtimes(self._T - self._V, eta, le) + ca.jtimes(self._R, zd, lam) - ca.dot(le, s["q_e"])
         z = self.varying()
         g = ca.gradient(phi, ca.vertcat(z, lw))

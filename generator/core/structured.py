@@ -203,30 +203,39 @@ def _checked_local(m, term, w):
 
 
 def _agrees(m, term, w, loc):
+    """Whether ``loc`` gives the instance's energies and their partial time
+    derivative (through ``t``, ``w`` and ``pi_dot``) at one random point."""
     ne = term.eta.numel()
-    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel():
+    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel() or ca.depends_on(loc.pi_value, m.x):
         return False
     rng = np.random.default_rng(7)
     wl = w if loc.C is None else ca.mtimes(ca.SX(loc.C).T, w)
-    glob = ca.Function("g", [m.x, m.p, m.t], [ca.vertcat(term.T, term.V, term.R), wl, loc.pi_value])
+    e = ca.vertcat(term.T, term.V, term.R)
+    glob = ca.Function("g", [m.x, m.p, m.t], [e, ca.jacobian(e, m.t), wl, ca.jacobian(wl, m.t), loc.pi_value])
     x, p, t = rng.uniform(0.5, 1.0, m.x.numel()), np.array(m.param_vector()), 0.3
-    e, wv, piv = glob(x, p, t)
+    e, edot, wv, wdot, piv = glob(x, p, t)
     vals = ca.Function("v", [m.x], [term.eta, term.eta_dot])(x)
-    lf = ca.Function("l", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi], [ca.vertcat(loc.T, loc.V, loc.R)])
-    e2 = lf(wv, vals[0], vals[1], t, piv)
-    e, e2 = np.array(e).ravel(), np.array(e2).ravel()
-    return bool(np.all(np.isfinite(e2)) and np.max(np.abs(e - e2)) <= LOCAL_CHECK_TOL * max(1.0, np.max(np.abs(e))))
+    el = ca.vertcat(loc.T, loc.V, loc.R)
+    pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
+    wd = ca.SX.sym("wd", 3)
+    dl = ca.jtimes(el, ca.vertcat(loc.w, loc.t, loc.pi), ca.vertcat(wd, 1, pd))
+    lf = ca.Function("l", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi, wd], [el, dl])
+    e2, edot2 = lf(wv, vals[0], vals[1], t, piv, wdot)
+    ref = np.concatenate([np.array(e).ravel(), np.array(edot).ravel()])
+    got = np.concatenate([np.array(e2).ravel(), np.array(edot2).ravel()])
+    return bool(np.all(np.isfinite(got)) and np.max(np.abs(ref - got)) <= LOCAL_CHECK_TOL * max(1.0, np.max(np.abs(ref))))
 
 
 def _types(placed):
     """Group the instances by their local energies (equal serialization of
-    ``(w, eta, eta_dot, t, pi) -> (T, V, R)``, which every per-type function
+    ``(w, eta, eta_dot, t, pi) -> (T, V, R), pi_dot``, which every per-type function
     is derived from); each type's equations are derived once."""
     out, index = [], {}
     for inst in placed:
         loc = inst.local
+        pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
         key = ca.Function("energies", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi],
-                          [ca.vertcat(loc.T, loc.V, loc.R)]).serialize()
+                          [ca.vertcat(loc.T, loc.V, loc.R), pd]).serialize()
         if key not in index:
             index[key] = len(out)
             out.append(Type([], schur.Local(loc)))

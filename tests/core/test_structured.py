@@ -7,6 +7,7 @@ whole M), so they agree to round-off: the tolerance, 1e-12 relative to
 max(1, |xdot|), is ~1e3 times the measured differences (2e-17 to 1e-14)
 and far below any modelling error (a wrong Euler-Poincare or w_dot term
 gives differences of order 1).  Pivot scales are |diag M| in both."""
+import dataclasses
 import os
 import sys
 
@@ -35,8 +36,8 @@ def _rel(a, b):
     return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b))))
 
 
-BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams],
-                                 ids=["attitude-rates", "lagrange-angles", "prescribed-spin"])
+BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams, sm.deploying_beams],
+                                 ids=["attitude-rates", "lagrange-angles", "prescribed-spin", "deploying"])
 
 
 def _structured(m):
@@ -106,7 +107,7 @@ def test_structured_evaluations_equal_the_engine(build):
     ref = {"mass_matrix": ca.Function("g_M", t3, [ca.densify(eq.M), eq.pivots]),
            "forcing": ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f]),
            "energy": ca.Function("g_e", t3, [E]), "momentum": ca.Function("g_h", t3, [eq.h_inertial])}
-    assert ("momentum" in F) == (build is sm.hub_beams)
+    assert ("momentum" in F) == (build in (sm.hub_beams, sm.deploying_beams))
     for t, x, u, p, _ in _points(m, eq):
         M, piv, _ = F["mass_matrix"](t, x, p)
         M_ref, piv_ref = ref["mass_matrix"](t, x, p)
@@ -135,6 +136,24 @@ def test_identical_instances_share_one_function():
     pl = structured.plan(sm.hub_beams().equations())
     assert [[i.name for i in ty.members] for ty in pl.types] == [["b1", "b2", "b3"], ["b4"], ["panel"]]
     assert [ty.ne for ty in pl.types] == [4, 2, 4]
+
+
+def test_deploying_instances_share_one_function():
+    """deploying_beams: the four beams' L(t), L_dot(t) and stowed mass are
+    per-instance arguments with their rates as three more (pi_dot), so the
+    four share one type; a local form whose rates are wrong (zero) fails the
+    plan's check (energies and their partial time derivative at a random
+    point) and the instance falls back to substitution."""
+    m = sm.deploying_beams()
+    pl = structured.plan(m.equations(), min_states=0)
+    assert [len(ty.members) for ty in pl.types] == [4]
+    loc = pl.types[0].members[0].local
+    moving = [k for k in range(loc.pi.numel()) if not ca.SX(loc.pi_dot[k]).is_zero()]
+    assert len(moving) == 3
+    term = m.instances[0][0]
+    assert structured._agrees(m, term, term.w, loc)
+    wrong = dataclasses.replace(loc, pi_dot=ca.SX.zeros(loc.pi.numel()))
+    assert not structured._agrees(m, term, term.w, wrong)
 
 
 def test_c_code_holds_each_type_once(tmp_path):
