@@ -49,17 +49,18 @@ def _compile(src, include, obj):
     return secs, mb
 
 
-def point(N, structured_path):
-    """One row: sizes, generate, compile and per-call figures."""
+def point(N, structured_path, build=None, label=None):
+    """One row: sizes, generate, compile and per-call figures (``build``:
+    the model, hub + N beams when None; ``label`` its name in the table)."""
     from generator.app import export
     from generator.core import structured
     saved = structured.MIN_STATES
     structured.MIN_STATES = 0 if structured_path else 10 ** 9
     try:
-        v = f"hub{N}"
+        v = f"hub{N}" if build is None else "modi"
         with tempfile.TemporaryDirectory(prefix=f"bench-structured-{v}-") as d:
             t0 = time.perf_counter()
-            m = structured_prototype.global_model(N)
+            m = structured_prototype.global_model(N) if build is None else build()
             export.write_variant(m, d, v)
             gen = time.perf_counter() - t0
             srcs = [os.path.join(d, n) for n in ctiming.c_sources(v)]
@@ -76,8 +77,28 @@ def point(N, structured_path):
             calls = ctiming.run_harness(exe)
     finally:
         structured.MIN_STATES = saved
-    return {"N": N, "nx": m.x.numel(), "path": "structured" if structured_path else "straight-line",
+    return {"N": N if label is None else label, "nx": m.x.numel(),
+            "path": "structured" if structured_path else "straight-line",
             "generate_s": gen, "units": units, **{k: calls[k] / 1e3 for k in ("rhs", "jac", "jvp", "vjp")}}
+
+
+#: modi_deploying with the mass centre held at O_r (cm_shift=off, the
+#: configuration the structured path takes; docs/structured.md): (beams,
+#: beam_modes per bending direction).
+MODI = ((2, 2), (6, 2), (6, 4), (6, 6))
+
+
+def modi_rows(configs=MODI, log=print):
+    """The modi rows, structured path only (the straight-line C of 6 x 4
+    cannot be compiled in practice: the README's frozen table)."""
+    import generator
+    rows = []
+    for nb, k in configs:
+        r = point(None, True, lambda: generator.load("modi_deploying", cm_shift="off", n_beams=nb, beam_modes=k),
+                  f"modi {nb} x {k}, cm_shift=off")
+        log(_line(r))
+        rows.append(r)
+    return rows
 
 
 def run(sizes=SIZES, log=print):
@@ -166,3 +187,5 @@ if __name__ == "__main__":
     rows = run(sizes)
     print("\n" + exponents(rows))
     print("plot:", plot(rows))
+    print(HEADER.replace("| beams |", "| vehicle |"))
+    modi_rows()

@@ -58,8 +58,8 @@ from .components.fe_build import fe_assemble, fe_beam, fe_point_mass
 from .components.fe_plate import fe_plate
 from .components.deploy import (PROFILES, Assembly, Deployment, Profile, deployment_profile, rigid_element,
                                 stowed_mass)
-from .components.orbit import (INDEPENDENT, KeplerOrbit, Libration, OrbitCoordinates, add_libration,
-                               eccentric_from_mean, gravity_gradient, gravity_gradient_inertia,
+from .components.orbit import (INDEPENDENT, GravityGradient, KeplerOrbit, Libration, OrbitCoordinates,
+                               add_libration, eccentric_from_mean, gravity_gradient, gravity_gradient_inertia,
                                to_true_anomaly, true_from_eccentric)
 from .components.frames import FRAMES, add_frame_constraint, mean_frame_angles
 # the public components check their arguments before registering anything
@@ -110,7 +110,7 @@ __all__ = [
     "Deployment", "Profile", "PROFILES", "deployment_profile", "stowed_mass", "Assembly", "rigid_element",
     # orbit and gravity gradient
     "KeplerOrbit", "OrbitCoordinates", "INDEPENDENT", "add_libration", "Libration", "to_true_anomaly",
-    "gravity_gradient", "gravity_gradient_inertia", "eccentric_from_mean", "true_from_eccentric",
+    "gravity_gradient", "gravity_gradient_inertia", "GravityGradient", "eccentric_from_mean", "true_from_eccentric",
     # reference frames (Samin 1975)
     "FRAMES", "add_frame_constraint", "mean_frame_angles",
     # declarations read by analyses

@@ -45,7 +45,8 @@ orbit) has 3 + 24 coordinates, 54 first-order equations.
 import casadi as ca
 
 from generator import (add_beam, add_libration, add_plate, Assembly, Deployment, deployment_profile,
-                       DomainError, eccentric_from_mean, Frame, gravity_gradient, INDEPENDENT, KeplerOrbit,
+                       DomainError, eccentric_from_mean, Frame, gravity_gradient, GravityGradient, INDEPENDENT,
+                       KeplerOrbit,
                        Model, Option, OrbitCoordinates, rigid_element, Section, stowed_mass, to_true_anomaly,
                        true_from_eccentric, truncate)
 
@@ -110,13 +111,17 @@ def build(n_beams=6, n_plates=0, beam_modes=2, plate_modes_length=2, plate_modes
     I_core = ca.diag(ca.vertcat(P["Ixx"], P["Iyy"], P["Izz"]))
     m.add_kinetic_energy(0.5 * ca.dot(w, ca.mtimes(I_core, w)))
     assembly.add(rigid_element("core", P["M_r"], I_core, w))
-    dep = {"rate": rate, "L1": P["L1"], "L_stow": L_stow}
+    # with the mass centre held at O_r the gravity-gradient potential is the sum of the parts' own
+    # (linear in J): each appendage adds its own, so that identical appendages share one function
+    field = GravityGradient(o.mu_R3, lib.l) if cm_shift == "off" else None
+    dep = {"rate": rate, "L1": P["L1"], "L_stow": L_stow, "gravity": field}
     _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plate_modes_length,
                 plate_modes_width, stiffening == "on")
     # ---- mass centre, gravity gradient, momentum -------------------------------------
     mc = assembly.about_mass_centre(cm_shift == "on")
     m.add_kinetic_energy(mc.T_correction)
-    m.add_potential_energy(gravity_gradient(o.mu_R3, mc.J, lib.l))
+    J_rest = mc.J if field is None else Assembly([assembly.elements[0]]).second_moment()     # the core's
+    m.add_potential_energy(gravity_gradient(o.mu_R3, J_rest, lib.l))
     m.set_angular_momentum(ca.mtimes(lib.C_bN.T, mc.H), mc.H)
     if nonlinear == "off":
         small = ca.vertcat(lib.coords, lib.rates, assembly.small)
@@ -210,12 +215,12 @@ def _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plat
                 plate_modes_width, stiffening):
     """The deploying beams and plates on the central body, their mass
     elements recorded in ``assembly``."""
-    rate, L1, L_stow = dep["rate"], dep["L1"], dep["L_stow"]
+    rate, L1, L_stow, field = dep["rate"], dep["L1"], dep["L_stow"], dep["gravity"]
     for j in range(n_beams):
         A = appendage_axes(*BEAM_DIRECTIONS[j])
         bm = add_beam(m, hub, f"beam{j + 1}", L=L, section=Section(P["rhoA"], P["EI_v"], P["EI_w"]),
                       root=P["r_hub"] * A[:, 0], axes=A, modes=beam_modes, stiffening=stiffening,
-                      deployment=Deployment(rate, stowed_mass(P["rhoA"], L1, L, L_stow)))
+                      deployment=Deployment(rate, stowed_mass(P["rhoA"], L1, L, L_stow)), gravity=field)
         assembly.add(*bm.elements)
     for j in range(n_plates):
         A = appendage_axes(*PLATE_DIRECTIONS[j])
@@ -223,7 +228,7 @@ def _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plat
         pl = add_plate(m, hub, f"plate{j + 1}", a=L, b=width, rho_h=rho_h, D=P["D"], nu=P["nu"],
                        root=P["r_hub"] * A[:, 0], axes=A, modes_length=plate_modes_length,
                        modes_width=plate_modes_width, stiffening=stiffening,
-                       deployment=Deployment(rate, stowed_mass(rho_h * width, L1, L, L_stow)))
+                       deployment=Deployment(rate, stowed_mass(rho_h * width, L1, L, L_stow)), gravity=field)
         assembly.add(*pl.elements)
 
 

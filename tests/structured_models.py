@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 
 import generator
-from generator import (Damping, Deployment, Frame, Section, TipBody, add_beam, add_plate, add_rigid_body,
-                       deployment_profile, stowed_mass)
+from generator import (Damping, Deployment, Frame, GravityGradient, KeplerOrbit, Section, TipBody, add_beam,
+                       add_libration, add_plate, add_rigid_body, deployment_profile, stowed_mass)
 
 
 def _rot_z(a):
@@ -98,6 +98,52 @@ def deploying_beams():
     for name, root, axes, _, _ in SPECS:
         add_beam(m, hub.frame, name, L=prof.L, section=Section(rhoA, EI, 1.2 * EI), root=root, axes=axes, modes=2,
                  deployment=Deployment(prof.L_dot, stowed_mass(rhoA, L1, prof.L)))
+    return m
+
+
+def field_beams():
+    """A free hub (quaternion) with three beams and a plate in a
+    gravity-gradient field whose local vertical is fixed in inertial space,
+    ``l = C_BN e_2``: the instances' potentials depend on the hub's
+    coordinates (the quaternion) through per-instance field arguments."""
+    m = generator.Model("field_beams", "rigid hub with beams in a gravity-gradient field (structured path)")
+    P = _beam_parameters(m)
+    n2 = m.parameter("n2", 0.3, "1/s^2", "mu/R^3 of the field", ">=0")
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=ca.diag(ca.DM([300.0, 350.0, 400.0])),
+                         attitude="quaternion")
+    field = GravityGradient(n2, ca.mtimes(m.attitudes[0].C_BN, ca.DM([0.0, 1.0, 0.0])))
+    L, rhoA, EI, zeta, tip = P
+    for name, root, axes, modes, stiff in SPECS[:3]:
+        add_beam(m, hub.frame, name, L=L, section=Section(rhoA, stiff * EI, 1.5 * stiff * EI), root=root,
+                 axes=axes, modes=modes, damping=Damping(zeta=zeta), tip=TipBody(mass=tip), gravity=field)
+    add_plate(m, hub.frame, "panel", a=2.0, b=1.0, rho_h=3.0, D=200.0, nu=0.3, root=(0.0, 0.0, 0.7),
+              axes=np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), modes_length=2, modes_width=2,
+              gravity=field)
+    return m
+
+
+def libration_beams():
+    """Modi et al. 1983 with the centre-of-mass shift off, small: a central
+    body librating (Lagrange angles, w = E(q) v + w_0 with the orbit rate) in
+    an eccentric Kepler orbit, with three beams deploying on an s-curve, each
+    in the gravity-gradient field of the orbit (mu/R^3(t), l(q))."""
+    m = generator.Model("libration_beams", "librating body with deploying beams (structured path)")
+    e = m.parameter("e", 0.1, "1", "eccentricity", ">=0")
+    mu = m.parameter("mu", 3.986004418e14, "m^3/s^2", "gravitational parameter", ">0")
+    a = m.parameter("a", 7.0e6, "m", "semi-major axis", ">0")
+    rhoA = m.parameter("rhoA", 5.0, "kg/m", "beam mass per length", ">0")
+    EI = m.parameter("EI", 4000.0, "N*m^2", "beam bending stiffness", ">0")
+    o = KeplerOrbit(m, e, mu, a, "time")
+    lib = add_libration(m, o, "body")
+    hub = Frame(lib.w, C=lib.C_bN, name="body")
+    I_core = ca.diag(ca.DM([1500.0, 1000.0, 1250.0]))
+    m.add_kinetic_energy(0.5 * ca.dot(lib.w, ca.mtimes(I_core, lib.w)))
+    field = GravityGradient(o.mu_R3, lib.l)
+    m.add_potential_energy(field.potential(0.5 * ca.trace(I_core) * ca.DM.eye(3) - I_core))
+    prof = deployment_profile("s_curve", o.time, 8.0, 20.0, 600.0)      # long beams: a field torque of order 1e-3
+    for name, root, axes, _, _ in SPECS[:3]:
+        add_beam(m, hub, name, L=prof.L, section=Section(rhoA, EI, 1.2 * EI), root=root, axes=axes, modes=2,
+                 deployment=Deployment(prof.L_dot, stowed_mass(rhoA, 20.0, prof.L)), gravity=field)
     return m
 
 

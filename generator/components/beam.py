@@ -60,7 +60,7 @@ import sympy as sp
 from ..core import kinematics, shapes
 from ..core.continuum import Domain, truncate
 from . import shared
-from .deploy import Continuum, Deployment, Rigid
+from .deploy import Assembly, Continuum, Deployment, Rigid
 from ..core.errors import DomainError, ModelDefinitionError
 
 
@@ -147,7 +147,7 @@ class Beam:
 
 def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
              shape="clamped_free", stiffening=True, torsion_modes=0, damping=None, tip=None,
-             deployment=None, outputs=True):
+             deployment=None, gravity=None, outputs=True):
     """Add an Euler-Bernoulli beam ``name`` to model ``m``, clamped on the
     body whose motion is ``frame`` (a :class:`~generator.core.kinematics.Frame`).
     Adds its coordinates ``<name>_y1..yn`` (bending toward a2),
@@ -156,7 +156,9 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     (no name matches the body-rate pattern ``<part>_w1..w3``).  ``section``: a
     :class:`Section`; ``damping``: a :class:`Damping`; ``tip``: a
     :class:`TipBody`; ``deployment``: a
-    :class:`~generator.components.deploy.Deployment`.  Returns the :class:`Beam`.
+    :class:`~generator.components.deploy.Deployment`; ``gravity``: a
+    :class:`~generator.components.orbit.GravityGradient`, the beam's own
+    gravity-gradient potential.  Returns the :class:`Beam`.
 
     Deploying beam (module docstring): ``L`` an expression of ``m.t`` and
     ``deployment.rate`` its rate dL/dt (differentiated from ``L`` when
@@ -197,10 +199,13 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     if tip.inertia is not None:
         T = T + _tip_inertia(beam, tip, wA, twist, small)
     R = _damping(name, beam, sec, dmp)
+    if gravity is not None:
+        U = U + gravity.potential(Assembly(elements).second_moment())
     eta, eta_dot = shared.own_coordinates(m, since)
     fixed = dict(modes=modes, shape=shape, stiffening=stiffening, torsion_modes=torsion_modes, outputs=False)
     local = shared.local_builder(m, frame, add_beam, dict(L=L, section=section, root=root, damping=damping, tip=tip,
-                                                          deployment=_rated(deploying, L_dot, dep)), fixed, axes=axes)
+                                                          deployment=_rated(deploying, L_dot, dep), gravity=gravity),
+                                 fixed, axes=axes)
     m.add_instance(name, T, U, R, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     beam.T, beam.U = T, U
     if outputs and modes:

@@ -194,6 +194,7 @@ SECTION = _record({"rhoA": _positive, "EI_v": _positive, "EI_w": _positive, "GJ"
                    "rhoJ": _positive, "rotary_inertia": _nonneg}, "Section")
 DAMPING = _record({"zeta": _nonneg, "alpha_m": _nonneg, "beta_k": _nonneg}, "Damping")
 TIP = _record({"mass": _nonneg, "inertia": _tip_inertia}, "TipBody")
+GRAVITY = _record({"mu_R3": _nonneg, "l": _vec3}, "GravityGradient")
 
 
 def _model(v, what):
@@ -220,10 +221,11 @@ RULES = {
     "add_point_mass": {"mass": _nonneg, "position": _vec3, "velocity": _optional(_vec3)},
     "add_beam": {"L": _positive, "section": SECTION, "root": _vec3, "axes": _axes, "modes": _modes(0),
                  "shape": _choice("clamped_free", "polynomial"), "stiffening": _flag,
-                 "torsion_modes": _modes(0), "damping": DAMPING, "tip": TIP, "outputs": _flag},
+                 "torsion_modes": _modes(0), "damping": DAMPING, "tip": TIP, "gravity": GRAVITY,
+                 "outputs": _flag},
     "add_plate": {"a": _positive, "b": _positive, "rho_h": _positive, "D": _positive, "nu": _real,
                   "root": _vec3, "axes": _axes, "modes_length": _modes(1), "modes_width": _modes(1),
-                  "stiffening": _flag, "outputs": _flag},
+                  "stiffening": _flag, "gravity": GRAVITY, "outputs": _flag},
     "add_rotor": {"Is": _positive, "It": _optional(_nonneg), "axis": _vec3, "station": _vec3,
                   "spin": _choice("free", "prescribed"), "friction": _optional(_nonneg),
                   "mass": _optional(_nonneg)},

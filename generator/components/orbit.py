@@ -185,6 +185,27 @@ def gravity_gradient(mu_R3, J, l):
     return 0.5 * mu_R3 * (ca.trace(J) - 3 * ca.dot(l, ca.mtimes(J, l)))
 
 
+@dataclass(frozen=True)
+class GravityGradient:
+    """The gravity-gradient field on the parts of a vehicle whose mass
+    centre stays at its frame's origin: ``mu_R3`` = mu/R^3 and ``l``, the unit
+    local vertical in the frame's axes (expressions of the attitude and the
+    time).  A component given it (``add_beam(..., gravity=)``) adds the
+    MacCullagh potential of its own mass elements, :func:`gravity_gradient`
+    of their second moment about the origin (Modi et al. 1983 sec. 4.4 with
+    the centre-of-mass shift off: the vehicle's potential is then the sum of
+    its parts')."""
+    mu_R3: object
+    l: object
+
+    def potential(self, J):
+        return gravity_gradient(self.mu_R3, J, self.l)
+
+    def in_axes(self, C):
+        """The same field in the axes ``C`` (columns in the frame's axes)."""
+        return GravityGradient(self.mu_R3, ca.mtimes(ca.SX(C).T, ca.SX(self.l)))
+
+
 def gravity_gradient_inertia(mu_R3, I, l):
     """The same from the inertia matrix I (products of inertia as -int xy dm):
     -mu/(2R^3) tr I + 3 mu/(2R^3) l^T I l (sec. 4.4, corrected)."""

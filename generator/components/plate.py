@@ -43,7 +43,7 @@ from ..core import kinematics, shapes
 from . import shared
 from .beam import _deployment_rate, family as beam_family
 from ..core.continuum import Domain, truncate
-from .deploy import Continuum, Deployment, Rigid
+from .deploy import Assembly, Continuum, Deployment, Rigid
 from ..core.errors import DomainError
 
 
@@ -64,14 +64,16 @@ class Plate:
 
 
 def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, modes_length=3,
-              modes_width=3, stiffening=True, outputs=True, deployment=None):
+              modes_width=3, stiffening=True, outputs=True, deployment=None, gravity=None):
     """Add a cantilever plate ``name`` to ``m``, clamped along its root edge
     on the body whose motion is ``frame`` (a
     :class:`~generator.core.kinematics.Frame`).  Coordinates
     ``<name>_h<m>_<n>`` (width function m, length function n).  Deploying
     plate: ``a`` an expression of ``m.t`` and ``deployment`` a
     :class:`~generator.components.deploy.Deployment` (rate da/dt, stowed
-    mass along the root edge; module docstring).  Returns the :class:`Plate`."""
+    mass along the root edge; module docstring).  ``gravity``: a
+    :class:`~generator.components.orbit.GravityGradient`, the plate's own
+    gravity-gradient potential.  Returns the :class:`Plate`."""
     for k, v in (("modes_length", modes_length), ("modes_width", modes_width)):
         if not isinstance(v, int) or isinstance(v, bool) or v < 1:
             raise DomainError(f"plate {name!r}: {k} must be an integer >= 1, got {v!r}")
@@ -105,10 +107,12 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     if dep.stowed_mass is not None:
         T = T + _stowed_part(name, dep.stowed_mass, frame, b, axes, root, placed, wA, vO, elements)
     U = _strain_energy(name, H, keys, phi, psi, a, b, D, nu)
+    if gravity is not None:
+        U = U + gravity.potential(Assembly(elements).second_moment())
     eta, eta_dot = shared.own_coordinates(m, since)
     local = shared.local_builder(
         m, frame, add_plate, dict(a=a, b=b, rho_h=rho_h, D=D, nu=nu, root=root,
-             deployment=Deployment(a_dot, dep.stowed_mass) if deploying else None),
+             deployment=Deployment(a_dot, dep.stowed_mass) if deploying else None, gravity=gravity),
         dict(modes_length=modes_length, modes_width=modes_width, stiffening=stiffening, outputs=False), axes=axes)
     m.add_instance(name, T, U, 0, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     if outputs:

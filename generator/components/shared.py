@@ -17,6 +17,7 @@ import casadi as ca
 from ..core.declarations import LocalForm
 from ..core.kinematics import Frame
 from ..core.model import Model
+from ..core.structured import with_rates
 
 
 #: The name every local build gets (symbol names enter the serialized
@@ -70,15 +71,18 @@ def local_builder(m, frame, build, args, fixed, axes=None):
     axes share it.
 
     An argument that varies in time (a deploying length, its rate, the
-    stowed mass) is a symbol of ``pi`` like any other; its rate is one more
-    entry of ``pi``, valued ``d/dt`` of its value (:attr:`LocalForm.pi_dot`),
-    so that the per-type time derivative ``d/dt|_a`` of the local equations
-    holds ``dL/dpi . pi_dot`` (Modi et al. 1983 sec. 4.2: the deploying
-    appendages share one function)."""
+    stowed mass) or with the hub's coordinates (a gravity-gradient field) is
+    a symbol of ``pi`` like any other; its rate is one more entry of ``pi``
+    (:func:`~generator.core.structured.with_rates`), so that the per-type
+    time derivative ``d/dt|_a`` of the local equations holds
+    ``dL/dpi . pi_dot`` (Modi et al. 1983 sec. 4.2: the deploying appendages
+    share one function)."""
     if frame.v is not None or _depends_on_time(m, axes):
         return None
     if axes is not None:
         args = dict(args, axes=None, root=ca.mtimes(ca.SX(axes).T, ca.SX(args["root"])))
+        if args.get("gravity") is not None:
+            args["gravity"] = args["gravity"].in_axes(axes)
 
     def local():
         scratch = Model("scratch", "one component in local symbols")
@@ -90,25 +94,10 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         term = terms[-1]
         pi = ca.vertcat(*syms) if syms else ca.SX(0, 1)
         pi_value = ca.vertcat(*vals) if vals else ca.SX(0, 1)
-        pi, pi_value, pi_dot = _with_rates(m, pi, pi_value)
+        pi, pi_value, pi_dot = with_rates(m, pi, pi_value)
         return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
                          None if axes is None else ca.SX(axes), pi_dot)
     return local
-
-
-def _with_rates(m, pi, pi_value):
-    """``(pi, pi_value, pi_dot)`` with a rate symbol appended for every entry
-    whose value varies in time (``pi_dot`` None when none does)."""
-    moving = [k for k in range(pi.numel()) if ca.depends_on(pi_value[k], m.t)]
-    if not moving:
-        return pi, pi_value, None
-    rates = ca.SX.sym("pi_rate", len(moving))
-    dot = ca.SX.zeros(pi.numel())
-    for j, k in enumerate(moving):
-        dot[k] = rates[j]
-    pi_dot = ca.vertcat(dot, ca.SX.zeros(len(moving)))
-    values = ca.vertcat(*[ca.jacobian(pi_value[k], m.t) for k in moving])
-    return ca.vertcat(pi, rates), ca.vertcat(pi_value, values), pi_dot
 
 
 def _depends_on_time(m, value):

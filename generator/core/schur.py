@@ -55,7 +55,7 @@ class Local:
     """One instance's equations in local symbols (module docstring), built
     from its :class:`~generator.core.declarations.LocalForm`."""
 
-    def __init__(self, loc):
+    def __init__(self, loc, field=()):
         w, eta, etad, t = loc.w, loc.eta, loc.eta_dot, loc.t
         self.ne = ne = eta.numel()
         self.sym = dict(w=w, eta=eta, eta_dot=etad, t=t, pi=loc.pi, q_e=ca.SX.sym("q_e", ne),
@@ -78,6 +78,10 @@ class Local:
         self.a_e = ca.SX.sym("a_e", ne)
         self.r_e = ca.mtimes(self.Mee, self.a_e) - self.fe
         self.r_w = ca.mtimes(self.Mwe, self.a_e) - self.fw
+        # the field entries of pi (functions of the hub's coordinates): their
+        # generalized force dL/dpi, lifted onto the hub rows by d pi_dot/dv_H
+        self.field, self.nf = list(field), len(field)
+        self.g = ca.gradient(loc.T - loc.V, ca.vertcat(*[loc.pi[k] for k in field])) if field else None
 
     def _plain(self, name, outs, names_out):
         """A per-type Function of (w, eta, eta_dot, t, pi) only."""
@@ -101,9 +105,15 @@ class Local:
         pv = ca.dot(H, self.sym["w"]) + ca.dot(pe, self.sym["eta_dot"])
         return self._plain("type_energy", [loc_T, self._V, pv, H], ["T", "V", "pv", "H"])
 
+    def _field(self, outs, names):
+        """``outs`` and ``names`` with the field force ``g`` appended (when the type has field entries)."""
+        return (outs + [self.g], names + ["g_field"]) if self.nf else (outs, names)
+
     def forcing(self):
-        """(l) -> f_e and f_w (alpha stands for alpha_0: the forcing at zero accelerations)."""
-        return self.function("type_forcing", [], [self.fe, self.fw], [], ["f_e", "f_w"])
+        """(l) -> f_e, f_w (alpha stands for alpha_0: the forcing at zero
+        accelerations) and the field force."""
+        outs, names = self._field([self.fe, self.fw], ["f_e", "f_w"])
+        return self.function("type_forcing", [], outs, [], names)
 
     def varying(self):
         return ca.vertcat(*[self.sym[k] for k in VARYING])
@@ -118,8 +128,9 @@ class Local:
         X = linalg.ldl_solve(self.fac, ca.horzcat(self.Mwe.T, self.fe))
         S = self.Mww - ca.mtimes(self.Mwe, X[:, :3])
         g = self.fw - ca.mtimes(self.Mwe, X[:, 3])
-        return self.function("type", [], [S, g, X, ca.vertcat(*self.fac.pivots), ca.diag(self.Mee), self.Mww],
-                             [], ["S", "g", "X", "pivots", "diag_Mee", "M_ww"])
+        outs, names = self._field([S, g, X, ca.vertcat(*self.fac.pivots), ca.diag(self.Mee), self.Mww],
+                                  ["S", "g", "X", "pivots", "diag_Mee", "M_ww"])
+        return self.function("type", [], outs, [], names)
 
     def eliminate_tangent(self):
         """The rhs per-type Function with, in the direction ``dl`` of the
@@ -132,9 +143,9 @@ class Local:
         dy = ca.SX.sym("dl", y.numel())
         d = [ca.jtimes(e, y, dy) for e in (self.Mee, self.Mwe, self.Mww, self.fe0, self.fw0)]
         Minv = linalg.ldl_solve(self.fac, ca.SX.eye(self.ne))
-        outs = F.call(self.args) + [Minv, self.Mwe, self.fw0] + d
+        outs = F.call(self.args) + [Minv, self.Mwe, self.fw0] + d + ([ca.jtimes(self.g, y, dy)] if self.nf else [])
         return self.function("type_t", [dy], outs, ["dl"], list(F.name_out()) + [
-            "M_ee_inv", "M_we", "f_w0", "dM_ee", "dM_we", "dM_ww", "df_e0", "df_w0"])
+            "M_ee_inv", "M_we", "f_w0", "dM_ee", "dM_we", "dM_ww", "df_e0", "df_w0"] + (["dg_field"] if self.nf else []))
 
     def jvp_finish(self):
         """(a_e, alpha, d alpha, and the outputs of eliminate_tangent) ->
@@ -168,7 +179,11 @@ class Local:
         Jw = ca.horzcat(ca.jacobian(self.r_w, y), ca.SX.zeros(3, ne), self.Mww)
         P = linalg.ldl_solve(self.fac, -Je)
         Q = -Jw - ca.mtimes(self.Mwe, P)
-        return self.function("type_jac", [self.a_e], [P, Q, self.r_w], ["a_e"], ["P", "Q", "r_w"])
+        outs, names = [P, Q, self.r_w], ["P", "Q", "r_w"]
+        if self.nf:           # dg/dl (g holds no q_e and no alpha)
+            outs.append(ca.horzcat(ca.jacobian(self.g, y), ca.SX.zeros(self.nf, ne + 3)))
+            names.append("Q_field")
+        return self.function("type_jac", [self.a_e], outs, ["a_e"], names)
 
     def solve(self):
         """(l, b) -> M_ee^-1 b."""
@@ -192,10 +207,14 @@ class Local:
         lp = ca.jtimes(self._T, zd, lam)
         phi = ca.jtimes(lp, ca.vertcat(zd, eta, t, s["pi"]), ca.vertcat(az, etad, 1, self.pi_dot)) + ca.jtimes(self._T, w, ca.cross(lw, w)) \
             - ca.jtimes(self._T - self._V, eta, le) + ca.jtimes(self._R, zd, lam) - ca.dot(le, s["q_e"])
+        extra, names = [self.a_e, le, lw], ["a_e", "lambda_e", "lambda_w"]
+        if self.nf:           # the hub rows' -B_pi^T g: -lambda_g . g, lambda_g = B_pi lambda_h
+            lg = ca.SX.sym("lambda_g", self.nf)
+            phi = phi - ca.dot(lg, self.g)
+            extra, names = extra + [lg], names + ["lambda_g"]
         z = self.varying()
         g = ca.gradient(phi, ca.vertcat(z, lw))
-        return self.function("type_vjp", [self.a_e, le, lw], [g[:z.numel()], g[z.numel():]],
-                             ["a_e", "lambda_e", "lambda_w"], ["l_bar", "r_w"])
+        return self.function("type_vjp", extra, [g[:z.numel()], g[z.numel():]], names, ["l_bar", "r_w"])
 
 
 def coupling(m, inst, H):
@@ -206,6 +225,21 @@ def coupling(m, inst, H):
     if E.nnz() == 0:
         return None
     return ca.mtimes(inst.C.T, E)
+
+
+def field_coupling(m, inst, field, H):
+    """``B_pi = d pi_dot/d v_H`` for the field entries ``field`` of the
+    instance's arguments (their rates are linear in the speeds: functions of
+    the coordinates), so that the hub rows get ``B_pi^T dL/dpi``: the
+    generalized force of the energies' dependence on the hub's coordinates,
+    ``(dq_dot/dv)^T (dpi/dq)^T dL/dpi``.  ``None`` without field entries."""
+    if not field:
+        return None
+    loc = inst.local
+    index = {loc.pi[k].name(): k for k in range(loc.pi.numel())}
+    pd = ca.SX(loc.pi_dot)
+    rates = ca.vertcat(*[loc.pi_value[index[pd[k].name()]] for k in field])
+    return ca.jacobian(rates, m.v)[:, H]
 
 
 def _columns(m, pl, Qa, Bs, a_h=None):
@@ -241,6 +275,9 @@ class Assembly:
         self.std0 = [self.t, self.x, ca.MX.zeros(eq.u.numel()), self.p]     # for the functions of (t, x, p)
         self.locals = [ty.equations for ty in pl.types]
         self.B = [[coupling(self.m, inst, self.H) for inst in ty.members] for ty in pl.types]
+        self.Bp = [[field_coupling(self.m, inst, L.field, self.H) for inst in ty.members]
+                   for ty, L in zip(pl.types, self.locals)]
+        self.fj = [j for j, L in enumerate(self.locals) if L.nf]      # the types with field entries
         self._rhs = None
 
     # ----- SX helpers ---------------------------------------------------
@@ -278,6 +315,22 @@ class Assembly:
                 if B is not None:
                     out = out + ca.mtimes(B.T, vecs[j][:, c])
         return out
+
+    def _liftp(self, vecs):
+        """``sum_k B_pi,k^T g_k`` (SX) over the field types, ``vecs`` their
+        nf x n matrices in the order of :attr:`fj`."""
+        out = ca.SX.zeros(len(self.H))
+        for j, g in zip(self.fj, vecs):
+            for c, Bp in enumerate(self.Bp[j]):
+                out = out + ca.mtimes(Bp.T, g[:, c])
+        return out
+
+    def _downp(self, a):
+        """Per field type, ``B_pi,k a`` for each instance (nf x n)."""
+        return [ca.horzcat(*[ca.mtimes(Bp, a) for Bp in self.Bp[j]]) for j in self.fj]
+
+    def _field_syms(self, base):
+        return [ca.SX.sym(f"{base}_{j}", self.locals[j].nf, len(self.pl.types[j].members)) for j in self.fj]
 
     def _down(self, a):
         """Per type, ``B_k a`` for each instance (3 x n; zero for prescribed frames)."""
@@ -326,16 +379,18 @@ class Assembly:
         nH = len(self.H)
         sums = self._lifted([(o[0], o[1], o[5]) for o in outs])     # sum B^T S B, sum B^T g, diag sum B^T M_ww B
         Si, gi, di = ca.SX.sym("S_i", nH, nH), ca.SX.sym("g_i", nH), ca.SX.sym("d_i", nH)
+        gf_in = self._field_syms("g_field")
+        gf = [outs[j][6] for j in self.fj]
         M0, f0 = self._rest()
         S = ca.SX(M0[self.H, self.H]) + Si
         fac = linalg.ldl(S)
-        a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + gi)
+        a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + gi + self._liftp(gf_in))
         diag = ca.diag(ca.SX(M0[self.H, self.H])) + di
         piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
-        hub = self._sx("hub", [Si, gi, di], [a, piv, ca.fabs(diag), S] + self._down(a),
-                       ["S_instances", "g_instances", "diag_instances"],
+        hub = self._sx("hub", [Si, gi, di] + gf_in, [a, piv, ca.fabs(diag), S] + self._down(a),
+                       ["S_instances", "g_instances", "diag_instances"] + [f"g_field_{j}" for j in self.fj],
                        ["a_h", "pivots", "scale", "S"] + [f"a_w_{j}" for j in range(len(T))])
-        Hout = hub(*self.std, *sums)
+        Hout = hub(*self.std, *sums, *gf)
         Hout = list(Hout[:3]) + list(Hout[4:]) + [Hout[3]]
         a_h = Hout[0]
         a_e = [self._back(j, "back", outs[j][2], None, Hout[3 + j]) for j in range(len(T))]
@@ -343,7 +398,8 @@ class Assembly:
         pivots = self._stack(Hout[1], [o[3] for o in outs])
         scale = self._stack(Hout[2], [ca.fabs(o[4]) for o in outs])
         self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
-                         S_hub=Hout[-1], M_ww=[o[5] for o in outs], cols=cols, tangents=[o[6:] for o in outs])
+                         S_hub=Hout[-1], M_ww=[o[5] for o in outs], cols=cols, g_field=gf,
+                         tangents=[o[6 + (self.locals[j].nf > 0):] for j, o in enumerate(outs)])
         return self._rhs
 
     def _b_matrices(self, std):
@@ -402,27 +458,33 @@ class Assembly:
         ga = self._sx("gather_alpha", [ah, dz], alphas + dal, ["a_h", "dz"],
                       [f"alpha_{j}" for j in range(len(T))] + [f"d_alpha_{j}" for j in range(len(T))])
         A = ga(*self.std, r["a_h"], dzm)
-        outs = []
+        outs, dgf = [], []
         for j, L in enumerate(self.locals):
-            Mi, Mwe, fw0, dMee, dMwe, dMww, dfe0, dfw0 = r["tangents"][j]
+            Mi, Mwe, fw0, dMee, dMwe, dMww, dfe0, dfw0 = r["tangents"][j][:8]
+            if L.nf:
+                dgf.append(r["tangents"][j][8])
             F = self._per_type(j, L.jvp_finish(), "finish")
             outs.append(F.call([r["a_e"][j], A[j], A[len(T) + j], Mi, Mwe, r["M_ww"][j], fw0,
                                 dMee, dMwe, dMww, dfe0, dfw0]))
         S_in = [ca.SX.sym("S_hub", len(self.H), len(self.H))]
         Q_in = self._syms("Q", lambda j: 3)
         rw_in = self._syms("r_w", lambda j: 3)
+        gf_in, dgf_in = self._field_syms("g_field"), self._field_syms("dg_field")
         M0, f0 = self._rest()
         r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
-        lift = self._lift(rw_in)                      # sum B^T r_w at fixed r_w: its z-derivative is dB^T r_w
-        rho = -ca.jtimes(r0 + lift, z, dz) + self._lift(Q_in)
+        # sum B^T r_w - sum B_pi^T g at fixed r_w, g: its z-derivative is dB^T r_w - dB_pi^T g
+        lift = self._lift(rw_in) - self._liftp(gf_in)
+        rho = -ca.jtimes(r0 + lift, z, dz) + self._lift(Q_in) + self._liftp(dgf_in)
         fac = linalg.ldl(S_in[0])
         da = linalg.ldl_solve(fac, rho)
         dq = ca.jtimes(eq.qdot, z, dz) if eq.q.numel() else ca.SX(0, 1)
-        hub = self._sx("hub_jvp", [ah, dz] + S_in + Q_in + rw_in, [da, dq] + self._down(da),
+        hub = self._sx("hub_jvp", [ah, dz] + S_in + Q_in + rw_in + gf_in + dgf_in, [da, dq] + self._down(da),
                        ["a_h", "dz", "S_hub"] + [f"Q_{j}" for j in range(len(T))]
-                       + [f"r_w_{j}" for j in range(len(T))],
+                       + [f"r_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj]
+                       + [f"dg_field_{j}" for j in self.fj],
                        ["da_h", "dqdot"] + [f"b_{j}" for j in range(len(T))])
-        Hout = hub(*self.std, r["a_h"], dzm, r["S_hub"], *[o[1] for o in outs], *[o[2] for o in outs])
+        Hout = hub(*self.std, r["a_h"], dzm, r["S_hub"], *[o[1] for o in outs], *[o[2] for o in outs],
+                   *r["g_field"], *dgf)
         da_e = [self._back(j, "back_jvp", r["X"][j], outs[j][0], Hout[2 + j]) for j in range(len(T))]
         return ca.vertcat(Hout[1], self._stack(Hout[0], da_e))
 
@@ -452,15 +514,17 @@ class Assembly:
         vh = ca.SX.sym("vbar_h", nH)
         fac = linalg.ldl(Sh)
         lam_h = linalg.ldl_solve(fac, vh - self._lift(sv_in))
-        hub = self._sx("hub_vjp_solve", [vh, Sh] + sv_in, [lam_h] + self._down(lam_h),
+        hub = self._sx("hub_vjp_solve", [vh, Sh] + sv_in, [lam_h] + self._down(lam_h) + self._downp(lam_h),
                        ["vbar_h", "S_hub"] + [f"s_{j}" for j in range(len(T))],
-                       ["lambda_h"] + [f"b_{j}" for j in range(len(T))])
+                       ["lambda_h"] + [f"b_{j}" for j in range(len(T))] + [f"b_field_{j}" for j in self.fj])
         Hout = hub(*self.std, vb_h, r["S_hub"], *s_in)
+        lam_g = dict(zip(self.fj, Hout[1 + len(T):]))
         lam_e = [self._back(j, "back_vjp", r["X"][j], Y[j], Hout[1 + j]) for j in range(len(T))]
         lbar, rw = [], []
         full = self._full_columns(r)
         for j, L in enumerate(self.locals):
-            o = self._call_type(j, L.vjp(), "type_vjp", full[j], r["a_e"][j], lam_e[j], Hout[1 + j])
+            o = self._call_type(j, L.vjp(), "type_vjp", full[j], r["a_e"][j], lam_e[j], Hout[1 + j],
+                                *([lam_g[j]] if L.nf else []))
             lbar.append(o[0])
             rw.append(o[1])
         # the reverse of the gathering and of the hub residual, at fixed a_h
@@ -472,18 +536,20 @@ class Assembly:
         sizes = [sum(c.size1() for c in cs) for cs in cols]
         lb_in = [ca.SX.sym(f"l_bar_{j}", sizes[j], len(ty.members)) for j, ty in enumerate(T)]
         rw_in = self._syms("r_w", lambda j: 3)
+        gf_in = self._field_syms("g_field")
         M0, f0 = self._rest()
         r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
-        zbar = -ca.jtimes(r0 + self._lift(rw_in), z, lh, True)
+        zbar = -ca.jtimes(r0 + self._lift(rw_in) - self._liftp(gf_in), z, lh, True)
         for j, cs in enumerate(cols):
             stacked = ca.vertcat(*cs)               # rows: the VARYING arguments, stacked per instance column
             zbar = zbar - ca.jtimes(ca.vec(stacked), z, ca.vec(lb_in[j]), True)
         if nq:
             zbar = zbar + ca.jtimes(eq.qdot, z, qb, True)
-        out = self._sx("hub_vjp", [ah, lh, qb] + lb_in + rw_in, [zbar[:nx], zbar[nx:nx + nu], zbar[nx + nu:]],
+        out = self._sx("hub_vjp", [ah, lh, qb] + lb_in + rw_in + gf_in, [zbar[:nx], zbar[nx:nx + nu], zbar[nx + nu:]],
                        ["a_h", "lambda_h", "qbar"] + [f"l_bar_{j}" for j in range(len(T))]
-                       + [f"r_w_{j}" for j in range(len(T))], ["x_bar", "u_bar", "p_bar"])
-        return out(*self.std, r["a_h"], Hout[0], xbar[:nq], *lbar, *rw)
+                       + [f"r_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj],
+                       ["x_bar", "u_bar", "p_bar"])
+        return out(*self.std, r["a_h"], Hout[0], xbar[:nq], *lbar, *rw, *r["g_field"])
 
     def _full_columns(self, r):
         """MX: the local arguments at the solution (alpha = B a_h + alpha_0)."""
@@ -503,7 +569,7 @@ class Assembly:
         r = self.rhs()
         full = self._full_columns(r)
         masks = [[k for k in range(L.sym["pi"].numel())
-                  if any(ca.depends_on(inst.local.pi_value[k], eq.p) for inst in ty.members)]
+                  if any(ca.depends_on(inst.local.pi_value[k], ca.vertcat(eq.p, eq.x)) for inst in ty.members)]
                  for L, ty in zip(self.locals, T)]
         nls = [3 + 3 * L.ne + len(mk) + 3 for L, mk in zip(self.locals, masks)]
         outs = [self._call_type(j, L.jac(masks[j]), "type_jac", full[j], r["a_e"][j])
@@ -518,10 +584,11 @@ class Assembly:
         ah = ca.SX.sym("a_h", nH)
         cols = self._columns(ah)
         rw_in = self._syms("r_w", lambda j: 3)
+        gf_in = self._field_syms("g_field")
         Sh = ca.SX.sym("S_hub", nH, nH)
         M0, f0 = self._rest()
         r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
-        D = ca.jacobian(r0 + self._lift(rw_in), z)
+        D = ca.jacobian(r0 + self._lift(rw_in) - self._liftp(gf_in), z)
         # per instance: G = dl/dz split into the shared columns and its own,
         # each on the union pattern of its type, and B (3 x nH); the chain
         # rule itself is one mapped function per type
@@ -542,18 +609,23 @@ class Assembly:
             chains.append(self._chain(j, nls[j], ps, po, nH))
         Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
-        hub = self._sx("hub_jac", [ah] + rw_in + [Sh], [-D[:, shared], -D[:, own], Sinv, dq] + gs + go + bs,
-                       ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"],
+        bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
+        hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D[:, shared], -D[:, own], Sinv, dq] + gs + go + bs
+                       + bps, ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"]
+                       + [f"g_field_{j}" for j in self.fj],
                        ["R_shared", "R_own", "S_inv", "dqdot"] + [f"G_shared_{j}" for j in range(len(T))]
-                       + [f"G_own_{j}" for j in range(len(T))] + [f"B_{j}" for j in range(len(T))])
-        Ho = hub(*self.std, r["a_h"], *[o[2] for o in outs], r["S_hub"])
+                       + [f"G_own_{j}" for j in range(len(T))] + [f"B_{j}" for j in range(len(T))]
+                       + [f"B_field_{j}" for j in self.fj])
+        Ho = hub(*self.std, r["a_h"], *[o[2] for o in outs], r["S_hub"], *r["g_field"])
+        bp_out = dict(zip(self.fj, Ho[4 + 3 * len(T):]))
         Rsh, Row, Si, dqm = (ca.densify(a) for a in Ho[:4])
         nT = len(T)
         YsT, Yo, UT, Ro = [], [], [], []
         for j in range(nT):
             n, ne = len(T[j].members), self.locals[j].ne
+            field = [outs[j][3], bp_out[j]] if self.locals[j].nf else []
             ysT, yo, rs, ro, uT = chains[j].call([outs[j][0], outs[j][1], Ho[4 + j], Ho[4 + nT + j],
-                                                  Ho[4 + 2 * nT + j], r["X"][j]])
+                                                  Ho[4 + 2 * nT + j], r["X"][j]] + field)
             YsT.append(ysT)                       # [Y_1^T ... Y_n^T]: the stacked rows, transposed
             UT.append(uT)
             Yo += ca.horzsplit(yo, list(range(0, 2 * ne * n + 1, 2 * ne)))
@@ -571,17 +643,23 @@ class Assembly:
         return ca.densify(ca.vertcat(dqm, _runs(Jv, _inverse(shared + own), 1)))
 
     def _chain(self, j, nl, ps, po, nH):
-        """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X) ->
-        Y_shared^T, Y_own, B^T Q G_shared, B^T Q G_own, (X_w B)^T with
-        Y = P G (``ps``, ``po``: the patterns of the G blocks)."""
-        ne = self.locals[j].ne
+        """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X
+        [, Q_field, B_field]) -> Y_shared^T, Y_own, B^T Q G_shared,
+        B^T Q G_own, (X_w B)^T with Y = P G (``ps``, ``po``: the patterns of
+        the G blocks; with field entries ``B^T Q`` has ``B_pi^T dg/dl`` too)."""
+        ne, nf = self.locals[j].ne, self.locals[j].nf
         P, Q = ca.SX.sym("P", ne, nl), ca.SX.sym("Q", 3, nl)
         Gs, Go = ca.SX.sym("Gs", ps), ca.SX.sym("Go", po)
         B, X = ca.SX.sym("B", 3, nH), ca.SX.sym("X", ne, 4)
+        ins, names = [P, Q, Gs, Go, B, X], ["P", "Q", "G_shared", "G_own", "B", "X"]
         BQ = ca.mtimes(B.T, Q)
+        if nf:
+            Qg, Bp = ca.SX.sym("Q_field", nf, nl), ca.SX.sym("B_field", nf, nH)
+            BQ = BQ + ca.mtimes(Bp.T, Qg)
+            ins, names = ins + [Qg, Bp], names + ["Q_field", "B_field"]
         outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), ca.mtimes(BQ, Gs), ca.mtimes(BQ, Go), ca.mtimes(X[:, :3], B).T]
-        F = ca.Function("chain", [P, Q, Gs, Go, B, X], [ca.densify(o) for o in ca.cse(outs)],
-                        ["P", "Q", "G_shared", "G_own", "B", "X"], ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"])
+        F = ca.Function("chain", ins, [ca.densify(o) for o in ca.cse(outs)], names,
+                        ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"])
         return self._per_type(j, F, "chain")
 
     def _position_call(self, j, F):
@@ -642,9 +720,10 @@ class Assembly:
                 for j, L in enumerate(self.locals)]
         _, f0 = self._rest()
         fw_in = self._syms("f_w", lambda j: 3)
-        hub = self._sx("hub_forcing", fw_in, [ca.SX(f0[self.H]) + self._lift(fw_in)],
-                       [f"f_w_{j}" for j in range(len(T))], ["f_h"])
-        fh = hub.call([*self.std, *[o[1] for o in outs]])[0]
+        gf_in = self._field_syms("g_field")
+        hub = self._sx("hub_forcing", fw_in + gf_in, [ca.SX(f0[self.H]) + self._lift(fw_in) + self._liftp(gf_in)],
+                       [f"f_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj], ["f_h"])
+        fh = hub.call([*self.std, *[o[1] for o in outs], *[outs[j][2] for j in self.fj]])[0]
         return self._stack(fh, [o[0] for o in outs])
 
     def energy(self):

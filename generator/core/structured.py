@@ -93,6 +93,27 @@ class Plan:
     rest: dict
 
 
+def with_rates(m, pi, pi_value):
+    """``(pi, pi_value, pi_dot)`` for per-instance arguments ``pi`` valued
+    ``pi_value``: a rate symbol is appended for every entry whose value
+    varies in time or with the coordinates (a deploying length, a field such
+    as the local vertical), valued ``d/dt`` at zero accelerations,
+    ``d pi_value/d(q, t) . (q_dot, 1)``; ``pi_dot`` maps each entry to its
+    rate (None when no entry moves)."""
+    along = ca.vertcat(m.q, m.t)
+    moving = [k for k in range(pi.numel()) if ca.depends_on(pi_value[k], along)]
+    if not moving:
+        return pi, pi_value, None
+    rates = ca.SX.sym("pi_rate", len(moving))
+    dot = ca.SX.zeros(pi.numel())
+    for j, k in enumerate(moving):
+        dot[k] = rates[j]
+    pi_dot = ca.vertcat(dot, ca.SX.zeros(len(moving)))
+    qdot = ca.vertcat(m.qdot(), 1)
+    values = ca.vertcat(*[ca.jtimes(pi_value[k], along, qdot) for k in moving])
+    return ca.vertcat(pi, rates), ca.vertcat(pi_value, values), pi_dot
+
+
 def plan(eq, min_states=None):
     """The :class:`Plan` of ``eq``'s model, or a string saying why it does
     not take the structured path (``min_states``: :data:`MIN_STATES` when
@@ -129,11 +150,19 @@ def _plan(eq, min_states):
     mine = ca.vertcat(*[v[i] for i in own], *[q[i] for inst in placed for i in inst.coords])
     if any(ca.depends_on(inst.w, mine) for inst in placed):
         return "a frame's angular velocity depends on an instance's coordinates or speeds"
+    for inst, term in zip(placed, terms):
+        if ca.depends_on(inst.local.pi_value, mine):
+            return f"instance {term.name!r}: an argument depends on an instance's coordinates or speeds"
+        own_vars = set(inst.speeds), set(inst.coords)
+        others = ca.vertcat(*[v[i] for i in own if i not in own_vars[0]],
+                            *[q[i] for o in placed if o is not inst for i in o.coords])
+        if ca.depends_on(ca.vertcat(term.T, term.V, term.R), others):
+            return f"instance {term.name!r}: its energies depend on another instance's coordinates"
     for key in ("T", "V", "R"):
         if ca.depends_on(ca.SX(rest[key]), mine):
             return f"an energy outside the instances ({key}) depends on an instance's coordinates"
     hub = [i for i in range(v.numel()) if i not in set(own)]
-    return Plan(hub, _types(placed), rest)
+    return Plan(hub, _types(m, placed), rest)
 
 
 def _place(m, term):
@@ -154,7 +183,7 @@ def _place(m, term):
         return "its frame's angular velocity is not linear in the speeds"
     qdot = m.qdot()
     wdot = ca.jtimes(w, ca.vertcat(q, m.t), ca.vertcat(qdot, 1)) if q.numel() else ca.jacobian(w, m.t)
-    allowed = ca.vertcat(term.eta, term.eta_dot, m.p, m.t, *ca.symvar(w))
+    allowed = ca.vertcat(term.eta, term.eta_dot, m.p, m.t, m.q, *ca.symvar(w))
     rest = [s for s in ca.symvar(ca.vertcat(term.T, term.V, term.R)) if not _member(s, allowed)]
     if rest:
         return f"its energies depend on {rest[0].name()!r}, neither its own nor its frame's"
@@ -172,7 +201,8 @@ def _member(s, vec):
 
 def _substituted(m, term, w):
     """The instance's energies in local symbols by substitution (no sharing:
-    its constants stay baked in), ``pi`` being the model's whole ``p``; or
+    its constants stay baked in), ``pi`` being the model's whole ``p`` and
+    the hub coordinates the energies depend on (with their rates); or
     ``None`` when ``w`` depends on speeds but is not made of speed symbols
     (it cannot be replaced by a local symbol)."""
     ne = term.eta.numel()
@@ -185,7 +215,13 @@ def _substituted(m, term, w):
         old.append(w)
         new.append(wl)
     T, V, R = ca.substitute([term.T, term.V, term.R], [ca.vertcat(*old)], [ca.vertcat(*new)])
-    return LocalForm(T, V, R, wl, eta, etad, t, pi, m.p)
+    e = ca.vertcat(T, V, R)
+    hub_q = [m.q[i] for i in range(m.q.numel()) if ca.depends_on(e, m.q[i])]   # a field of the hub's attitude
+    pq = ca.SX.sym("pi_q", len(hub_q))
+    if hub_q:
+        T, V, R = ca.substitute([T, V, R], [ca.vertcat(*hub_q)], [pq])
+    pi, pi_value, pi_dot = with_rates(m, ca.vertcat(pi, pq), ca.vertcat(m.p, *hub_q))
+    return LocalForm(T, V, R, wl, eta, etad, t, pi, pi_value, None, pi_dot)
 
 
 def _checked_local(m, term, w):
@@ -206,19 +242,25 @@ def _agrees(m, term, w, loc):
     """Whether ``loc`` gives the instance's energies and their partial time
     derivative (through ``t``, ``w`` and ``pi_dot``) at one random point."""
     ne = term.eta.numel()
-    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel() or ca.depends_on(loc.pi_value, m.x):
+    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel():
         return False
+    rates = _rate_entries(loc)
+    if any(ca.depends_on(loc.pi_value[k], m.v) for k in range(loc.pi.numel()) if k not in rates):
+        return False                 # an argument (not a rate) that depends on the speeds
     rng = np.random.default_rng(7)
     wl = w if loc.C is None else ca.mtimes(ca.SX(loc.C).T, w)
     e = ca.vertcat(term.T, term.V, term.R)
-    glob = ca.Function("g", [m.x, m.p, m.t], [e, ca.jacobian(e, m.t), wl, ca.jacobian(wl, m.t), loc.pi_value])
+    # d/dt at zero accelerations, along (q, t); the speeds are held
+    along, qdot = ca.vertcat(m.q, m.t), ca.vertcat(m.qdot(), 1)
+    glob = ca.Function("g", [m.x, m.p, m.t], [e, ca.jtimes(e, along, qdot), wl, ca.jtimes(wl, along, qdot),
+                                               loc.pi_value])
     x, p, t = rng.uniform(0.5, 1.0, m.x.numel()), np.array(m.param_vector()), 0.3
     e, edot, wv, wdot, piv = glob(x, p, t)
     vals = ca.Function("v", [m.x], [term.eta, term.eta_dot])(x)
     el = ca.vertcat(loc.T, loc.V, loc.R)
     pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
     wd = ca.SX.sym("wd", 3)
-    dl = ca.jtimes(el, ca.vertcat(loc.w, loc.t, loc.pi), ca.vertcat(wd, 1, pd))
+    dl = ca.jtimes(el, ca.vertcat(loc.w, loc.eta, loc.t, loc.pi), ca.vertcat(wd, loc.eta_dot, 1, pd))
     lf = ca.Function("l", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi, wd], [el, dl])
     e2, edot2 = lf(wv, vals[0], vals[1], t, piv, wdot)
     ref = np.concatenate([np.array(e).ravel(), np.array(edot).ravel()])
@@ -226,18 +268,37 @@ def _agrees(m, term, w, loc):
     return bool(np.all(np.isfinite(got)) and np.max(np.abs(ref - got)) <= LOCAL_CHECK_TOL * max(1.0, np.max(np.abs(ref))))
 
 
-def _types(placed):
+def _rate_entries(loc):
+    """The entries of ``pi`` that are the rates of others (``pi_dot``)."""
+    if loc.pi_dot is None:
+        return set()
+    names = {loc.pi[k].name(): k for k in range(loc.pi.numel())}
+    pd = ca.SX(loc.pi_dot)
+    return {names[pd[k].name()] for k in range(pd.numel()) if pd[k].is_symbolic()}
+
+
+def field_entries(m, members):
+    """The entries of a type's ``pi`` that vary with the hub's coordinates in
+    some member (a field such as the local vertical): the hub rows get
+    ``(d pi_dot/d v_H)^T dL/dpi`` through them (:mod:`generator.core.schur`)."""
+    loc = members[0].local
+    rates = _rate_entries(loc)
+    return [k for k in range(loc.pi.numel()) if k not in rates
+            and any(ca.depends_on(inst.local.pi_value[k], m.q) for inst in members)]
+
+
+def _types(m, placed):
     """Group the instances by their local energies (equal serialization of
-    ``(w, eta, eta_dot, t, pi) -> (T, V, R), pi_dot``, which every per-type function
-    is derived from); each type's equations are derived once."""
-    out, index = [], {}
+    ``(w, eta, eta_dot, t, pi) -> (T, V, R), pi_dot``, which every per-type
+    function is derived from); each type's equations are derived once."""
+    groups, index = [], {}
     for inst in placed:
         loc = inst.local
         pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
         key = ca.Function("energies", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi],
                           [ca.vertcat(loc.T, loc.V, loc.R), pd]).serialize()
         if key not in index:
-            index[key] = len(out)
-            out.append(Type([], schur.Local(loc)))
-        out[index[key]].members.append(inst)
-    return out
+            index[key] = len(groups)
+            groups.append([])
+        groups[index[key]].append(inst)
+    return [Type(g, schur.Local(g[0].local, field_entries(m, g))) for g in groups]

@@ -227,3 +227,37 @@ def test_bad_input():
     m.attitude("hub", "321")
     with pytest.raises(ModelDefinitionError, match="probe2"):
         orb.to_true_anomaly(m, ca.SX(1.0))
+
+
+def test_gravity_gradient_of_a_rigid_rod_component():
+    """add_beam(..., gravity=GravityGradient(n2, l)) adds MacCullagh's
+    potential of the beam's own mass about the frame origin: for a rigid rod
+    (modes=0) of mass per length rho A from r0 along a1, with a tip mass at
+    r0 + L a1, J = rho A (L r0 r0^T + L^2/2 (r0 a1^T + a1 r0^T) + L^3/3 a1 a1^T)
+    + m_tip r_tip r_tip^T, and V = n2/2 (tr J - 3 l^T J l).  Closed form
+    against the component at a random unit l: exact algebra, 1e-12."""
+    m = Model("rod_field", "")
+    l = RNG.standard_normal(3)
+    l /= np.linalg.norm(l)
+    a1, a2 = np.array([0.0, 0.6, 0.8]), np.array([1.0, 0.0, 0.0])
+    axes = np.column_stack([a1, a2, np.cross(a1, a2)])
+    r0, L, rhoA, mt, n2 = np.array([0.3, -0.2, 0.5]), 4.0, 1.5, 0.7, 2.0e-6
+    generator.add_beam(m, generator.Frame(ca.SX.zeros(3)), "rod", L=L, section=generator.Section(rhoA, 1.0, 1.0),
+                       root=r0, axes=axes, modes=0, tip=generator.TipBody(mass=mt),
+                       gravity=generator.GravityGradient(n2, ca.DM(l)))
+    J = rhoA * (L * np.outer(r0, r0) + L ** 2 / 2 * (np.outer(r0, a1) + np.outer(a1, r0)) + L ** 3 / 3 * np.outer(a1, a1))
+    rt = r0 + L * a1
+    J += mt * np.outer(rt, rt)
+    ref = 0.5 * n2 * (np.trace(J) - 3 * l @ J @ l)
+    got = float(ca.evalf(ca.SX(m.V)))
+    assert abs(got - ref) <= 1e-12 * abs(ref)
+
+
+def test_gravity_argument_is_checked():
+    m = Model("bad_field", "")
+    with pytest.raises(generator.ValueTypeError, match=r"add_beam\('b'\): argument 'gravity' must be a generator.GravityGradient"):
+        generator.add_beam(m, generator.Frame(ca.SX.zeros(3)), "b", L=1.0, section=generator.Section(1.0, 1.0, 1.0),
+                           gravity=(1.0, 0.0, 0.0))
+    with pytest.raises(generator.DomainError, match=r"gravity.mu_R3"):
+        generator.add_beam(m, generator.Frame(ca.SX.zeros(3)), "b", L=1.0, section=generator.Section(1.0, 1.0, 1.0),
+                           gravity=generator.GravityGradient(-1.0, (0.0, 1.0, 0.0)))

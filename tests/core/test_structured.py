@@ -36,8 +36,10 @@ def _rel(a, b):
     return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b))))
 
 
-BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams, sm.deploying_beams],
-                                 ids=["attitude-rates", "lagrange-angles", "prescribed-spin", "deploying"])
+BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams, sm.deploying_beams,
+                                           sm.field_beams, sm.libration_beams],
+                                 ids=["attitude-rates", "lagrange-angles", "prescribed-spin", "deploying", "field",
+                                      "libration-deploying-field"])
 
 
 def _structured(m):
@@ -107,7 +109,7 @@ def test_structured_evaluations_equal_the_engine(build):
     ref = {"mass_matrix": ca.Function("g_M", t3, [ca.densify(eq.M), eq.pivots]),
            "forcing": ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f]),
            "energy": ca.Function("g_e", t3, [E]), "momentum": ca.Function("g_h", t3, [eq.h_inertial])}
-    assert ("momentum" in F) == (build in (sm.hub_beams, sm.deploying_beams))
+    assert ("momentum" in F) == (build in (sm.hub_beams, sm.deploying_beams, sm.field_beams))
     for t, x, u, p, _ in _points(m, eq):
         M, piv, _ = F["mass_matrix"](t, x, p)
         M_ref, piv_ref = ref["mass_matrix"](t, x, p)
@@ -210,3 +212,37 @@ def test_add_instance_checks_its_arguments():
         m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=ca.vertcat(qd, qd), frame_w=ca.SX.zeros(3))
     with pytest.raises(generator.ModelDefinitionError, match="frame_w 3 entries"):
         m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=qd, frame_w=ca.SX.zeros(2))
+
+
+def test_modi_with_the_mass_centre_held_takes_the_structured_path():
+    """modi_deploying with cm_shift=off (54 states, Modi et al. 1983): the
+    gravity-gradient potential is the sum of the parts' own, so its six
+    deploying beams (along +-x, +-y, +-z) share one function whose field
+    arguments are the local vertical l(q) in each beam's axes; rhs, jvp, vjp
+    and the dense jac equal the engine's (same tolerance) at points inside
+    the deployment."""
+    m = generator.load("modi_deploying", cm_shift="off")
+    F = m.functions()
+    assert F["rhs"].is_a("MXFunction")
+    eq = m.equations()
+    pl = structured.plan(eq)
+    assert [(len(ty.members), ty.equations.nf) for ty in pl.types] == [(6, 3)]
+    dx, du, dp = (ca.SX.sym(n, w.numel()) for n, w in (("dx", eq.x), ("du", eq.u), ("dp", eq.p)))
+    xb = ca.SX.sym("xb", eq.nx)
+    std = [eq.t, eq.x, eq.u, eq.p]
+    E = ca.Function("engine", std, [eq.xdot])
+    jvp = ca.Function("jvp", std + [dx, du, dp], [derivatives.jvp(eq, dx, du, dp)])
+    vjp = ca.Function("vjp", std + [xb], list(derivatives.vjp(eq, xb)))
+    jac = ca.Function("engine_jac", std, [eq.jacobian(w) for w in (eq.x, eq.u, eq.p)])
+    rng = np.random.default_rng(11)
+    p0 = np.array(m.param_vector())
+    for _ in range(2):
+        t, x, p = rng.uniform(50, 550), 0.05 * rng.standard_normal(eq.nx), p0 * rng.uniform(0.99, 1.01, p0.size)
+        assert _rel(F["rhs"](t, x, [], p)[0], E(t, x, [], p)) < TOL
+        d = [rng.standard_normal(n) for n in (eq.nx, 0, eq.p.numel())]
+        assert _rel(F["jvp"](t, x, [], p, *d)[1], jvp(t, x, [], p, *d)) < TOL
+        bar = rng.standard_normal(eq.nx)
+        for a, b in zip(F["vjp"](t, x, [], p, bar)[:3], vjp(t, x, [], p, bar)):
+            assert _rel(a, b) < TOL
+        for a, b in zip(F["jac"](t, x, [], p)[:3], jac(t, x, [], p)):
+            assert _rel(a, b) < TOL
