@@ -8,7 +8,10 @@ deformations are exercised too), plus random directions, and evaluates rhs,
 jac, jvp and vjp.  ``python tests/reference_values.py`` (run once, on the
 code before issue 14 changed the factorization) wrote
 ``tests/data/reference_values.npz``; the test evaluates the current code at
-the same points and compares.
+the same points and compares.  ``python tests/reference_values.py VARIANT ...``
+adds variants to the file.  ``modi_deploying_cm_shiftoff`` was added on
+2026-12-25 from the code of commit 26d7d4c: before its appendages carried the
+gravity-gradient field, when it was on the straight-line path.
 """
 import hashlib
 import os
@@ -68,10 +71,15 @@ def sample(model, variant):
     return {k: np.array(v) for k, v in rows.items()}
 
 
-def main():
+def main(only=()):
+    """Sample every variant, or only the variants named in ``only`` and merge
+    them into the existing file (a variant added to the catalogue later is
+    frozen from the code before the change that could affect it)."""
     import generator
-    data = {}
+    data = {} if not only else {k: v for k, v in np.load(DATA).items()}
     for name, opts, variant in variants():
+        if only and variant not in only:
+            continue
         print(variant, flush=True)
         for k, v in sample(generator.load(name, **opts), variant).items():
             data[f"{variant}/{k}"] = v
@@ -80,4 +88,4 @@ def main():
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

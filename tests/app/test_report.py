@@ -147,6 +147,20 @@ def test_converter_matches_casadi_numerically():
         assert np.max(np.abs(np.array(g(*v), float) - np.array(f(v)))) < 1e-13
 
 
+def test_converter_handles_logical_operations():
+    """and / or of comparisons (a deployment profile's ``0 <= t < t_d``
+    window, Modi et al. 1983): SymPy's Piecewise gives CasADi's values at
+    points on both sides of every edge (exact 0/1 logic, so equality)."""
+    t, td = ca.SX.sym("t"), ca.SX.sym("t_d")
+    e = ca.vertcat(ca.if_else(ca.logic_and(t >= 0, t < td), t / td, 1.0),
+                   ca.if_else(ca.logic_or(t < 0, t >= td), 2.0, -1.0))
+    S = to_sympy(e, {"t": sp.Symbol("t", real=True), "t_d": sp.Symbol("t_d", real=True)})
+    f = ca.Function("f", [t, td], [e])
+    for tv in (-1.0, 0.0, 0.5, 2.0, 3.0):
+        got = np.array(S.subs({sp.Symbol("t", real=True): tv, sp.Symbol("t_d", real=True): 2.0}), float).ravel()
+        assert np.array_equal(got, np.array(f(tv, 2.0)).ravel()), tv
+
+
 def test_converter_keeps_exact_constants():
     x = ca.SX.sym("x")
     S = to_sympy(0.5 * x ** 2 + 0.25 * x + 3)[0, 0]

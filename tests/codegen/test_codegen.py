@@ -67,8 +67,13 @@ def test_two_models_link_into_one_binary(root, tmp_path):
         mine = [os.path.join(d, "build", s[:-2] + ".o") for s in c_sources(v)]
         objs += mine
         V = v.upper()
+        with open(os.path.join(d, f"{v}.h")) as fh:       # the contract: only _w above the stack bound
+            plain = f"No plain {v}_operating_point:" not in fh.read()
+        op = f"{v}_operating_point(p, x, u)" if plain else f"{v}_operating_point_w(p, x, u, w_{v})"
+        if not plain:
+            main.append(f"static double w_{v}[{V}_WORK_SIZE];")
         body.append(f"  {{ double p[{V}_NP + 1], x[{V}_NX], u[{V}_NU + 1], xd[{V}_NX];\n"
-                    f"    {v}_default_params(p); {v}_operating_point(p, x, u);\n"
+                    f"    {v}_default_params(p); {op};\n"
                     f"    if ({v}_rhs(0.0, x, u, p, xd) != FLEXGEN_OK) return 1;\n"
                     f'    printf("{v} %g\\n", xd[0]); }}')
         out = subprocess.run(["nm", "-g", "--defined-only"] + mine,
