@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import generator
-from generator import Frame, Section, add_beam, add_rigid_body
+from generator import Frame, GravityGradient, Section, add_beam, add_rigid_body
 from generator.core import derivatives, schur, structured
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
@@ -203,6 +203,20 @@ def test_energy_coupling_instances_declines():
     m = _hub_with(2)
     m.add_potential_energy(5.0 * (m.q[4] - m.q[8]) ** 2)
     assert "depends on an instance" in structured.plan(m.equations(), 0)
+
+
+def test_an_argument_on_another_instance_declines():
+    """A field whose local vertical depends on another beam's coordinate
+    couples the two outside their terms: the plan says so."""
+    m = generator.Model("cross_field", "")
+    L = m.parameter("L", 5.0, "m", "length", ">0")
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=np.diag([300.0, 350.0, 400.0]), attitude="quaternion")
+    add_beam(m, hub.frame, "b0", L=L, section=Section(2.0, 300.0, 300.0), root=(0.5, 0.0, 0.0), modes=1)
+    other = m.q[m.q.numel() - 1]
+    field = GravityGradient(1e-3, ca.vertcat(ca.cos(other), ca.sin(other), 0))
+    add_beam(m, hub.frame, "b1", L=L, section=Section(2.0, 300.0, 300.0), root=(-0.5, 0.0, 0.0), axes=sm._rot_z(np.pi),
+             modes=1, gravity=field)
+    assert "depend" in structured.plan(m.equations(), 0) and "b1" in structured.plan(m.equations(), 0)
 
 
 def test_add_instance_checks_its_arguments():
