@@ -327,16 +327,19 @@ def routh_hurwitz(coeffs, rtol=1e-9):
     return int(np.sum(np.sign(first[:-1]) * np.sign(first[1:]) < 0))
 
 
-def spectral_radius(model, params=None):
+def spectral_radius(model, params=None, jac=None):
     """rho(A): the largest eigenvalue magnitude of the full state Jacobian
     at the operating point at t = 0, or 0.0 when the model has no valid
-    operating point there (the generated demo then keeps its default step)."""
+    operating point there (the generated demo then keeps its default step).
+    ``jac``: the model's ``jac`` Function when the caller has built it
+    already (the code generator's table: the same values)."""
     try:
         eq = model.equations()
         p = np.array(model.param_vector(params), float)
         xt, u0s, _ = operating_point_expr(model, eq)
         x0, u0 = (np.array(a, float).ravel() for a in _fun("op", [eq.t, eq.p], [xt, u0s])(0.0, p))
-        A = np.array(ca.densify(model.functions()["jac"](0.0, x0, u0, p)[0]), float)
+        jac = model.functions()["jac"] if jac is None else jac
+        A = np.array(ca.densify(jac(0.0, x0, u0, p)[0]), float)
         return float(np.max(np.abs(np.linalg.eigvals(A)))) if A.size else 0.0
     except (FlexgenError, ArithmeticError, np.linalg.LinAlgError):   # no valid operating point
         return 0.0

@@ -235,7 +235,7 @@ def cmd_fmu(args):
     params = _params(m, args)
     with progress.stage(f"building the FMU of {args.model} (code generation and compilation)"), \
             budget.phase(f"building the FMU of {args.model}"):
-        rho = spectral_radius(m) if args.cs_max_step is None else 0.0
+        rho = (lambda jac: spectral_radius(m, jac=jac)) if args.cs_max_step is None else 0.0
         path = fmu.build_fmu(m, args.output, params=params, variant=variant_name(args.model, opts),
                              cs_max_step=args.cs_max_step, spectral_radius=rho,
                              fmi_version=args.fmi)

@@ -46,7 +46,7 @@ def variant_files(model, variant, jacobian="auto"):
     """A dict file name -> text of every file of one variant (nothing
     written).  The JSON lists them all under ``files``: the names generation
     owns in the folder (anything else there is the user's and is kept)."""
-    info = emit.build(model, variant, jacobian, spectral_radius(model))
+    info = emit.build(model, variant, jacobian, lambda jac: spectral_radius(model, jac=jac))
     meta = metadata.describe(model, variant)
     meta["license"] = emit.LICENSE
     meta["c_api"] = emit.c_api_metadata(info)
@@ -151,7 +151,7 @@ def write_fmu(model, path, params=None, fmi=2, variant=None):
     fileio.check_output(path)
     with budget.phase(f"building the FMU of {variant}"):
         return fmu.build_fmu(model, os.fspath(path), params=params, variant=variant,
-                             spectral_radius=spectral_radius(model), fmi_version=fmi)
+                             spectral_radius=lambda jac: spectral_radius(model, jac=jac), fmi_version=fmi)
 
 
 def _checked_model(model, variant):

@@ -162,8 +162,10 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
     a :class:`CodegenInfo`.  ``jacobian``: the Jacobian layout
     (:func:`generator.core.functions.jacobian_layout`); ``spectral_radius``:
     rho(A) at the operating point, which sets the demo's step
-    (:func:`demo_step`); the application computes it
-    (:func:`generator.analysis.eigen.spectral_radius`)."""
+    (:func:`demo_step`), or a callable that computes it from this table's
+    ``jac`` Function (the application's
+    :func:`generator.analysis.eigen.spectral_radius`: the table is then built
+    once per export)."""
     eq = model.equations()
     mode = functions.jacobian_layout(eq, jacobian)
     funs = casadi_functions(eq, variant, mode)
@@ -177,7 +179,7 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
     for fn in api.fns:
         fn.plain = fn.work <= STACK_LIMIT_DOUBLES
     jac = funs["jac"]
-    step = demo_step(spectral_radius)
+    step = demo_step(spectral_radius(jac) if callable(spectral_radius) else spectral_radius)
     return CodegenInfo(
         v=variant, V=api.V, model=model, mode=mode, funs=funs, fns=api.fns,
         nx=api.nx, nq=api.nq, nv=api.nv, nu=api.nu, np=api.np, ny=api.ny, nc=api.nc, nz=api.nc,

@@ -78,7 +78,9 @@ def fmu_files(model, variant=None, params=None, cs_max_step=CS_MAX_STEP, jacobia
               spectral_radius=0.0, fmi_version=2):
     """``(files, variant)``: every file of the FMU but the binary, as
     archive path -> bytes, deterministic.  ``cs_max_step=None``: the demo's
-    step for ``spectral_radius`` (:func:`generator.codegen.emit.demo_step`);
+    step for ``spectral_radius`` (:func:`generator.codegen.emit.demo_step`; a
+    number, or a callable of the ``jac`` Function as for
+    :func:`generator.codegen.emit.build`);
     ``fmi_version``: 2 or 3."""
     _check_version(fmi_version)
     if model.independent != "t":

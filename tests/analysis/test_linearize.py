@@ -216,3 +216,17 @@ def test_time_varying_linearization_kapitza():
         assert lin.time_varying
         assert lin.A[1, 0] == pytest.approx(-(9.81 - 0.05 * 900 * np.cos(30 * t)), abs=1e-12)
     assert not generator.load("double_pendulum").linearize().time_varying
+
+
+@pytest.mark.parametrize("name,opts", [("spinning_beam", {}), ("modi_deploying", {"cm_shift": "off"})])
+def test_spectral_radius_from_the_emitted_table(name, opts):
+    """The export computes the demo's rho(A) from the code generator's own
+    table (common subexpressions merged, the structured path's MX
+    functions): the same operations in the same order, so the same value,
+    bit for bit, as from Model.functions() (generated/ depends on it)."""
+    from generator.analysis.eigen import spectral_radius
+    from generator.core import functions
+    m = generator.load(name, **opts)
+    jac = functions.build(m.equations(), "auto", prefix="v_casadi_", cse=True)["jac"]
+    rho = spectral_radius(m)
+    assert rho > 0 and spectral_radius(m, jac=jac) == rho
