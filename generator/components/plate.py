@@ -41,7 +41,7 @@ import numpy as np
 
 from ..core import kinematics, shapes
 from . import shared
-from .beam import _deployment_rate, family as beam_family
+from .beam import _deployment_rate, _rated, family as beam_family
 from ..core.continuum import Domain, truncate
 from .deploy import Assembly, Continuum, Deployment, Rigid
 from ..core.errors import DomainError
@@ -112,7 +112,7 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     eta, eta_dot = shared.own_coordinates(m, since)
     local = shared.local_builder(
         m, frame, add_plate, dict(a=a, b=b, rho_h=rho_h, D=D, nu=nu, root=root,
-             deployment=Deployment(a_dot, dep.stowed_mass) if deploying else None, gravity=gravity),
+             deployment=_rated(deploying, a_dot, dep), gravity=gravity),
         dict(modes_length=modes_length, modes_width=modes_width, stiffening=stiffening, outputs=False), axes=axes)
     m.add_instance(name, T, U, 0, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
     if outputs:

@@ -77,7 +77,7 @@ def local_builder(m, frame, build, args, fixed, axes=None):
     time derivative ``d/dt|_a`` of the local equations holds
     ``dL/dpi . pi_dot`` (Modi et al. 1983 sec. 4.2: the deploying appendages
     share one function)."""
-    if frame.v is not None or _depends_on_time(m, axes):
+    if frame.v is not None or (axes is not None and ca.depends_on(ca.SX(axes), m.t)):
         return None
     if axes is not None:
         args = dict(args, axes=None, root=ca.mtimes(ca.SX(axes).T, ca.SX(args["root"])))
@@ -98,13 +98,3 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
                          None if axes is None else ca.SX(axes), pi_dot)
     return local
-
-
-def _depends_on_time(m, value):
-    if value is None:
-        return False
-    if dataclasses.is_dataclass(value):
-        return any(_depends_on_time(m, getattr(value, f.name)) for f in dataclasses.fields(value))
-    if isinstance(value, (list, tuple)):
-        return any(_depends_on_time(m, e) for e in value)
-    return isinstance(value, ca.SX) and ca.depends_on(value, m.t)

@@ -249,13 +249,15 @@ class LocalForm:
     (3), own coordinates ``eta`` and speeds ``eta_dot``, time ``t`` and the
     per-instance argument vector ``pi`` (parameters, root, axes), with
     ``pi_value``, the value of ``pi`` for this instance (SX of the model's
-    ``p`` and ``t``).  ``C``: the instance's axes in its frame (``C_BA``, an
+    ``p``, ``t`` and, for a field such as the local vertical, the hub's
+    coordinates).  ``C``: the instance's axes in its frame (``C_BA``, an
     expression of ``p``) when the local form is written in its own axes
     (``w`` then stands for ``C^T w_B``), ``None`` when in the frame's.
     ``pi_dot``: the time derivative of ``pi`` as an expression of ``pi``
-    (for an argument that varies in time, a deploying length, the symbol of
-    its rate, itself an entry of ``pi`` whose value is ``d pi_value/dt``),
-    ``None`` when every argument is constant."""
+    (for an argument that varies in time or with the coordinates, the
+    symbol of its rate, itself an entry of ``pi`` whose value is
+    ``d pi_value/dt`` at zero accelerations), ``None`` when every argument is
+    constant."""
     T: ca.SX
     V: ca.SX
     R: ca.SX
@@ -267,6 +269,14 @@ class LocalForm:
     pi_value: ca.SX
     C: object = None
     pi_dot: object = None
+
+    def rates(self):
+        """``{k: r}``: entry ``r`` of ``pi`` is the rate of entry ``k``."""
+        if self.pi_dot is None:
+            return {}
+        index = {self.pi[k].name(): k for k in range(self.pi.numel())}
+        pd = ca.SX(self.pi_dot)
+        return {k: index[pd[k].name()] for k in range(pd.numel()) if pd[k].is_symbolic()}
 
 
 @dataclass

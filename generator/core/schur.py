@@ -236,10 +236,8 @@ def field_coupling(m, inst, field, H):
     if not field:
         return None
     loc = inst.local
-    index = {loc.pi[k].name(): k for k in range(loc.pi.numel())}
-    pd = ca.SX(loc.pi_dot)
-    rates = ca.vertcat(*[loc.pi_value[index[pd[k].name()]] for k in field])
-    return ca.jacobian(rates, m.v)[:, H]
+    rate = loc.rates()
+    return ca.jacobian(ca.vertcat(*[loc.pi_value[rate[k]] for k in field]), m.v)[:, H]
 
 
 def _columns(m, pl, Qa, Bs, a_h=None):
@@ -331,6 +329,16 @@ class Assembly:
 
     def _field_syms(self, base):
         return [ca.SX.sym(f"{base}_{j}", self.locals[j].nf, len(self.pl.types[j].members)) for j in self.fj]
+
+    def _hub_residual(self, ah):
+        """``(R, r_w, g)``: the hub rows ``M0 a_h - f0 + sum B^T r_w - sum B_pi^T g``
+        (SX) at fixed per-instance reactions ``r_w`` and field forces ``g``
+        (the symbols returned): their z-derivative is the explicit part
+        ``dB^T r_w - dB_pi^T g`` plus that of ``M0 a_h - f0``."""
+        rw_in, gf_in = self._syms("r_w", lambda j: 3), self._field_syms("g_field")
+        M0, f0 = self._rest()
+        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
+        return r0 + self._lift(rw_in) - self._liftp(gf_in), rw_in, gf_in
 
     def _down(self, a):
         """Per type, ``B_k a`` for each instance (3 x n; zero for prescribed frames)."""
@@ -468,13 +476,9 @@ class Assembly:
                                 dMee, dMwe, dMww, dfe0, dfw0]))
         S_in = [ca.SX.sym("S_hub", len(self.H), len(self.H))]
         Q_in = self._syms("Q", lambda j: 3)
-        rw_in = self._syms("r_w", lambda j: 3)
-        gf_in, dgf_in = self._field_syms("g_field"), self._field_syms("dg_field")
-        M0, f0 = self._rest()
-        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
-        # sum B^T r_w - sum B_pi^T g at fixed r_w, g: its z-derivative is dB^T r_w - dB_pi^T g
-        lift = self._lift(rw_in) - self._liftp(gf_in)
-        rho = -ca.jtimes(r0 + lift, z, dz) + self._lift(Q_in) + self._liftp(dgf_in)
+        Rh, rw_in, gf_in = self._hub_residual(ah)
+        dgf_in = self._field_syms("dg_field")
+        rho = -ca.jtimes(Rh, z, dz) + self._lift(Q_in) + self._liftp(dgf_in)
         fac = linalg.ldl(S_in[0])
         da = linalg.ldl_solve(fac, rho)
         dq = ca.jtimes(eq.qdot, z, dz) if eq.q.numel() else ca.SX(0, 1)
@@ -535,11 +539,8 @@ class Assembly:
         cols = self._columns(ah)
         sizes = [sum(c.size1() for c in cs) for cs in cols]
         lb_in = [ca.SX.sym(f"l_bar_{j}", sizes[j], len(ty.members)) for j, ty in enumerate(T)]
-        rw_in = self._syms("r_w", lambda j: 3)
-        gf_in = self._field_syms("g_field")
-        M0, f0 = self._rest()
-        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
-        zbar = -ca.jtimes(r0 + self._lift(rw_in) - self._liftp(gf_in), z, lh, True)
+        Rh, rw_in, gf_in = self._hub_residual(ah)
+        zbar = -ca.jtimes(Rh, z, lh, True)
         for j, cs in enumerate(cols):
             stacked = ca.vertcat(*cs)               # rows: the VARYING arguments, stacked per instance column
             zbar = zbar - ca.jtimes(ca.vec(stacked), z, ca.vec(lb_in[j]), True)
@@ -583,12 +584,9 @@ class Assembly:
         shared = [k for k in range(nz) if k not in set(own)]
         ah = ca.SX.sym("a_h", nH)
         cols = self._columns(ah)
-        rw_in = self._syms("r_w", lambda j: 3)
-        gf_in = self._field_syms("g_field")
+        Rh, rw_in, gf_in = self._hub_residual(ah)
         Sh = ca.SX.sym("S_hub", nH, nH)
-        M0, f0 = self._rest()
-        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
-        D = ca.jacobian(r0 + self._lift(rw_in) - self._liftp(gf_in), z)
+        D = ca.jacobian(Rh, z)
         # per instance: G = dl/dz split into the shared columns and its own,
         # each on the union pattern of its type, and B (3 x nH); the chain
         # rule itself is one mapped function per type

@@ -244,7 +244,7 @@ def _agrees(m, term, w, loc):
     ne = term.eta.numel()
     if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel():
         return False
-    rates = _rate_entries(loc)
+    rates = set(loc.rates().values())
     if any(ca.depends_on(loc.pi_value[k], m.v) for k in range(loc.pi.numel()) if k not in rates):
         return False                 # an argument (not a rate) that depends on the speeds
     rng = np.random.default_rng(7)
@@ -268,21 +268,12 @@ def _agrees(m, term, w, loc):
     return bool(np.all(np.isfinite(got)) and np.max(np.abs(ref - got)) <= LOCAL_CHECK_TOL * max(1.0, np.max(np.abs(ref))))
 
 
-def _rate_entries(loc):
-    """The entries of ``pi`` that are the rates of others (``pi_dot``)."""
-    if loc.pi_dot is None:
-        return set()
-    names = {loc.pi[k].name(): k for k in range(loc.pi.numel())}
-    pd = ca.SX(loc.pi_dot)
-    return {names[pd[k].name()] for k in range(pd.numel()) if pd[k].is_symbolic()}
-
-
 def field_entries(m, members):
     """The entries of a type's ``pi`` that vary with the hub's coordinates in
     some member (a field such as the local vertical): the hub rows get
     ``(d pi_dot/d v_H)^T dL/dpi`` through them (:mod:`generator.core.schur`)."""
     loc = members[0].local
-    rates = _rate_entries(loc)
+    rates = set(loc.rates().values())
     return [k for k in range(loc.pi.numel()) if k not in rates
             and any(ca.depends_on(inst.local.pi_value[k], m.q) for inst in members)]
 
