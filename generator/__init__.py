@@ -56,8 +56,8 @@ from .components.fe_data import FEData, read_fe_native, write_fe_native
 from .components.fe_readers import read_fe_abaqus, read_fe_dmig, read_fe_matrix_market
 from .components.fe_build import fe_assemble, fe_beam, fe_point_mass
 from .components.fe_plate import fe_plate
-from .components.deploy import (PROFILES, Assembly, Deployment, Profile, deployment_profile, rigid_element,
-                                stowed_mass)
+from .components.deploy import (PROFILES, Assembly, Deployment, MassCentreShift, Profile, deployment_profile,
+                                rigid_element, stowed_mass)
 from .components.orbit import (INDEPENDENT, GravityGradient, KeplerOrbit, Libration, OrbitCoordinates,
                                add_libration, eccentric_from_mean, gravity_gradient, gravity_gradient_inertia,
                                to_true_anomaly, true_from_eccentric)
@@ -107,7 +107,8 @@ __all__ = [
     "add_fe_body", "FEBody", "FEDamping", "FEData", "read_fe_native", "write_fe_native", "read_fe_matrix_market",
     "read_fe_abaqus", "read_fe_dmig", "fe_beam", "fe_plate", "fe_assemble", "fe_point_mass",
     # deployment
-    "Deployment", "Profile", "PROFILES", "deployment_profile", "stowed_mass", "Assembly", "rigid_element",
+    "Deployment", "Profile", "PROFILES", "deployment_profile", "stowed_mass", "Assembly", "MassCentreShift",
+    "rigid_element",
     # orbit and gravity gradient
     "KeplerOrbit", "OrbitCoordinates", "INDEPENDENT", "add_libration", "Libration", "to_true_anomaly",
     "gravity_gradient", "gravity_gradient_inertia", "GravityGradient", "eccentric_from_mean", "true_from_eccentric",

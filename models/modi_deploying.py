@@ -110,18 +110,28 @@ def build(n_beams=6, n_plates=0, beam_modes=2, plate_modes_length=2, plate_modes
     hub = Frame(w, C=lib.C_bN, name="body")
     I_core = ca.diag(ca.vertcat(P["Ixx"], P["Iyy"], P["Izz"]))
     m.add_kinetic_energy(0.5 * ca.dot(w, ca.mtimes(I_core, w)))
-    assembly.add(rigid_element("core", P["M_r"], I_core, w))
-    # with the mass centre held at O_r the gravity-gradient potential is the sum of the parts' own
-    # (linear in J): each appendage adds its own, so that identical appendages share one function
-    field = GravityGradient(o.mu_R3, lib.l) if cm_shift == "off" else None
-    dep = {"rate": rate, "L1": P["L1"], "L_stow": L_stow, "gravity": field}
-    _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plate_modes_length,
-                plate_modes_width, stiffening == "on")
+    core = rigid_element("core", P["M_r"], I_core, w)
+    assembly.add(core)
+    # the gravity-gradient potential is linear in the second moment: each appendage adds its own, so
+    # that identical appendages share one function.  The shifting mass centre (eq. (5)) is split by
+    # degree in the deformation (generator.components.deploy.MassCentreShift): each appendage adds its
+    # own terms and shares of the coupling, from the undeformed moments of the whole vehicle
+    field = GravityGradient(o.mu_R3, lib.l)
+    dep = {"rate": rate, "L1": P["L1"], "L_stow": L_stow, "gravity": field, "mass_centre": None}
+    opts = (n_beams, n_plates, beam_modes, plate_modes_length, plate_modes_width, stiffening == "on")
+    if cm_shift == "on":
+        ws = ca.SX.sym("w", 3)            # the undeformed moments, from the appendages on a scratch model
+        pre = Assembly([core])
+        _appendages(Model("scratch"), Frame(ws, name="body"), pre, P, L, dep, *opts)
+        dep["mass_centre"] = pre.mass_centre_shift(ws, field)
+    _appendages(m, hub, assembly, P, L, dep, *opts)
     # ---- mass centre, gravity gradient, momentum -------------------------------------
     mc = assembly.about_mass_centre(cm_shift == "on")
-    m.add_kinetic_energy(mc.T_correction)
-    J_rest = mc.J if field is None else Assembly([assembly.elements[0]]).second_moment()     # the core's
-    m.add_potential_energy(gravity_gradient(o.mu_R3, J_rest, lib.l))
+    m.add_potential_energy(gravity_gradient(o.mu_R3, Assembly([core]).second_moment(), lib.l))   # the core's
+    if cm_shift == "on":
+        shift, Gamma = dep["mass_centre"], field.tensor()
+        m.add_potential_energy(-ca.dot(shift.S0, ca.mtimes(Gamma, shift.S0)) / shift.M)
+        m.add_coupling(shift.M, -2 * Gamma / shift.M)
     m.set_angular_momentum(ca.mtimes(lib.C_bN.T, mc.H), mc.H)
     if nonlinear == "off":
         small = ca.vertcat(lib.coords, lib.rates, assembly.small)
@@ -215,12 +225,13 @@ def _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plat
                 plate_modes_width, stiffening):
     """The deploying beams and plates on the central body, their mass
     elements recorded in ``assembly``."""
-    rate, L1, L_stow, field = dep["rate"], dep["L1"], dep["L_stow"], dep["gravity"]
+    rate, L1, L_stow, field, shift = dep["rate"], dep["L1"], dep["L_stow"], dep["gravity"], dep["mass_centre"]
     for j in range(n_beams):
         A = appendage_axes(*BEAM_DIRECTIONS[j])
         bm = add_beam(m, hub, f"beam{j + 1}", L=L, section=Section(P["rhoA"], P["EI_v"], P["EI_w"]),
                       root=P["r_hub"] * A[:, 0], axes=A, modes=beam_modes, stiffening=stiffening,
-                      deployment=Deployment(rate, stowed_mass(P["rhoA"], L1, L, L_stow)), gravity=field)
+                      deployment=Deployment(rate, stowed_mass(P["rhoA"], L1, L, L_stow)), gravity=field,
+                      mass_centre=shift)
         assembly.add(*bm.elements)
     for j in range(n_plates):
         A = appendage_axes(*PLATE_DIRECTIONS[j])
@@ -228,7 +239,8 @@ def _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plat
         pl = add_plate(m, hub, f"plate{j + 1}", a=L, b=width, rho_h=rho_h, D=P["D"], nu=P["nu"],
                        root=P["r_hub"] * A[:, 0], axes=A, modes_length=plate_modes_length,
                        modes_width=plate_modes_width, stiffening=stiffening,
-                       deployment=Deployment(rate, stowed_mass(rho_h * width, L1, L, L_stow)), gravity=field)
+                       deployment=Deployment(rate, stowed_mass(rho_h * width, L1, L, L_stow)), gravity=field,
+                       mass_centre=shift)
         assembly.add(*pl.elements)
 
 

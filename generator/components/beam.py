@@ -147,7 +147,7 @@ class Beam:
 
 def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
              shape="clamped_free", stiffening=True, torsion_modes=0, damping=None, tip=None,
-             deployment=None, gravity=None, outputs=True):
+             deployment=None, gravity=None, mass_centre=None, outputs=True):
     """Add an Euler-Bernoulli beam ``name`` to model ``m``, clamped on the
     body whose motion is ``frame`` (a :class:`~generator.core.kinematics.Frame`).
     Adds its coordinates ``<name>_y1..yn`` (bending toward a2),
@@ -158,7 +158,10 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     :class:`TipBody`; ``deployment``: a
     :class:`~generator.components.deploy.Deployment`; ``gravity``: a
     :class:`~generator.components.orbit.GravityGradient`, the beam's own
-    gravity-gradient potential.  Returns the :class:`Beam`.
+    gravity-gradient potential; ``mass_centre``: a
+    :class:`~generator.components.deploy.MassCentreShift`, the beam's terms
+    and shares of the shifting mass centre (Modi et al. 1983 eq. (5)).
+    Returns the :class:`Beam`.
 
     Deploying beam (module docstring): ``L`` an expression of ``m.t`` and
     ``deployment.rate`` its rate dL/dt (differentiated from ``L`` when
@@ -201,12 +204,14 @@ def add_beam(m, frame, name, *, L, section, root=(0, 0, 0), axes=None, modes=2,
     R = _damping(name, beam, sec, dmp)
     if gravity is not None:
         U = U + gravity.potential(Assembly(elements).second_moment())
+    T, U, shares = shared.mass_centre_terms(name, frame, mass_centre, elements, T, U)
     eta, eta_dot = shared.own_coordinates(m, since)
     fixed = dict(modes=modes, shape=shape, stiffening=stiffening, torsion_modes=torsion_modes, outputs=False)
     local = shared.local_builder(m, frame, add_beam, dict(L=L, section=section, root=root, damping=damping, tip=tip,
-                                                          deployment=_rated(deploying, L_dot, dep), gravity=gravity),
+                                                          deployment=_rated(deploying, L_dot, dep), gravity=gravity,
+                                                          mass_centre=mass_centre),
                                  fixed, axes=axes)
-    m.add_instance(name, T, U, R, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
+    m.add_instance(name, T, U, R, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local, **shares)
     beam.T, beam.U = T, U
     if outputs and modes:
         _tip_outputs(m, beam)

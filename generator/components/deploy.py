@@ -250,6 +250,18 @@ class Assembly:
                 H = H + ca.mtimes(Io, e.w)
         return H
 
+    def mass_centre_shift(self, w, gravity=None):
+        """The :class:`MassCentreShift` of these elements (the whole
+        vehicle's, built before its appendages are coupled), ``w`` their
+        frame's angular velocity, ``gravity`` a
+        :class:`~generator.components.orbit.GravityGradient` or None."""
+        small = self.small
+        M = self.mass()
+        S0 = truncate(self.first_moment(), small, 0)
+        n = ca.substitute(truncate(self.velocity_moment(), small, 0), ca.SX(w), ca.SX.zeros(3))
+        g0 = None if gravity is None else ca.mtimes(gravity.tensor(), S0) / M
+        return MassCentreShift(M, S0, n, g0)
+
     # -- about the instantaneous mass centre C --------------------------------------
     def about_mass_centre(self, cm_shift=True):
         """A :class:`MassCentre` with c, V_c, the kinetic-energy correction
@@ -269,6 +281,59 @@ class Assembly:
         return MassCentre(M, c, Vc, T_corr, J, I, H)
 
 
+def by_degree(e, small):
+    """``(e0, e1, e2)``: the parts of ``e`` (of degree two or less in the
+    symbols ``small``) of degree 0, 1 and 2."""
+    e0 = truncate(e, small, 0)
+    e1 = truncate(e, small, 1) - e0
+    return e0, e1, e - e0 - e1
+
+
+@dataclass(frozen=True)
+class MassCentreShift:
+    """The shifting mass centre as seen by one appendage (Modi et al. 1983
+    eq. (5), docs/structured.md): the vehicle's total mass ``M``, its
+    undeformed first moment ``S0`` about O_r and deployment velocity moment
+    ``n`` (the undeformed velocity moment is ``P0 = w x S0 + n``), and, in a
+    gravity-gradient field of tensor ``Gamma``, ``g0 = Gamma S0 / M``; frame
+    axes, expressions of the time and the parameters (``g0`` also of the
+    attitude).  From :meth:`Assembly.mass_centre_shift`.
+
+    With ``S = S0 + S1 + S2`` and ``P = P0 + P1 + P2`` split by degree in the
+    deformation, Koenig's correction and the inertia about the mass centre,
+    truncated to second order, are exactly
+
+        T_c = -|P0 + P1|^2/2M - P0 . P2/M
+        V_c = -<Gamma, S0 S0^T>/M - 2 g0 . (S1 + S2) - <Gamma, S1 S1^T>/M.
+
+    The appendage adds its terms of ``-P0 . P2_k/M`` and ``-2 g0 . (S1_k + S2_k)``
+    and gives its shares ``z = P0_k + P1_k``, ``y = S1_k`` of the coupling
+    (:meth:`generator.core.model.Model.add_coupling`, ``mass = M``,
+    ``W = -2 Gamma/M``); the model adds ``-<Gamma, S0 S0^T>/M``."""
+    M: object
+    S0: object
+    n: object
+    g0: object = None
+
+    def in_axes(self, C):
+        """The same in the axes ``C`` (columns in the frame's axes)."""
+        C = ca.SX(C)
+        rot = (lambda a: None if a is None else ca.mtimes(C.T, ca.SX(a)))
+        return MassCentreShift(self.M, rot(self.S0), rot(self.n), rot(self.g0))
+
+    def terms(self, w, elements):
+        """``(T, V, z, y)`` of the appendage whose mass elements are
+        ``elements`` on a frame of angular velocity ``w`` (class docstring)."""
+        a = Assembly(elements)
+        small = a.small
+        S0k, S1k, S2k = by_degree(a.first_moment(), small)
+        P0k, P1k, P2k = by_degree(a.velocity_moment(), small)
+        P0 = ca.cross(ca.SX(w), ca.SX(self.S0)) + ca.SX(self.n)
+        T = -ca.dot(P0, P2k) / self.M
+        V = ca.SX(0) if self.g0 is None else -2 * ca.dot(ca.SX(self.g0), S1k + S2k)
+        return T, V, P0k + P1k, S1k
+
+
 @dataclass
 class MassCentre:
     """The system about its instantaneous mass centre C (eqs. (5), (6))."""
@@ -282,4 +347,4 @@ class MassCentre:
 
 
 __all__ = ["PROFILES", "Profile", "deployment_profile", "stowed_mass", "Continuum", "Rigid", "rigid_element",
-           "Assembly", "MassCentre"]
+           "Assembly", "MassCentre", "MassCentreShift", "by_degree"]

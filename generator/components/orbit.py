@@ -205,6 +205,11 @@ class GravityGradient:
         """The same field in the axes ``C`` (columns in the frame's axes)."""
         return GravityGradient(self.mu_R3, ca.mtimes(ca.SX(C).T, ca.SX(self.l)))
 
+    def tensor(self):
+        """``Gamma = mu/(2R^3) (E - 3 l l^T)``: the potential is ``<Gamma, J>``."""
+        l = ca.SX(self.l)
+        return 0.5 * self.mu_R3 * (ca.SX.eye(3) - 3 * ca.mtimes(l, l.T))
+
 
 def gravity_gradient_inertia(mu_R3, I, l):
     """The same from the inertia matrix I (products of inertia as -int xy dm):

@@ -64,7 +64,7 @@ class Plate:
 
 
 def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, modes_length=3,
-              modes_width=3, stiffening=True, outputs=True, deployment=None, gravity=None):
+              modes_width=3, stiffening=True, outputs=True, deployment=None, gravity=None, mass_centre=None):
     """Add a cantilever plate ``name`` to ``m``, clamped along its root edge
     on the body whose motion is ``frame`` (a
     :class:`~generator.core.kinematics.Frame`).  Coordinates
@@ -73,7 +73,9 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     :class:`~generator.components.deploy.Deployment` (rate da/dt, stowed
     mass along the root edge; module docstring).  ``gravity``: a
     :class:`~generator.components.orbit.GravityGradient`, the plate's own
-    gravity-gradient potential.  Returns the :class:`Plate`."""
+    gravity-gradient potential; ``mass_centre``: a
+    :class:`~generator.components.deploy.MassCentreShift`, its terms and
+    shares of the shifting mass centre.  Returns the :class:`Plate`."""
     for k, v in (("modes_length", modes_length), ("modes_width", modes_width)):
         if not isinstance(v, int) or isinstance(v, bool) or v < 1:
             raise DomainError(f"plate {name!r}: {k} must be an integer >= 1, got {v!r}")
@@ -109,12 +111,13 @@ def add_plate(m, frame, name, *, a, b, rho_h, D, nu, root=(0, 0, 0), axes=None, 
     U = _strain_energy(name, H, keys, phi, psi, a, b, D, nu)
     if gravity is not None:
         U = U + gravity.potential(Assembly(elements).second_moment())
+    T, U, shares = shared.mass_centre_terms(name, frame, mass_centre, elements, T, U)
     eta, eta_dot = shared.own_coordinates(m, since)
     local = shared.local_builder(
         m, frame, add_plate, dict(a=a, b=b, rho_h=rho_h, D=D, nu=nu, root=root,
-             deployment=_rated(deploying, a_dot, dep), gravity=gravity),
+             deployment=_rated(deploying, a_dot, dep), gravity=gravity, mass_centre=mass_centre),
         dict(modes_length=modes_length, modes_width=modes_width, stiffening=stiffening, outputs=False), axes=axes)
-    m.add_instance(name, T, U, 0, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local)
+    m.add_instance(name, T, U, 0, eta=eta, eta_dot=eta_dot, frame_w=frame.w, local=local, **shares)
     if outputs:
         tip = psi.values(np.array([1.0]), 0)[:, 0]
         mid = phi.values(np.array([0.5]), 0)[:, 0]

@@ -15,6 +15,7 @@ import dataclasses
 import casadi as ca
 
 from ..core.declarations import LocalForm
+from ..core.errors import ModelDefinitionError
 from ..core.kinematics import Frame
 from ..core.model import Model
 from ..core.structured import with_rates
@@ -81,8 +82,9 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         return None
     if axes is not None:
         args = dict(args, axes=None, root=ca.mtimes(ca.SX(axes).T, ca.SX(args["root"])))
-        if args.get("gravity") is not None:
-            args["gravity"] = args["gravity"].in_axes(axes)
+        for key in ("gravity", "mass_centre"):
+            if args.get(key) is not None:
+                args[key] = args[key].in_axes(axes)
 
     def local():
         scratch = Model("scratch", "one component in local symbols")
@@ -96,5 +98,19 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         pi_value = ca.vertcat(*vals) if vals else ca.SX(0, 1)
         pi, pi_value, pi_dot = with_rates(m, pi, pi_value)
         return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
-                         None if axes is None else ca.SX(axes), pi_dot)
+                         None if axes is None else ca.SX(axes), pi_dot, term.z, term.y)
     return local
+
+
+def mass_centre_terms(name, frame, shift, elements, T, V):
+    """``(T, V, shares)``: the energies of the component ``name`` with its
+    terms of the shifting mass centre ``shift`` (a
+    :class:`~generator.components.deploy.MassCentreShift`, or None) and the
+    keyword arguments ``z``, ``y`` of :meth:`Model.add_instance`."""
+    if shift is None:
+        return T, V, {}
+    if frame.r is not None or frame.v is not None:
+        raise ModelDefinitionError(f"component {name!r}: mass_centre= needs a frame at the reference point O_r "
+                                   "that does not translate")
+    Tm, Vm, z, y = shift.terms(frame.w, elements)
+    return T + Tm, V + Vm, dict(z=z, y=y)

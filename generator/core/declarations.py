@@ -232,7 +232,8 @@ class InstanceTerm:
     speeds ``eta_dot``, the angular velocity ``w`` of the frame it hangs on,
     and ``local``: ``None``, or a callable returning a :class:`LocalForm`
     of the same energies in local symbols, so that identical instances share
-    one function."""
+    one function.  ``z`` and ``y``: the instance's shares of the aggregates
+    of a :class:`Coupling` (``None`` when it has none)."""
     name: str
     T: ca.SX
     V: ca.SX
@@ -241,6 +242,28 @@ class InstanceTerm:
     eta_dot: ca.SX
     w: ca.SX
     local: object = None
+    z: object = None
+    y: object = None
+
+
+@dataclass
+class Coupling:
+    """Energies that couple every instance through two aggregates, sums of
+    the instances' shares in the hub's axes (:meth:`Model.add_coupling`):
+    the velocity aggregate ``Z = sum z_k`` (linear in the speeds) and the
+    position aggregate ``Y = sum y_k`` (of the coordinates),
+
+        T_c = -|Z|^2 / (2 mass),    V_c = 1/2 Y^T W Y
+
+    (``mass`` of the time and the parameters, ``W`` symmetric, of the hub's
+    coordinates, the time and the parameters).  The mass centre of a
+    vehicle whose appendages move it (Koenig's theorem, Modi et al. 1983
+    eq. (5)) is of this form; the structured path carries it by an
+    auxiliary velocity and a gathered argument (docs/structured.md)."""
+    mass: ca.SX
+    W: ca.SX
+    Z: ca.SX
+    Y: ca.SX
 
 
 @dataclass
@@ -257,7 +280,8 @@ class LocalForm:
     (for an argument that varies in time or with the coordinates, the
     symbol of its rate, itself an entry of ``pi`` whose value is
     ``d pi_value/dt`` at zero accelerations), ``None`` when every argument is
-    constant."""
+    constant.  ``z``, ``y``: the instance's shares of a :class:`Coupling`'s
+    aggregates in local symbols and axes (``C z`` is the hub's), or ``None``."""
     T: ca.SX
     V: ca.SX
     R: ca.SX
@@ -269,6 +293,8 @@ class LocalForm:
     pi_value: ca.SX
     C: object = None
     pi_dot: object = None
+    z: object = None
+    y: object = None
 
     def rates(self):
         """``{k: r}``: entry ``r`` of ``pi`` is the rate of entry ``k``."""

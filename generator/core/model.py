@@ -19,8 +19,8 @@ equations of motion.
 import casadi as ca
 
 from . import kinematics
-from .declarations import (_NAME, _STRUCTURAL, DOMAINS, Attitude, Constraint, InstanceTerm, OperatingPoint, Parameter,
-                           Signal)
+from .declarations import (_NAME, _STRUCTURAL, DOMAINS, Attitude, Constraint, Coupling, InstanceTerm, OperatingPoint,
+                           Parameter, Signal)
 from .errors import DomainError, ModelDefinitionError, UnknownNameError
 
 class Model:
@@ -69,6 +69,7 @@ class Model:
         self.R = ca.SX(0)
         self._instances = []          # InstanceTerm records (None: energies set directly)
         self._rest = {"T": ca.SX(0), "V": ca.SX(0), "R": ca.SX(0)}   # the energies outside them
+        self._coupling = None         # a Coupling across the instances (add_coupling)
         self.Q = None                 # applied generalized forces, aligned with speeds
         self._powers = ca.SX(0)
         self._forces = []             # (force, velocity) pairs
@@ -247,7 +248,7 @@ class Model:
         """Add a term to the Rayleigh function R(q, v); the force is -dR/dv."""
         self._add_energy("R", R)
 
-    def add_instance(self, name, T, V, R, *, eta, eta_dot, frame_w, local=None):
+    def add_instance(self, name, T, V, R, *, eta, eta_dot, frame_w, local=None, z=None, y=None):
         """Add the energies ``T``, ``V``, ``R`` of the component instance
         ``name``, whose own Lagrange coordinates and speeds are ``eta`` and
         ``eta_dot`` and which hangs on a frame of angular velocity
@@ -257,16 +258,55 @@ class Model:
         structured path (:mod:`generator.core.structured`) differentiate
         each instance apart and share one function between identical ones.
         ``local``: a callable returning the instance's
-        :class:`~generator.core.declarations.LocalForm`, or ``None``."""
+        :class:`~generator.core.declarations.LocalForm`, or ``None``.
+        ``z``, ``y``: the instance's shares (3-vectors in the hub's axes) of
+        the aggregates of the coupling :meth:`add_coupling` adds."""
         eta, eta_dot, frame_w = ca.SX(eta), ca.SX(eta_dot), ca.SX(frame_w)
         if eta.numel() != eta_dot.numel() or frame_w.numel() != 3:
             raise ModelDefinitionError(
                 f"add_instance {name!r} of model {self.name}: eta and eta_dot must have the same length "
                 f"(got {eta.numel()} and {eta_dot.numel()}) and frame_w 3 entries (got {frame_w.numel()})")
+        if (z is None) != (y is None) or any(a is not None and ca.SX(a).numel() != 3 for a in (z, y)):
+            raise ModelDefinitionError(
+                f"add_instance {name!r} of model {self.name}: give both coupling shares z and y, 3 entries each")
+        if self._coupling is not None:
+            raise ModelDefinitionError(f"add_instance {name!r} of model {self.name}: after add_coupling")
         for key, term in (("T", T), ("V", V), ("R", R)):
             self._add_energy(key, term, rest=False)
         if self._instances is not None:
-            self._instances.append(InstanceTerm(name, ca.SX(T), ca.SX(V), ca.SX(R), eta, eta_dot, frame_w, local))
+            self._instances.append(InstanceTerm(name, ca.SX(T), ca.SX(V), ca.SX(R), eta, eta_dot, frame_w, local,
+                                                None if z is None else ca.SX(z), None if y is None else ca.SX(y)))
+
+    def add_coupling(self, mass, W):
+        """Add the energies that couple every instance that gave shares
+        ``z``, ``y`` (:meth:`add_instance`): ``T_c = -|Z|^2/(2 mass)`` and
+        ``V_c = 1/2 Y^T W Y`` with ``Z = sum z_k``, ``Y = sum y_k`` (a
+        :class:`~generator.core.declarations.Coupling`: ``mass`` of the time
+        and the parameters, ``W`` 3 x 3 symmetric).  Koenig's theorem with a
+        mass centre that the deformations move is of this form (Modi et al.
+        1983 eq. (5)); the structured path keeps it off the instances'
+        blocks (docs/structured.md)."""
+        if self._coupling is not None:
+            raise ModelDefinitionError(f"add_coupling of model {self.name}: called twice")
+        W = ca.SX(W)
+        if W.shape != (3, 3) or ca.SX(mass).numel() != 1:
+            raise ModelDefinitionError(f"add_coupling of model {self.name}: mass must be a scalar and W 3 x 3")
+        if ca.depends_on(ca.SX(mass), ca.vertcat(self.q, self.v)):
+            raise ModelDefinitionError(f"add_coupling of model {self.name}: mass depends on the state")
+        shares = [t for t in (self._instances or []) if t.z is not None]
+        if not shares:
+            raise ModelDefinitionError(f"add_coupling of model {self.name}: no instance gave coupling shares")
+        Z = sum((t.z for t in shares), ca.SX.zeros(3))
+        Y = sum((t.y for t in shares), ca.SX.zeros(3))
+        self._add_energy("T", -ca.dot(Z, Z) / (2 * mass), rest=False)
+        self._add_energy("V", 0.5 * ca.dot(Y, ca.mtimes(W, Y)), rest=False)
+        self._coupling = Coupling(ca.SX(mass), W, Z, Y)
+
+    @property
+    def coupling(self):
+        """The :class:`~generator.core.declarations.Coupling` of
+        :meth:`add_coupling`, or ``None``."""
+        return self._coupling
 
     @property
     def instances(self):

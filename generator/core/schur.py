@@ -56,22 +56,34 @@ class Local:
     from its :class:`~generator.core.declarations.LocalForm`."""
 
     def __init__(self, loc, field=()):
-        w, eta, etad, t = loc.w, loc.eta, loc.eta_dot, loc.t
+        w3, eta, etad, t = loc.w, loc.eta, loc.eta_dot, loc.t
         self.ne = ne = eta.numel()
+        # a coupled instance (a Coupling's share z): its frame velocity is (w, u),
+        # u the auxiliary velocity of the hub (Koenig), entering T as u . z
+        T = loc.T
+        if loc.z is not None:
+            u = ca.SX.sym("u", 3)
+            T = T + ca.dot(u, loc.z)
+            w = ca.vertcat(w3, u)
+        else:
+            w = w3
+        self.w3, self.nw = w3, w.numel()
+        nw = self.nw
         self.sym = dict(w=w, eta=eta, eta_dot=etad, t=t, pi=loc.pi, q_e=ca.SX.sym("q_e", ne),
-                        alpha=ca.SX.sym("alpha", 3))
+                        alpha=ca.SX.sym("alpha", nw))
         self.args = [self.sym[k] for k in LOCAL]
-        self._T, self._V, self._R = loc.T, loc.V, loc.R
-        Mz = ca.hessian(loc.T, ca.vertcat(w, etad))[0]
-        self.Mww, self.Mwe, self.Mee = Mz[:3, :3], Mz[:3, 3:], Mz[3:, 3:]
-        pe, H = ca.gradient(loc.T, etad), ca.gradient(loc.T, w)
+        self._T, self._V, self._R = T, loc.V, loc.R
+        Mz = ca.hessian(T, ca.vertcat(w, etad))[0]
+        self.Mww, self.Mwe, self.Mee = Mz[:nw, :nw], Mz[:nw, nw:], Mz[nw:, nw:]
+        pe, H = ca.gradient(T, etad), ca.gradient(T, w)
         # d/dt|_a: along the coordinates, time and the time-varying arguments
         self.pi_dot = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
         along, rate = ca.vertcat(eta, t, loc.pi), ca.vertcat(etad, 1, self.pi_dot)
         alpha = self.sym["alpha"]
-        self.fe0 = ca.gradient(loc.T - loc.V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(loc.R, etad) \
+        self.fe0 = ca.gradient(T - loc.V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(loc.R, etad) \
             + self.sym["q_e"]
-        self.fw0 = -ca.cross(w, H) - ca.jtimes(H, along, rate) - ca.gradient(loc.R, w)
+        ep = ca.cross(w3, H[:3])                   # Euler-Poincare on the rotation only
+        self.fw0 = -ca.vertcat(ep, ca.SX.zeros(nw - 3)) - ca.jtimes(H, along, rate) - ca.gradient(loc.R, w)
         self.fe = self.fe0 - ca.mtimes(self.Mwe.T, alpha)
         self.fw = self.fw0 - ca.mtimes(self.Mww, alpha)
         self.fac = linalg.ldl(self.Mee)
@@ -102,7 +114,7 @@ class Local:
         is taken off, :meth:`Assembly.energy`)."""
         loc_T = self._T
         H, pe = ca.gradient(loc_T, self.sym["w"]), ca.gradient(loc_T, self.sym["eta_dot"])
-        pv = ca.dot(H, self.sym["w"]) + ca.dot(pe, self.sym["eta_dot"])
+        pv = ca.dot(H[:3], self.w3) + ca.dot(pe, self.sym["eta_dot"])
         return self._plain("type_energy", [loc_T, self._V, pv, H], ["T", "V", "pv", "H"])
 
     def _field(self, outs, names):
@@ -126,8 +138,9 @@ class Local:
         """The rhs per-type Function: ``S``, ``g``, ``X`` (ne x 4), the pivots
         and diagonal of ``M_ee``, and ``M_ww`` (alpha stands for alpha_0)."""
         X = linalg.ldl_solve(self.fac, ca.horzcat(self.Mwe.T, self.fe))
-        S = self.Mww - ca.mtimes(self.Mwe, X[:, :3])
-        g = self.fw - ca.mtimes(self.Mwe, X[:, 3])
+        nw = self.nw
+        S = self.Mww - ca.mtimes(self.Mwe, X[:, :nw])
+        g = self.fw - ca.mtimes(self.Mwe, X[:, nw])
         outs, names = self._field([S, g, X, ca.vertcat(*self.fac.pivots), ca.diag(self.Mee), self.Mww],
                                   ["S", "g", "X", "pivots", "diag_Mee", "M_ww"])
         return self.function("type", [], outs, [], names)
@@ -150,12 +163,12 @@ class Local:
     def jvp_finish(self):
         """(a_e, alpha, d alpha, and the outputs of eliminate_tangent) ->
         Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w (module docstring)."""
-        ne = self.ne
-        a_e, al, dal = ca.SX.sym("a_e", ne), ca.SX.sym("alpha", 3), ca.SX.sym("d_alpha", 3)
-        Minv, Mwe, Mww, fw0 = ca.SX.sym("Mi", ne, ne), ca.SX.sym("Mwe", 3, ne), ca.SX.sym("Mww", 3, 3), \
-            ca.SX.sym("fw0", 3)
-        dMee, dMwe, dMww = ca.SX.sym("dMee", ne, ne), ca.SX.sym("dMwe", 3, ne), ca.SX.sym("dMww", 3, 3)
-        dfe0, dfw0 = ca.SX.sym("dfe0", ne), ca.SX.sym("dfw0", 3)
+        ne, nw = self.ne, self.nw
+        a_e, al, dal = ca.SX.sym("a_e", ne), ca.SX.sym("alpha", nw), ca.SX.sym("d_alpha", nw)
+        Minv, Mwe, Mww, fw0 = ca.SX.sym("Mi", ne, ne), ca.SX.sym("Mwe", nw, ne), ca.SX.sym("Mww", nw, nw), \
+            ca.SX.sym("fw0", nw)
+        dMee, dMwe, dMww = ca.SX.sym("dMee", ne, ne), ca.SX.sym("dMwe", nw, ne), ca.SX.sym("dMww", nw, nw)
+        dfe0, dfw0 = ca.SX.sym("dfe0", ne), ca.SX.sym("dfw0", nw)
         dre = ca.mtimes(dMee, a_e) + ca.mtimes(dMwe.T, al) + ca.mtimes(Mwe.T, dal) - dfe0
         drw = ca.mtimes(dMwe, a_e) + ca.mtimes(dMww, al) + ca.mtimes(Mww, dal) - dfw0
         Y = -ca.mtimes(Minv, dre)
@@ -176,12 +189,12 @@ class Local:
         ne = self.ne
         # r is linear in q_e (-I on r_e) and alpha (M_ew, M_ww): those columns in closed form
         Je = ca.horzcat(ca.jacobian(self.r_e, y), -ca.SX.eye(ne), self.Mwe.T)
-        Jw = ca.horzcat(ca.jacobian(self.r_w, y), ca.SX.zeros(3, ne), self.Mww)
+        Jw = ca.horzcat(ca.jacobian(self.r_w, y), ca.SX.zeros(self.nw, ne), self.Mww)
         P = linalg.ldl_solve(self.fac, -Je)
         Q = -Jw - ca.mtimes(self.Mwe, P)
         outs, names = [P, Q, self.r_w], ["P", "Q", "r_w"]
         if self.nf:           # dg/dl (g holds no q_e and no alpha)
-            outs.append(ca.horzcat(ca.jacobian(self.g, y), ca.SX.zeros(self.nf, ne + 3)))
+            outs.append(ca.horzcat(ca.jacobian(self.g, y), ca.SX.zeros(self.nf, ne + self.nw)))
             names.append("Q_field")
         return self.function("type_jac", [self.a_e], outs, ["a_e"], names)
 
@@ -202,10 +215,12 @@ class Local:
         ``dT/dw . (lambda_w x w)``."""
         s = self.sym
         w, eta, etad, t = s["w"], s["eta"], s["eta_dot"], s["t"]
-        le, lw = ca.SX.sym("lambda_e", self.ne), ca.SX.sym("lambda_w", 3)
+        le, lw = ca.SX.sym("lambda_e", self.ne), ca.SX.sym("lambda_w", self.nw)
         zd, lam, az = ca.vertcat(w, etad), ca.vertcat(lw, le), ca.vertcat(s["alpha"], self.a_e)
         lp = ca.jtimes(self._T, zd, lam)
-        phi = ca.jtimes(lp, ca.vertcat(zd, eta, t, s["pi"]), ca.vertcat(az, etad, 1, self.pi_dot)) + ca.jtimes(self._T, w, ca.cross(lw, w)) \
+        w3 = self.w3
+        phi = ca.jtimes(lp, ca.vertcat(zd, eta, t, s["pi"]), ca.vertcat(az, etad, 1, self.pi_dot)) \
+            + ca.jtimes(self._T, w3, ca.cross(lw[:3], w3)) \
             - ca.jtimes(self._T - self._V, eta, le) + ca.jtimes(self._R, zd, lam) - ca.dot(le, s["q_e"])
         extra, names = [self.a_e, le, lw], ["a_e", "lambda_e", "lambda_w"]
         if self.nf:           # the hub rows' -B_pi^T g: -lambda_g . g, lambda_g = B_pi lambda_h
@@ -240,20 +255,26 @@ def field_coupling(m, inst, field, H):
     return ca.jacobian(ca.vertcat(*[loc.pi_value[rate[k]] for k in field]), m.v)[:, H]
 
 
-def _columns(m, pl, Qa, Bs, a_h=None):
+def _columns(m, pl, Qa, Bs, a_h=None, u=None):
     """Per type, the local arguments of its instances as matrices (one column
     each), in the order of :data:`VARYING`: alpha is alpha_0 (``a_h`` None)
-    or ``B a_h + alpha_0`` (``Bs``: per type, each instance's :func:`coupling`)."""
+    or ``B a_h + alpha_0`` (``Bs``: per type, each instance's extended
+    :func:`coupling`).  ``u``: the auxiliary velocity of a coupling (hub
+    axes), the last three frame rates of a coupled type (its rate is
+    unknown: no alpha_0)."""
     out, q, v = [], m.q, m.v
     for ty, Bt in zip(pl.types, Bs):
         cols = {k: [] for k in VARYING}
+        aux = ty.equations.nw > 3
         for inst, B in zip(ty.members, Bt):
-            cols["w"].append(ca.mtimes(inst.C.T, inst.w))
+            w = ca.mtimes(inst.C.T, inst.w)
+            cols["w"].append(ca.vertcat(w, ca.mtimes(inst.C.T, u)) if aux else w)
             cols["eta"].append(ca.vertcat(*[q[i] for i in inst.coords]))
             cols["eta_dot"].append(ca.vertcat(*[v[i] for i in inst.speeds]))
             cols["pi"].append(inst.local.pi_value)
             cols["q_e"].append(ca.vertcat(*[Qa[i] for i in inst.speeds]))
             alpha = ca.mtimes(inst.C.T, inst.wdot)
+            alpha = ca.vertcat(alpha, ca.SX.zeros(3)) if aux else alpha
             cols["alpha"].append(alpha if a_h is None or B is None else alpha + ca.mtimes(B, a_h))
         out.append([ca.densify(ca.horzcat(*cols[k])) for k in VARYING])    # dense: no integer work in C
     return out
@@ -272,15 +293,41 @@ class Assembly:
         self.std = [self.t, self.x, self.u, self.p]
         self.std0 = [self.t, self.x, ca.MX.zeros(eq.u.numel()), self.p]     # for the functions of (t, x, p)
         self.locals = [ty.equations for ty in pl.types]
-        self.B = [[coupling(self.m, inst, self.H) for inst in ty.members] for ty in pl.types]
-        self.Bp = [[field_coupling(self.m, inst, L.field, self.H) for inst in ty.members]
+        # a coupling (Coupling): the auxiliary velocity u = -Z/mass leads the hub
+        # unknowns, (a_u, a_h), so that the hub's pivots are those of M
+        cp = self.m.coupling if any(L.nw > 3 for L in self.locals) else None
+        self.cp, self.na = cp, (3 if cp is not None else 0)
+        self.nHe = self.na + len(self.H)
+        self.u = None if cp is None else -cp.Z / cp.mass
+        self.B = [[self._extend(coupling(self.m, inst, self.H), inst, L.nw) for inst in ty.members]
+                  for ty, L in zip(pl.types, self.locals)]
+        self.Bp = [[self._extendp(field_coupling(self.m, inst, L.field, self.H)) for inst in ty.members]
                    for ty, L in zip(pl.types, self.locals)]
         self.fj = [j for j, L in enumerate(self.locals) if L.nf]      # the types with field entries
         self._rhs = None
 
+    def _extend(self, B, inst, nw):
+        """An instance's ``B`` over the hub unknowns ``(a_u, a_h)``: its frame
+        rates ``C^T E`` and, for a coupled type, ``C^T`` on ``a_u``."""
+        if not self.na and B is None:
+            return None
+        nH = len(self.H)
+        rot = ca.SX.zeros(3, nH) if B is None else B
+        rows = [ca.horzcat(ca.SX.zeros(3, self.na), rot)]
+        if nw > 3:
+            rows.append(ca.horzcat(inst.C.T, ca.SX.zeros(3, nH)))
+        return ca.vertcat(*rows)
+
+    def _extendp(self, Bp):
+        return None if Bp is None else ca.horzcat(ca.SX.zeros(Bp.size1(), self.na), Bp)
+
+    def _hub(self, a):
+        """The hub speeds' part of a vector over the hub unknowns."""
+        return a[self.na:]
+
     # ----- SX helpers ---------------------------------------------------
     def _columns(self, a_h=None):
-        return _columns(self.m, self.pl, self.Qa, self.B, a_h)
+        return _columns(self.m, self.pl, self.Qa, self.B, a_h, self.u)
 
     def _sx(self, name, extra_in, outs, names_in, names_out):
         eq = self.eq
@@ -300,14 +347,31 @@ class Assembly:
         return self._per_type(j, F, suffix).call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha, *extra])
 
     def _rest(self):
+        """``(M0, f0)`` (SX) of the hub unknowns from the energies outside the
+        instances and the applied forces; with a coupling, ``(a_u, a_h)``:
+        ``mass I`` and ``-mass_dot u`` for ``u`` (its energy
+        ``mass |u|^2 / 2``), and on the hub rows the generalized force of
+        ``1/2 Y^T W Y`` at the gathered ``Y`` (``W`` varies with the hub's
+        coordinates)."""
         if not hasattr(self, "_M0f0"):
-            r = self.pl.rest
-            self._M0f0 = mass_and_forcing(self.m, r["T"], r["V"], r["R"], self.Qa)
+            r, m, cp = self.pl.rest, self.m, self.cp
+            V = r["V"]
+            if cp is not None:
+                Ys = ca.SX.sym("Y", 3)
+                V = V + 0.5 * ca.dot(Ys, ca.mtimes(cp.W, Ys))
+            M0, f0 = mass_and_forcing(m, r["T"], V, r["R"], self.Qa)
+            M0, f0 = ca.SX(M0[self.H, :][:, self.H]), ca.SX(f0[self.H])
+            if cp is not None:
+                f0 = ca.substitute(f0, Ys, cp.Y)
+                mdot = ca.jacobian(cp.mass, m.t)
+                M0 = ca.diagcat(cp.mass * ca.SX.eye(3), M0)
+                f0 = ca.vertcat(-mdot * self.u, f0)
+            self._M0f0 = (M0, f0)
         return self._M0f0
 
     def _lift(self, vecs):
-        """``sum_k B_k^T v_k`` (SX), ``vecs[j]`` a 3 x n matrix per type."""
-        out = ca.SX.zeros(len(self.H))
+        """``sum_k B_k^T v_k`` (SX), ``vecs[j]`` an nw x n matrix per type."""
+        out = ca.SX.zeros(self.nHe)
         for j in range(len(self.pl.types)):
             for c, B in enumerate(self.B[j]):
                 if B is not None:
@@ -317,7 +381,7 @@ class Assembly:
     def _liftp(self, vecs):
         """``sum_k B_pi,k^T g_k`` (SX) over the field types, ``vecs`` their
         nf x n matrices in the order of :attr:`fj`."""
-        out = ca.SX.zeros(len(self.H))
+        out = ca.SX.zeros(self.nHe)
         for j, g in zip(self.fj, vecs):
             for c, Bp in enumerate(self.Bp[j]):
                 out = out + ca.mtimes(Bp.T, g[:, c])
@@ -335,14 +399,18 @@ class Assembly:
         (SX) at fixed per-instance reactions ``r_w`` and field forces ``g``
         (the symbols returned): their z-derivative is the explicit part
         ``dB^T r_w - dB_pi^T g`` plus that of ``M0 a_h - f0``."""
-        rw_in, gf_in = self._syms("r_w", lambda j: 3), self._field_syms("g_field")
+        rw_in, gf_in = self._syms("r_w", self._nw), self._field_syms("g_field")
         M0, f0 = self._rest()
-        r0 = ca.mtimes(ca.SX(M0[self.H, :][:, self.H]), ah) - ca.SX(f0[self.H])
+        r0 = ca.mtimes(M0, ah) - f0
         return r0 + self._lift(rw_in) - self._liftp(gf_in), rw_in, gf_in
 
     def _down(self, a):
-        """Per type, ``B_k a`` for each instance (3 x n; zero for prescribed frames)."""
-        return [ca.horzcat(*[ca.SX.zeros(3) if B is None else ca.mtimes(B, a) for B in Bs]) for Bs in self.B]
+        """Per type, ``B_k a`` for each instance (nw x n; zero for prescribed frames)."""
+        return [ca.horzcat(*[ca.SX.zeros(L.nw) if B is None else ca.mtimes(B, a) for B in Bs])
+                for Bs, L in zip(self.B, self.locals)]
+
+    def _nw(self, j):
+        return self.locals[j].nw
 
     def _syms(self, base, rows, times=1):
         return [ca.SX.sym(f"{base}_{j}", rows(j), times * len(ty.members)) for j, ty in enumerate(self.pl.types)]
@@ -354,6 +422,11 @@ class Assembly:
 
     def _stack(self, hub, per_type):
         return ca.vertcat(hub, *[ca.vec(a) for a in per_type])[self._order()]
+
+    def _stack_aux(self, hub, per_type):
+        """Pivots (or their scales) in the order of the speeds, then those of
+        the auxiliary velocity (``hub`` over the hub unknowns)."""
+        return ca.vertcat(self._stack(self._hub(hub), per_type), hub[:self.na])
 
     # ----- the public functions' graphs -----------------------------------
     def rhs(self, dz=None):
@@ -384,17 +457,17 @@ class Assembly:
             outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], G[nG + j])
                     for j, L in enumerate(self.locals)]
             G = G[:nG]
-        nH = len(self.H)
+        nH = self.nHe
         sums = self._lifted([(o[0], o[1], o[5]) for o in outs])     # sum B^T S B, sum B^T g, diag sum B^T M_ww B
         Si, gi, di = ca.SX.sym("S_i", nH, nH), ca.SX.sym("g_i", nH), ca.SX.sym("d_i", nH)
         gf_in = self._field_syms("g_field")
         gf = [outs[j][6] for j in self.fj]
         M0, f0 = self._rest()
-        S = ca.SX(M0[self.H, self.H]) + Si
+        S = M0 + Si
         fac = linalg.ldl(S)
-        a = linalg.ldl_solve(fac, ca.SX(f0[self.H]) + gi + self._liftp(gf_in))
-        diag = ca.diag(ca.SX(M0[self.H, self.H])) + di
-        piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
+        a = linalg.ldl_solve(fac, f0 + gi + self._liftp(gf_in))
+        diag = ca.diag(M0) + di
+        piv = ca.vertcat(*fac.pivots) if nH else ca.SX(0, 1)
         hub = self._sx("hub", [Si, gi, di] + gf_in, [a, piv, ca.fabs(diag), S] + self._down(a),
                        ["S_instances", "g_instances", "diag_instances"] + [f"g_field_{j}" for j in self.fj],
                        ["a_h", "pivots", "scale", "S"] + [f"a_w_{j}" for j in range(len(T))])
@@ -402,9 +475,9 @@ class Assembly:
         Hout = list(Hout[:3]) + list(Hout[4:]) + [Hout[3]]
         a_h = Hout[0]
         a_e = [self._back(j, "back", outs[j][2], None, Hout[3 + j]) for j in range(len(T))]
-        xdot = ca.vertcat(G[-1], self._stack(a_h, a_e))
-        pivots = self._stack(Hout[1], [o[3] for o in outs])
-        scale = self._stack(Hout[2], [ca.fabs(o[4]) for o in outs])
+        xdot = ca.vertcat(G[-1], self._stack(self._hub(a_h), a_e))
+        pivots = self._stack_aux(Hout[1], [o[3] for o in outs])
+        scale = self._stack_aux(Hout[2], [ca.fabs(o[4]) for o in outs])
         self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
                          S_hub=Hout[-1], M_ww=[o[5] for o in outs], cols=cols, g_field=gf,
                          tangents=[o[6 + (self.locals[j].nf > 0):] for j, o in enumerate(outs)])
@@ -413,22 +486,23 @@ class Assembly:
     def _b_matrices(self, std):
         """MX per type: the instances' B (3 x nH each, side by side; zero
         for a prescribed frame), gathered from ``std`` = (t, x, u, p)."""
-        nH = len(self.H)
-        outs = [ca.densify(ca.horzcat(*[ca.SX.zeros(3, nH) if B is None else B for B in Bs])) for Bs in self.B]
+        nH = self.nHe
+        outs = [ca.densify(ca.horzcat(*[ca.SX.zeros(L.nw, nH) if B is None else B for B in Bs]))
+                for Bs, L in zip(self.B, self.locals)]
         return self._sx("gather_B", [], outs, [], [f"B_{j}" for j in range(len(self.B))]).call(std)
 
     def _lifted(self, per_type, std=None):
         """MX ``[sum B^T A B, sum B^T b, diag sum B^T C B]`` over all instances
-        for per-type ``(A, b, C)`` (3 x 3n, 3 x n, 3 x 3n): one mapped
+        for per-type ``(A, b, C)`` (nw x nw n, nw x n, nw x nw n): one mapped
         function per type, summed over its instances (no per-instance code)."""
-        nH = len(self.H)
+        nH = self.nHe
         out = [ca.MX(nH, nH), ca.MX(nH, 1), ca.MX(nH, 1)]
         if not nH:
             return out
         Bm = self._b_matrices(self.std if std is None else std)
         for j, (A, b, C) in enumerate(per_type):
-            n = len(self.pl.types[j].members)
-            As, bs, Cs, Bs = ca.SX.sym("A", 3, 3), ca.SX.sym("b", 3), ca.SX.sym("C", 3, 3), ca.SX.sym("B", 3, nH)
+            n, nw = len(self.pl.types[j].members), self.locals[j].nw
+            As, bs, Cs, Bs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw), ca.SX.sym("B", nw, nH)
             F = ca.Function("lift", [As, bs, Cs, Bs],
                             [ca.densify(e) for e in ca.cse([ca.mtimes([Bs.T, As, Bs]), ca.mtimes(Bs.T, bs),
                                                             ca.diag(ca.mtimes([Bs.T, Cs, Bs]))])],
@@ -441,13 +515,13 @@ class Assembly:
 
     def _back(self, j, suffix, X, Y, b):
         """Per instance ``Y - X_w b`` (``Y`` None: ``X_f``), mapped."""
-        ne = self.locals[j].ne
-        Xs, bs = ca.SX.sym("X", ne, 4), ca.SX.sym("b", 3)
+        ne, nw = self.locals[j].ne, self.locals[j].nw
+        Xs, bs = ca.SX.sym("X", ne, nw + 1), ca.SX.sym("b", nw)
         if Y is None:
-            F = ca.Function("back", [Xs, bs], [Xs[:, 3] - ca.mtimes(Xs[:, :3], bs)], ["X", "b"], ["a_e"])
+            F = ca.Function("back", [Xs, bs], [Xs[:, nw] - ca.mtimes(Xs[:, :nw], bs)], ["X", "b"], ["a_e"])
             return self._per_type(j, F, suffix)(X, b)
         Ys = ca.SX.sym("Y", ne)
-        F = ca.Function("back", [Xs, Ys, bs], [Ys - ca.mtimes(Xs[:, :3], bs)], ["X", "Y", "b"], ["a_e"])
+        F = ca.Function("back", [Xs, Ys, bs], [Ys - ca.mtimes(Xs[:, :nw], bs)], ["X", "Y", "b"], ["a_e"])
         return self._per_type(j, F, suffix)(X, Y, b)
 
     def jvp(self, dx, du, dp):
@@ -460,9 +534,9 @@ class Assembly:
         r = self.rhs(dzm)
         z = ca.vertcat(eq.x, eq.u, eq.p)
         dz = ca.SX.sym("dz", z.numel())
-        ah = ca.SX.sym("a_h", len(self.H))
+        ah = ca.SX.sym("a_h", self.nHe)
         alphas = [cs[5] for cs in self._columns(ah)]
-        dal = [ca.densify(ca.reshape(ca.jtimes(ca.vec(a), z, dz), 3, a.size2())) for a in alphas]
+        dal = [ca.densify(ca.reshape(ca.jtimes(ca.vec(a), z, dz), a.size1(), a.size2())) for a in alphas]
         ga = self._sx("gather_alpha", [ah, dz], alphas + dal, ["a_h", "dz"],
                       [f"alpha_{j}" for j in range(len(T))] + [f"d_alpha_{j}" for j in range(len(T))])
         A = ga(*self.std, r["a_h"], dzm)
@@ -474,8 +548,8 @@ class Assembly:
             F = self._per_type(j, L.jvp_finish(), "finish")
             outs.append(F.call([r["a_e"][j], A[j], A[len(T) + j], Mi, Mwe, r["M_ww"][j], fw0,
                                 dMee, dMwe, dMww, dfe0, dfw0]))
-        S_in = [ca.SX.sym("S_hub", len(self.H), len(self.H))]
-        Q_in = self._syms("Q", lambda j: 3)
+        S_in = [ca.SX.sym("S_hub", self.nHe, self.nHe)]
+        Q_in = self._syms("Q", self._nw)
         Rh, rw_in, gf_in = self._hub_residual(ah)
         dgf_in = self._field_syms("dg_field")
         rho = -ca.jtimes(Rh, z, dz) + self._lift(Q_in) + self._liftp(dgf_in)
@@ -490,7 +564,7 @@ class Assembly:
         Hout = hub(*self.std, r["a_h"], dzm, r["S_hub"], *[o[1] for o in outs], *[o[2] for o in outs],
                    *r["g_field"], *dgf)
         da_e = [self._back(j, "back_jvp", r["X"][j], outs[j][0], Hout[2 + j]) for j in range(len(T))]
-        return ca.vertcat(Hout[1], self._stack(Hout[0], da_e))
+        return ca.vertcat(Hout[1], self._stack(self._hub(Hout[0]), da_e))
 
     def vjp(self, xbar):
         """MX (x_bar, u_bar, p_bar) for the MX adjoint ``xbar``."""
@@ -513,11 +587,12 @@ class Assembly:
              for j, L in enumerate(self.locals)]
         # hub: S lambda_h = vbar_h - sum B^T X_w^T vbar_e
         s_in = [self._proj(j, r["X"][j], vb_e[j]) for j in range(len(T))]
-        Sh = ca.SX.sym("S_hub", nH, nH)
-        sv_in = self._syms("s", lambda j: 3)
+        nHe = self.nHe
+        Sh = ca.SX.sym("S_hub", nHe, nHe)
+        sv_in = self._syms("s", self._nw)
         vh = ca.SX.sym("vbar_h", nH)
         fac = linalg.ldl(Sh)
-        lam_h = linalg.ldl_solve(fac, vh - self._lift(sv_in))
+        lam_h = linalg.ldl_solve(fac, ca.vertcat(ca.SX.zeros(self.na), vh) - self._lift(sv_in))
         hub = self._sx("hub_vjp_solve", [vh, Sh] + sv_in, [lam_h] + self._down(lam_h) + self._downp(lam_h),
                        ["vbar_h", "S_hub"] + [f"s_{j}" for j in range(len(T))],
                        ["lambda_h"] + [f"b_{j}" for j in range(len(T))] + [f"b_field_{j}" for j in self.fj])
@@ -533,8 +608,8 @@ class Assembly:
             rw.append(o[1])
         # the reverse of the gathering and of the hub residual, at fixed a_h
         z = ca.vertcat(eq.x, eq.u, eq.p)
-        ah = ca.SX.sym("a_h", nH)
-        lh = ca.SX.sym("lambda_h", nH)
+        ah = ca.SX.sym("a_h", nHe)
+        lh = ca.SX.sym("lambda_h", nHe)
         qb = ca.SX.sym("qbar", nq)
         cols = self._columns(ah)
         sizes = [sum(c.size1() for c in cs) for cs in cols]
@@ -555,7 +630,7 @@ class Assembly:
     def _full_columns(self, r):
         """MX: the local arguments at the solution (alpha = B a_h + alpha_0)."""
         T = self.pl.types
-        ah = ca.SX.sym("a_h", len(self.H))
+        ah = ca.SX.sym("a_h", self.nHe)
         ga = self._sx("gather_a", [ah], sum(self._columns(ah), []), ["a_h"],
                       [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
         full = ga(*self.std, r["a_h"])
@@ -565,18 +640,27 @@ class Assembly:
         """MX d(xdot)/d(x, u, p) as one dense nx x (nx + nu + np) matrix,
         assembled from the per-type local Jacobians (module docstring):
         each instance's block through its own columns, the hub's coupling of
-        rank dim(a_h) through dense products."""
+        rank dim(a_h) through dense products.  With a coupling, the gathered
+        arguments ``g = (u, lambda)`` depend on every instance's own columns:
+        their rows of ``dl/dz`` keep only the shared columns, and the rest is
+        the rank-6 term ``[B^T Q; P] C_g dg/dz_own`` (``C_g``: the instance's
+        axes, ``g`` in the hub's)."""
         eq, m, T = self.eq, self.m, self.pl.types
         r = self.rhs()
         full = self._full_columns(r)
         masks = [[k for k in range(L.sym["pi"].numel())
                   if any(ca.depends_on(inst.local.pi_value[k], ca.vertcat(eq.p, eq.x)) for inst in ty.members)]
                  for L, ty in zip(self.locals, T)]
-        nls = [3 + 3 * L.ne + len(mk) + 3 for L, mk in zip(self.locals, masks)]
+        nls = [2 * L.nw + 3 * L.ne + len(mk) for L, mk in zip(self.locals, masks)]
+        # the rows of l that hold the gathered (u, lambda), per type (empty: not coupled)
+        grows = []
+        for L, ty, mk in zip(self.locals, T, masks):
+            gi = ty.members[0].gathered
+            grows.append([] if L.nw == 3 else [3, 4, 5] + [L.nw + 2 * L.ne + mk.index(k) for k in gi])
         outs = [self._call_type(j, L.jac(masks[j]), "type_jac", full[j], r["a_e"][j])
                 for j, L in enumerate(self.locals)]
         z = ca.vertcat(eq.x, eq.u, eq.p)
-        nz, nq, nH = z.numel(), eq.q.numel(), len(self.H)
+        nz, nq, nH = z.numel(), eq.q.numel(), self.nHe
         own = []
         for ty in T:
             for inst in ty.members:
@@ -588,76 +672,111 @@ class Assembly:
         Sh = ca.SX.sym("S_hub", nH, nH)
         D = ca.jacobian(Rh, z)
         # per instance: G = dl/dz split into the shared columns and its own,
-        # each on the union pattern of its type, and B (3 x nH); the chain
+        # each on the union pattern of its type, and B (nw x nH); the chain
         # rule itself is one mapped function per type
         gs, go, bs, chains = [], [], [], []
         k_own = 0
         for j, (ty, cs) in enumerate(zip(T, cols)):
             Gs, Go = [], []
+            nl = nls[j] - self.locals[j].ne - self.locals[j].nw
+            keep = [i for i in range(nl) if i not in set(grows[j])]
+            sel = ca.DM(ca.Sparsity.triplet(nl, nl, keep, keep), 1.0)
             for c, inst in enumerate(ty.members):
                 w_, eta_, etad_, pi_, qe_, al_ = (cc[:, c] for cc in cs)
                 G = ca.jacobian(ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_), z)
                 Gs.append(G[:, shared])
-                Go.append(G[:, own[k_own:k_own + 2 * len(inst.speeds)]])
+                Go_k = G[:, own[k_own:k_own + 2 * len(inst.speeds)]]
+                if grows[j]:           # the gathered rows' own columns: in the rank-6 term
+                    Go_k = ca.vertcat(ca.mtimes(sel, Go_k[:nl, :]), Go_k[nl:, :])
+                Go.append(Go_k)
                 k_own += 2 * len(inst.speeds)
             ps, po = _union(Gs), _union(Go)
             gs.append(ca.horzcat(*[ca.project(g, ps) for g in Gs]))
             go.append(ca.horzcat(*[ca.project(g, po) for g in Go]))
-            bs.append(ca.horzcat(*[ca.SX.zeros(3, nH) if B is None else B for B in self.B[j]]))
-            chains.append(self._chain(j, nls[j], ps, po, nH))
+            bs.append(ca.horzcat(*[ca.SX.zeros(self.locals[j].nw, nH) if B is None else B for B in self.B[j]]))
+            chains.append(self._chain(j, nls[j], ps, po, nH, grows[j]))
         Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
+        extra, extra_names = [], []
+        if self.cp is not None:        # dg/dz_own and each coupled instance's C^T
+            g = ca.vertcat(self.u, ca.mtimes(self.cp.W, self.cp.Y))
+            extra = [ca.densify(ca.jacobian(g, z)[:, own])]
+            extra += [ca.horzcat(*[inst.C.T for inst in ty.members]) for ty, gr in zip(T, grows) if gr]
+            extra_names = ["dg_own"] + [f"C_T_{j}" for j, gr in enumerate(grows) if gr]
         hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D[:, shared], -D[:, own], Sinv, dq] + gs + go + bs
-                       + bps, ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"]
+                       + bps + extra, ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"]
                        + [f"g_field_{j}" for j in self.fj],
                        ["R_shared", "R_own", "S_inv", "dqdot"] + [f"G_shared_{j}" for j in range(len(T))]
                        + [f"G_own_{j}" for j in range(len(T))] + [f"B_{j}" for j in range(len(T))]
-                       + [f"B_field_{j}" for j in self.fj])
+                       + [f"B_field_{j}" for j in self.fj] + extra_names)
         Ho = hub(*self.std, r["a_h"], *[o[2] for o in outs], r["S_hub"], *r["g_field"])
-        bp_out = dict(zip(self.fj, Ho[4 + 3 * len(T):]))
-        Rsh, Row, Si, dqm = (ca.densify(a) for a in Ho[:4])
         nT = len(T)
-        YsT, Yo, UT, Ro = [], [], [], []
+        k_ex = 4 + 3 * nT + len(self.fj)
+        bp_out = dict(zip(self.fj, Ho[4 + 3 * nT:k_ex]))
+        ct_out = dict(zip([j for j, gr in enumerate(grows) if gr], Ho[k_ex + 1:]))
+        Rsh, Row, Si, dqm = (ca.densify(a) for a in Ho[:4])
+        YsT, Yo, UT, Ro, UgT, Vg = [], [], [], [], [], 0
         for j in range(nT):
             n, ne = len(T[j].members), self.locals[j].ne
             field = [outs[j][3], bp_out[j]] if self.locals[j].nf else []
-            ysT, yo, rs, ro, uT = chains[j].call([outs[j][0], outs[j][1], Ho[4 + j], Ho[4 + nT + j],
-                                                  Ho[4 + 2 * nT + j], r["X"][j]] + field)
+            cg = [ct_out[j]] if grows[j] else []
+            res = chains[j].call([outs[j][0], outs[j][1], Ho[4 + j], Ho[4 + nT + j],
+                                  Ho[4 + 2 * nT + j], r["X"][j]] + field + cg)
+            ysT, yo, rs, ro, uT = res[:5]
             YsT.append(ysT)                       # [Y_1^T ... Y_n^T]: the stacked rows, transposed
             UT.append(uT)
             Yo += ca.horzsplit(yo, list(range(0, 2 * ne * n + 1, 2 * ne)))
             Ro.append(ro)
             Rsh = Rsh + ca.reshape(ca.sum2(ca.reshape(rs, nH * len(shared), n)), nH, len(shared))
+            if self.cp is not None:
+                if grows[j]:
+                    UgT.append(res[5])
+                    Vg = Vg + ca.reshape(ca.sum2(ca.reshape(res[6], nH * 6, n)), nH, 6)
+                else:
+                    UgT.append(ca.MX.zeros(6, ne * n))
         Ysh, Um = ca.horzcat(*YsT).T, ca.horzcat(*UT).T
         Row = Row + ca.horzcat(*Ro)
         Yow = ca.densify(ca.diagcat(*Yo))
+        if self.cp is not None:
+            Dg = Ho[k_ex]
+            Row = Row + ca.mtimes(Vg, Dg)
+            Yow = Yow + ca.mtimes(ca.horzcat(*UgT).T, Dg)
         dah_s, dah_o = ca.mtimes(Si, Rsh), ca.mtimes(Si, Row)
-        Jv = ca.vertcat(ca.horzcat(dah_s, dah_o),
+        na = self.na
+        Jv = ca.vertcat(ca.horzcat(dah_s[na:, :], dah_o[na:, :]),
                         ca.horzcat(Ysh - ca.mtimes(Um, dah_s), Yow - ca.mtimes(Um, dah_o)))
         # rows [hub, instances] -> v, columns [shared, own] -> z: contiguous
         # runs of rows and columns (copy loops in C, no index tables)
         Jv = _runs(Jv, self._order(), 0)
         return ca.densify(ca.vertcat(dqm, _runs(Jv, _inverse(shared + own), 1)))
 
-    def _chain(self, j, nl, ps, po, nH):
+    def _chain(self, j, nl, ps, po, nH, grows=()):
         """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X
-        [, Q_field, B_field]) -> Y_shared^T, Y_own, B^T Q G_shared,
-        B^T Q G_own, (X_w B)^T with Y = P G (``ps``, ``po``: the patterns of
-        the G blocks; with field entries ``B^T Q`` has ``B_pi^T dg/dl`` too)."""
-        ne, nf = self.locals[j].ne, self.locals[j].nf
-        P, Q = ca.SX.sym("P", ne, nl), ca.SX.sym("Q", 3, nl)
+        [, Q_field, B_field] [, C^T]) -> Y_shared^T, Y_own, B^T Q G_shared,
+        B^T Q G_own, (X_w B)^T [, (P_g C_g)^T, B^T Q_g C_g] with Y = P G
+        (``ps``, ``po``: the patterns of the G blocks; with field entries
+        ``B^T Q`` has ``B_pi^T dg/dl`` too; ``grows``: the columns of the
+        gathered ``(u, lambda)``, ``C_g = diag(C^T, C^T)``)."""
+        ne, nf, nw = self.locals[j].ne, self.locals[j].nf, self.locals[j].nw
+        P, Q = ca.SX.sym("P", ne, nl), ca.SX.sym("Q", nw, nl)
         Gs, Go = ca.SX.sym("Gs", ps), ca.SX.sym("Go", po)
-        B, X = ca.SX.sym("B", 3, nH), ca.SX.sym("X", ne, 4)
+        B, X = ca.SX.sym("B", nw, nH), ca.SX.sym("X", ne, nw + 1)
         ins, names = [P, Q, Gs, Go, B, X], ["P", "Q", "G_shared", "G_own", "B", "X"]
         BQ = ca.mtimes(B.T, Q)
         if nf:
             Qg, Bp = ca.SX.sym("Q_field", nf, nl), ca.SX.sym("B_field", nf, nH)
             BQ = BQ + ca.mtimes(Bp.T, Qg)
             ins, names = ins + [Qg, Bp], names + ["Q_field", "B_field"]
-        outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), ca.mtimes(BQ, Gs), ca.mtimes(BQ, Go), ca.mtimes(X[:, :3], B).T]
-        F = ca.Function("chain", ins, [ca.densify(o) for o in ca.cse(outs)], names,
-                        ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"])
+        outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), ca.mtimes(BQ, Gs), ca.mtimes(BQ, Go), ca.mtimes(X[:, :nw], B).T]
+        onames = ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"]
+        if grows:
+            Ct = ca.SX.sym("C_T", 3, 3)
+            Cg = ca.diagcat(Ct, Ct)
+            ins, names = ins + [Ct], names + ["C_T"]
+            outs += [ca.mtimes(P[:, grows], Cg).T, ca.mtimes(BQ[:, grows], Cg)]
+            onames += ["U_g_T", "V_g"]
+        F = ca.Function("chain", ins, [ca.densify(o) for o in ca.cse(outs)], names, onames)
         return self._per_type(j, F, "chain")
 
     def _position_call(self, j, F):
@@ -672,44 +791,60 @@ class Assembly:
         n = len(T[j].members)
         return self._per_type(j, F, F.name()).call([w, eta, etad, ca.repmat(self.t, 1, n), pi])
 
-    def _square(self, hub_block, coupling, diag_blocks):
-        """The dense nv x nv matrix [[hub, C], [C^T, blockdiag]] in v order."""
+    def _square(self, hub_block, coupling, diag_blocks, Kuu_inv=None):
+        """The dense nv x nv matrix [[hub, C], [C^T, blockdiag]] in v order;
+        with a coupling the rows and columns of ``u`` lead and are
+        eliminated, ``K_rr - K_ru K_uu^-1 K_ur`` (``Kuu_inv``): the mass
+        matrix of the speeds (Koenig's ``-|Z|^2/2 mass``, rank 3)."""
         Mb = ca.diagcat(*[b for blocks in diag_blocks for b in blocks])
-        M = ca.vertcat(ca.horzcat(hub_block, coupling), ca.horzcat(coupling.T, ca.densify(Mb)))
+        M = ca.densify(ca.vertcat(ca.horzcat(hub_block, coupling), ca.horzcat(coupling.T, ca.densify(Mb))))
+        na = self.na
+        if na:
+            Kc = M[:na, na:]
+            M = M[na:, na:] - ca.mtimes(Kc.T, ca.mtimes(Kuu_inv, Kc))
         order = self._order()
         return ca.densify(_runs(_runs(ca.densify(M), order, 0), order, 1))
 
-    def mass_matrix(self):
-        """MX: M (dense, v order), its pivots and their scales (those of the rhs)."""
+    def _mass_pieces(self):
+        """MX: the hub block (over the hub unknowns), its coupling to the
+        instances, the instances' diagonal blocks, ``K_uu^-1`` (None without
+        a coupling), the pivots and scales, and the per-type mass outputs."""
         T = self.pl.types
-        nH = len(self.H)
+        nH, na = self.nHe, self.na
         outs = [self._position_call(j, L.mass()) for j, L in enumerate(self.locals)]
-        zero = [ca.MX.zeros(3, len(ty.members)) for ty in T]
+        zero = [ca.MX.zeros(L.nw, len(ty.members)) for L, ty in zip(self.locals, T)]
         Mi, _, di = self._lifted([(o[2], zero[j], o[2]) for j, o in enumerate(outs)], self.std0)
         Si = self._lifted([(o[6], zero[j], o[6]) for j, o in enumerate(outs)], self.std0)[0]
         Bm = self._b_matrices(self.std0)
         cpl = []
         for j, (L, o) in enumerate(zip(self.locals, outs)):
-            Bs, Mwe = ca.SX.sym("B", 3, nH), ca.SX.sym("M_we", 3, L.ne)
+            Bs, Mwe = ca.SX.sym("B", L.nw, nH), ca.SX.sym("M_we", L.nw, L.ne)
             F = ca.Function("couple", [Bs, Mwe], [ca.densify(ca.mtimes(Bs.T, Mwe))], ["B", "M_we"], ["M_he"])
             cpl.append(self._per_type(j, F, "couple").call([Bm[j], o[1]])[0])
         M0, _ = self._rest()
         Ms, Ss, ds = ca.SX.sym("M_i", nH, nH), ca.SX.sym("S_i", nH, nH), ca.SX.sym("d_i", nH)
-        fac = linalg.ldl(ca.SX(M0[self.H, self.H]) + Ss)
-        piv = ca.vertcat(*fac.pivots) if self.H else ca.SX(0, 1)
-        hub = self._sx("hub_mass", [Ms, Ss, ds],
-                       [ca.SX(M0[self.H, self.H]) + Ms, piv, ca.fabs(ca.diag(ca.SX(M0[self.H, self.H])) + ds)],
-                       ["M_instances", "S_instances", "diag_instances"], ["M_hh", "pivots", "scale"])
+        fac = linalg.ldl(M0 + Ss)
+        piv = ca.vertcat(*fac.pivots) if nH else ca.SX(0, 1)
+        Khh = M0 + Ms
+        Kinv = linalg.ldl_solve(linalg.ldl(Khh[:na, :na]), ca.SX.eye(na)) if na else ca.SX(0, 0)
+        hub = self._sx("hub_mass", [Ms, Ss, ds], [Khh, piv, ca.fabs(ca.diag(M0) + ds), Kinv],
+                       ["M_instances", "S_instances", "diag_instances"], ["M_hh", "pivots", "scale", "K_uu_inv"])
         Ho = hub.call([*self.std0, Mi, Si, di])
         ne = [L.ne for L in self.locals]
         blocks = [ca.horzsplit(o[0], list(range(0, ne[j] * len(T[j].members) + 1, ne[j]))) for j, o in enumerate(outs)]
-        M = self._square(ca.densify(Ho[0]), ca.densify(ca.horzcat(*cpl)), blocks)
-        pivots = self._stack(Ho[1], [o[4] for o in outs])
-        scale = self._stack(Ho[2], [ca.fabs(o[5]) for o in outs])
+        return ca.densify(Ho[0]), ca.densify(ca.horzcat(*cpl)), blocks, (Ho[3] if na else None), Ho[1], Ho[2], outs
+
+    def mass_matrix(self):
+        """MX: M (dense, v order), its pivots and their scales (those of the rhs)."""
+        Khh, cpl, blocks, Kinv, piv, sc, outs = self._mass_pieces()
+        M = self._square(Khh, cpl, blocks, Kinv)
+        pivots = self._stack_aux(piv, [o[4] for o in outs])
+        scale = self._stack_aux(sc, [ca.fabs(o[5]) for o in outs])
         return M, pivots, scale
 
     def forcing(self):
-        """MX: f of M v_dot = f (v order)."""
+        """MX: f of M v_dot = f (v order); with a coupling, ``f_r - K_ru K_uu^-1 f_u``
+        (the row of ``u`` eliminated as in :meth:`_square`)."""
         T = self.pl.types
         G = self._columns()
         g = self._sx("gather_f", [], sum(G, []), [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
@@ -717,33 +852,49 @@ class Assembly:
         outs = [self._call_type(j, L.forcing(), "type_forcing", cols[6 * j:6 * j + 6])
                 for j, L in enumerate(self.locals)]
         _, f0 = self._rest()
-        fw_in = self._syms("f_w", lambda j: 3)
+        fw_in = self._syms("f_w", self._nw)
         gf_in = self._field_syms("g_field")
-        hub = self._sx("hub_forcing", fw_in + gf_in, [ca.SX(f0[self.H]) + self._lift(fw_in) + self._liftp(gf_in)],
+        hub = self._sx("hub_forcing", fw_in + gf_in, [f0 + self._lift(fw_in) + self._liftp(gf_in)],
                        [f"f_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj], ["f_h"])
         fh = hub.call([*self.std, *[o[1] for o in outs], *[outs[j][2] for j in self.fj]])[0]
-        return self._stack(fh, [o[0] for o in outs])
+        na = self.na
+        if not na:
+            return self._stack(fh, [o[0] for o in outs])
+        Khh, cpl, _, Kinv, _, _, _ = self._mass_pieces()
+        f = ca.vertcat(fh[na:], *[ca.vec(o[0]) for o in outs])
+        Kc = ca.horzcat(Khh[:na, na:], cpl[:na, :])
+        f = f - ca.mtimes(Kc.T, ca.mtimes(Kinv, fh[:na]))
+        return f[self._order()]
 
     def energy(self):
-        """MX: [T, V, T + V, Jacobi] and the body momentum rows ``dT/dv_H``."""
+        """MX: [T, V, T + V, Jacobi] and the body momentum rows ``dT/dv_H``.
+        With a coupling the instances' energies hold ``u . z`` and
+        ``lambda . y``: the hub adds ``mass |u|^2/2`` (their sum is then
+        ``-|Z|^2/2 mass``) and ``-Y^T W Y/2``; their momenta are those of the
+        true energies (``dL/du = 0`` at ``u``)."""
         T = self.pl.types
         outs = [self._position_call(j, L.energy()) for j, L in enumerate(self.locals)]
         r = self.pl.rest
         v = self.m.v
         pv0 = ca.gradient(r["T"], v)
-        ins = [ca.SX.sym(f"{k}_{j}", rows, len(ty.members)) for k, rows in (("T", 1), ("V", 1), ("pv", 1), ("H", 3))
+        ins = [ca.SX.sym(f"{k}_{j}", rows(j), len(ty.members))
+               for k, rows in (("T", lambda j: 1), ("V", lambda j: 1), ("pv", lambda j: 1), ("H", self._nw))
                for j, ty in enumerate(T)]
         nT = len(T)
         Tk, Vk, pvk, Hk = (ins[i * nT:(i + 1) * nT] for i in range(4))
         Tt = r["T"] + sum((ca.sum2(a) for a in Tk), ca.SX(0))
         Vt = r["V"] + sum((ca.sum2(a) for a in Vk), ca.SX(0))
+        if self.cp is not None:
+            cp = self.cp
+            Tt = Tt + 0.5 * cp.mass * ca.dot(self.u, self.u)
+            Vt = Vt - 0.5 * ca.dot(cp.Y, ca.mtimes(cp.W, cp.Y))
         pvv = ca.dot(pv0, v) + sum((ca.sum2(a) for a in pvk), ca.SX(0))
         for j, ty in enumerate(T):            # p_e . eta_dot + H . w counts H . (C^T w_0), w_0 = w - E v, too
             for c, inst in enumerate(ty.members):
                 w0 = inst.w - ca.mtimes(ca.jacobian(inst.w, v), v)
                 if not (ca.SX(w0).is_zero()):
-                    pvv = pvv - ca.dot(Hk[j][:, c], ca.mtimes(inst.C.T, w0))
-        pH = ca.SX(pv0[self.H]) + self._lift(Hk)
+                    pvv = pvv - ca.dot(Hk[j][:3, c], ca.mtimes(inst.C.T, w0))
+        pH = ca.SX(pv0[self.H]) + self._hub(self._lift(Hk))
         hub = self._sx("hub_energy", ins, [ca.vertcat(Tt, Vt, Tt + Vt, pvv - (Tt - Vt)), pH],
                        [f"{k}_{j}" for k in ("T", "V", "pv", "H") for j in range(nT)], ["e", "p_h"])
         return hub.call([*self.std0, *[o[0] for o in outs], *[o[1] for o in outs], *[o[2] for o in outs],
@@ -769,9 +920,9 @@ class Assembly:
 
     def _proj(self, j, X, vb):
         """Per instance ``X_w^T vbar_e`` (3 x n), mapped."""
-        ne = self.locals[j].ne
-        Xs, v = ca.SX.sym("X", ne, 4), ca.SX.sym("v", ne)
-        F = ca.Function("proj", [Xs, v], [ca.mtimes(Xs[:, :3].T, v)], ["X", "v"], ["s"])
+        ne, nw = self.locals[j].ne, self.locals[j].nw
+        Xs, v = ca.SX.sym("X", ne, nw + 1), ca.SX.sym("v", ne)
+        F = ca.Function("proj", [Xs, v], [ca.mtimes(Xs[:, :nw].T, v)], ["X", "v"], ["s"])
         return self._per_type(j, F, "proj")(X, vb)
 
 

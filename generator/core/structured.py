@@ -30,6 +30,7 @@ type around two small SX functions (gathering the instance arguments from
 type once and loops over its instances.  :func:`plan` decides whether a
 model takes this path (:data:`MIN_INSTANCES`) and says why not otherwise.
 """
+import dataclasses
 from dataclasses import dataclass
 
 import casadi as ca
@@ -60,7 +61,8 @@ class Instance:
     ``w_dot`` of its rate that does not depend on the accelerations
     (``dw/dt`` at ``v_dot = 0``), its :class:`LocalForm` and
     ``C``, the rotation from the local form's axes to the frame's
-    (``LocalForm.C``, the identity when ``None``)."""
+    (``LocalForm.C``, the identity when ``None``).  ``gathered``: the entries
+    of ``pi`` that hold a coupling's gathered argument (:func:`_couple`)."""
     name: str
     speeds: list
     coords: list
@@ -68,6 +70,7 @@ class Instance:
     wdot: ca.SX
     local: LocalForm
     C: ca.SX
+    gathered: tuple = ()
 
 
 @dataclass
@@ -151,7 +154,8 @@ def _plan(eq, min_states):
     if any(ca.depends_on(inst.w, mine) for inst in placed):
         return "a frame's angular velocity depends on an instance's coordinates or speeds"
     for inst, term in zip(placed, terms):
-        if ca.depends_on(inst.local.pi_value, mine):
+        own_pi = [inst.local.pi_value[k] for k in range(inst.local.pi.numel()) if k not in inst.gathered]
+        if own_pi and ca.depends_on(ca.vertcat(*own_pi), mine):
             return f"instance {term.name!r}: an argument depends on an instance's coordinates or speeds"
         own_vars = set(inst.speeds), set(inst.coords)
         others = ca.vertcat(*[v[i] for i in own if i not in own_vars[0]],
@@ -192,7 +196,29 @@ def _place(m, term):
         return ("its frame's angular velocity is an expression of the coordinates or speeds and the "
                 "component gives no local form that reproduces its energies")
     C = ca.SX.eye(3) if local.C is None else ca.SX(local.C)
-    return Instance(term.name, speeds, coords, w, wdot, local, C)
+    gathered = ()
+    if term.z is not None:
+        if m.coupling is None:
+            return "it gave coupling shares but the model has no coupling"
+        local, gathered = _couple(m, local, C)
+    return Instance(term.name, speeds, coords, w, wdot, local, C, gathered)
+
+
+def _couple(m, loc, C):
+    """``(loc, gathered)``: the local form of a coupled instance with the
+    coupling's position-level argument ``lambda = W Y`` (hub axes; ``Y`` the
+    sum of every instance's share) as three more entries of ``pi``, valued
+    ``C^T lambda`` and entering ``V`` as ``lambda . y``: its gradient is that
+    of ``1/2 Y^T W Y`` in the instance's coordinates.  The velocity-level
+    part, ``-|Z|^2/2 mass``, goes through the auxiliary velocity
+    (:class:`~generator.core.schur.Local`, docs/structured.md)."""
+    cp = m.coupling
+    lam = ca.SX.sym("lambda", 3)
+    k0 = loc.pi.numel()
+    pd = None if loc.pi_dot is None else ca.vertcat(loc.pi_dot, ca.SX.zeros(3))
+    out = dataclasses.replace(loc, V=loc.V + ca.dot(lam, loc.y), pi=ca.vertcat(loc.pi, lam),
+                              pi_value=ca.vertcat(loc.pi_value, ca.mtimes(C.T, ca.mtimes(cp.W, cp.Y))), pi_dot=pd)
+    return out, tuple(range(k0, k0 + 3))
 
 
 def _member(s, vec):
@@ -214,14 +240,16 @@ def _substituted(m, term, w):
             return None
         old.append(w)
         new.append(wl)
-    T, V, R = ca.substitute([term.T, term.V, term.R], [ca.vertcat(*old)], [ca.vertcat(*new)])
-    e = ca.vertcat(T, V, R)
+    shares = [ca.SX.zeros(3) if a is None else a for a in (term.z, term.y)]
+    T, V, R, z, y = ca.substitute([term.T, term.V, term.R] + shares, [ca.vertcat(*old)], [ca.vertcat(*new)])
+    e = ca.vertcat(T, V, R, z, y)
     hub_q = [m.q[i] for i in range(m.q.numel()) if ca.depends_on(e, m.q[i])]   # a field of the hub's attitude
     pq = ca.SX.sym("pi_q", len(hub_q))
     if hub_q:
-        T, V, R = ca.substitute([T, V, R], [ca.vertcat(*hub_q)], [pq])
+        T, V, R, z, y = ca.substitute([T, V, R, z, y], [ca.vertcat(*hub_q)], [pq])
     pi, pi_value, pi_dot = with_rates(m, ca.vertcat(pi, pq), ca.vertcat(m.p, *hub_q))
-    return LocalForm(T, V, R, wl, eta, etad, t, pi, pi_value, None, pi_dot)
+    z, y = (None, None) if term.z is None else (z, y)
+    return LocalForm(T, V, R, wl, eta, etad, t, pi, pi_value, None, pi_dot, z, y)
 
 
 def _checked_local(m, term, w):
@@ -242,7 +270,7 @@ def _agrees(m, term, w, loc):
     """Whether ``loc`` gives the instance's energies and their partial time
     derivative (through ``t``, ``w`` and ``pi_dot``) at one random point."""
     ne = term.eta.numel()
-    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel():
+    if loc.eta.numel() != ne or loc.pi.numel() != loc.pi_value.numel() or (loc.z is None) != (term.z is None):
         return False
     rates = set(loc.rates().values())
     if any(ca.depends_on(loc.pi_value[k], m.v) for k in range(loc.pi.numel()) if k not in rates):
@@ -250,6 +278,8 @@ def _agrees(m, term, w, loc):
     rng = np.random.default_rng(7)
     wl = w if loc.C is None else ca.mtimes(ca.SX(loc.C).T, w)
     e = ca.vertcat(term.T, term.V, term.R)
+    if term.z is not None:             # the coupling shares, in the hub's axes
+        e = ca.vertcat(e, term.z, term.y)
     # d/dt at zero accelerations, along (q, t); the speeds are held
     along, qdot = ca.vertcat(m.q, m.t), ca.vertcat(m.qdot(), 1)
     glob = ca.Function("g", [m.x, m.p, m.t], [e, ca.jtimes(e, along, qdot), wl, ca.jtimes(wl, along, qdot),
@@ -258,6 +288,9 @@ def _agrees(m, term, w, loc):
     e, edot, wv, wdot, piv = glob(x, p, t)
     vals = ca.Function("v", [m.x], [term.eta, term.eta_dot])(x)
     el = ca.vertcat(loc.T, loc.V, loc.R)
+    if loc.z is not None:               # C: numbers at this point (it may hold the parameters)
+        Cl = ca.DM.eye(3) if loc.C is None else ca.Function("C", [m.p], [ca.SX(loc.C)])(p)
+        el = ca.vertcat(el, ca.mtimes(Cl, loc.z), ca.mtimes(Cl, loc.y))
     pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
     wd = ca.SX.sym("wd", 3)
     dl = ca.jtimes(el, ca.vertcat(loc.w, loc.eta, loc.t, loc.pi), ca.vertcat(wd, loc.eta_dot, 1, pd))
@@ -273,8 +306,8 @@ def field_entries(m, members):
     some member (a field such as the local vertical): the hub rows get
     ``(d pi_dot/d v_H)^T dL/dpi`` through them (:mod:`generator.core.schur`)."""
     loc = members[0].local
-    rates = set(loc.rates().values())
-    return [k for k in range(loc.pi.numel()) if k not in rates
+    skip = set(loc.rates().values()) | set(members[0].gathered)     # a gathered argument is no field
+    return [k for k in range(loc.pi.numel()) if k not in skip
             and any(ca.depends_on(inst.local.pi_value[k], m.q) for inst in members)]
 
 
@@ -286,8 +319,9 @@ def _types(m, placed):
     for inst in placed:
         loc = inst.local
         pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
+        shares = [] if loc.z is None else [loc.z, loc.y]
         key = ca.Function("energies", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi],
-                          [ca.vertcat(loc.T, loc.V, loc.R), pd]).serialize()
+                          [ca.vertcat(loc.T, loc.V, loc.R, *shares), pd]).serialize()
         if key not in index:
             index[key] = len(groups)
             groups.append([])
