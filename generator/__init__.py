@@ -57,7 +57,7 @@ from .components.fe_readers import read_fe_abaqus, read_fe_dmig, read_fe_matrix_
 from .components.fe_build import fe_assemble, fe_beam, fe_point_mass
 from .components.fe_plate import fe_plate
 from .components.deploy import (PROFILES, Assembly, Deployment, MassCentreShift, Profile, deployment_profile,
-                                rigid_element, stowed_mass)
+                                mass_centre_shift, rigid_element, stowed_mass)
 from .components.orbit import (INDEPENDENT, GravityGradient, KeplerOrbit, Libration, OrbitCoordinates,
                                add_libration, eccentric_from_mean, gravity_gradient, gravity_gradient_inertia,
                                to_true_anomaly, true_from_eccentric)
@@ -108,6 +108,7 @@ __all__ = [
     "read_fe_abaqus", "read_fe_dmig", "fe_beam", "fe_plate", "fe_assemble", "fe_point_mass",
     # deployment
     "Deployment", "Profile", "PROFILES", "deployment_profile", "stowed_mass", "Assembly", "MassCentreShift",
+    "mass_centre_shift",
     "rigid_element",
     # orbit and gravity gradient
     "KeplerOrbit", "OrbitCoordinates", "INDEPENDENT", "add_libration", "Libration", "to_true_anomaly",

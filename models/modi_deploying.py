@@ -44,7 +44,7 @@ orbit) has 3 + 24 coordinates, 54 first-order equations.
 """
 import casadi as ca
 
-from generator import (add_beam, add_libration, add_plate, Assembly, Deployment, deployment_profile,
+from generator import (add_beam, add_libration, add_plate, Assembly, Deployment, deployment_profile, mass_centre_shift,
                        DomainError, eccentric_from_mean, Frame, gravity_gradient, GravityGradient, INDEPENDENT,
                        KeplerOrbit,
                        Model, Option, OrbitCoordinates, rigid_element, Section, stowed_mass, to_true_anomaly,
@@ -120,17 +120,15 @@ def build(n_beams=6, n_plates=0, beam_modes=2, plate_modes_length=2, plate_modes
     dep = {"rate": rate, "L1": P["L1"], "L_stow": L_stow, "gravity": field, "mass_centre": None}
     opts = (n_beams, n_plates, beam_modes, plate_modes_length, plate_modes_width, stiffening == "on")
     if cm_shift == "on":
-        ws = ca.SX.sym("w", 3)            # the undeformed moments, from the appendages on a scratch model
-        pre = Assembly([core])
-        _appendages(Model("scratch"), Frame(ws, name="body"), pre, P, L, dep, *opts)
-        dep["mass_centre"] = pre.mass_centre_shift(ws, field)
+        dep["mass_centre"] = _undeformed(core, P, L, dep, field, *opts)
     _appendages(m, hub, assembly, P, L, dep, *opts)
     # ---- mass centre, gravity gradient, momentum -------------------------------------
     mc = assembly.about_mass_centre(cm_shift == "on")
     m.add_potential_energy(gravity_gradient(o.mu_R3, Assembly([core]).second_moment(), lib.l))   # the core's
     if cm_shift == "on":
         shift, Gamma = dep["mass_centre"], field.tensor()
-        m.add_potential_energy(-ca.dot(shift.S0, ca.mtimes(Gamma, shift.S0)) / shift.M)
+        if shift.S0 is not None:
+            m.add_potential_energy(-ca.dot(shift.S0, ca.mtimes(Gamma, shift.S0)) / shift.M)
         m.add_coupling(shift.M, -2 * Gamma / shift.M)
     m.set_angular_momentum(ca.mtimes(lib.C_bN.T, mc.H), mc.H)
     if nonlinear == "off":
@@ -225,23 +223,50 @@ def _appendages(m, hub, assembly, P, L, dep, n_beams, n_plates, beam_modes, plat
                 plate_modes_width, stiffening):
     """The deploying beams and plates on the central body, their mass
     elements recorded in ``assembly``."""
-    rate, L1, L_stow, field, shift = dep["rate"], dep["L1"], dep["L_stow"], dep["gravity"], dep["mass_centre"]
     for j in range(n_beams):
         A = appendage_axes(*BEAM_DIRECTIONS[j])
-        bm = add_beam(m, hub, f"beam{j + 1}", L=L, section=Section(P["rhoA"], P["EI_v"], P["EI_w"]),
-                      root=P["r_hub"] * A[:, 0], axes=A, modes=beam_modes, stiffening=stiffening,
-                      deployment=Deployment(rate, stowed_mass(P["rhoA"], L1, L, L_stow)), gravity=field,
-                      mass_centre=shift)
-        assembly.add(*bm.elements)
+        assembly.add(*_beam(m, hub, f"beam{j + 1}", A, P, L, dep, beam_modes, stiffening).elements)
     for j in range(n_plates):
         A = appendage_axes(*PLATE_DIRECTIONS[j])
-        rho_h, width = P["rho_h"], P["width"]
-        pl = add_plate(m, hub, f"plate{j + 1}", a=L, b=width, rho_h=rho_h, D=P["D"], nu=P["nu"],
-                       root=P["r_hub"] * A[:, 0], axes=A, modes_length=plate_modes_length,
-                       modes_width=plate_modes_width, stiffening=stiffening,
-                       deployment=Deployment(rate, stowed_mass(rho_h * width, L1, L, L_stow)), gravity=field,
-                       mass_centre=shift)
-        assembly.add(*pl.elements)
+        assembly.add(*_plate(m, hub, f"plate{j + 1}", A, P, L, dep, plate_modes_length, plate_modes_width,
+                             stiffening).elements)
+
+
+def _beam(m, hub, name, A, P, L, dep, modes, stiffening):
+    rate, L1, L_stow = dep["rate"], dep["L1"], dep["L_stow"]
+    return add_beam(m, hub, name, L=L, section=Section(P["rhoA"], P["EI_v"], P["EI_w"]),
+                    root=P["r_hub"] * A[:, 0], axes=A, modes=modes, stiffening=stiffening,
+                    deployment=Deployment(rate, stowed_mass(P["rhoA"], L1, L, L_stow)), gravity=dep["gravity"],
+                    mass_centre=dep["mass_centre"])
+
+
+def _plate(m, hub, name, A, P, L, dep, modes_length, modes_width, stiffening):
+    rate, L1, L_stow = dep["rate"], dep["L1"], dep["L_stow"]
+    rho_h, width = P["rho_h"], P["width"]
+    return add_plate(m, hub, name, a=L, b=width, rho_h=rho_h, D=P["D"], nu=P["nu"], root=P["r_hub"] * A[:, 0],
+                     axes=A, modes_length=modes_length, modes_width=modes_width, stiffening=stiffening,
+                     deployment=Deployment(rate, stowed_mass(rho_h * width, L1, L, L_stow)), gravity=dep["gravity"],
+                     mass_centre=dep["mass_centre"])
+
+
+def _undeformed(core, P, L, dep, field, n_beams, n_plates, beam_modes, plate_modes_length, plate_modes_width,
+                stiffening):
+    """The vehicle's undeformed moments (a MassCentreShift): each kind of
+    appendage built once, in its own axes, on a scratch model whose frame
+    rates are symbols, and turned into each of its directions, so that
+    opposite copies cancel exactly (the symmetric headline: S0 = n = 0)."""
+    ws = ca.SX.sym("w", 3)
+    frame, eye = Frame(ws, name="body"), ca.DM.eye(3)
+    dep = dict(dep, mass_centre=None)
+    kinds = ((n_beams, BEAM_DIRECTIONS, lambda sc: _beam(sc, frame, "b", eye, P, L, dep, beam_modes, stiffening)),
+             (n_plates, PLATE_DIRECTIONS, lambda sc: _plate(sc, frame, "p", eye, P, L, dep, plate_modes_length,
+                                                           plate_modes_width, stiffening)))
+    parts = [(Assembly([core]), [eye])]
+    for count, directions, build in kinds:
+        if count:
+            parts.append((Assembly(build(Model("scratch")).elements),
+                          [appendage_axes(*d) for d in directions[:count]]))
+    return mass_centre_shift(parts, ws, field)
 
 
 def _outputs(m, mc, L, L_dot, o):

@@ -250,17 +250,19 @@ class Assembly:
                 H = H + ca.mtimes(Io, e.w)
         return H
 
+    def undeformed(self, w):
+        """``(M, S0, n)``: the mass and, at zero deformation, the first moment
+        and the velocity moment at ``w = 0`` (``w``: the frame rates, symbols)."""
+        small = self.small
+        S0 = truncate(self.first_moment(), small, 0)
+        return self.mass(), S0, ca.substitute(truncate(self.velocity_moment(), small, 0), ca.SX(w), ca.SX.zeros(3))
+
     def mass_centre_shift(self, w, gravity=None):
         """The :class:`MassCentreShift` of these elements (the whole
         vehicle's, built before its appendages are coupled), ``w`` their
-        frame's angular velocity, ``gravity`` a
+        frame's angular velocity (symbols), ``gravity`` a
         :class:`~generator.components.orbit.GravityGradient` or None."""
-        small = self.small
-        M = self.mass()
-        S0 = truncate(self.first_moment(), small, 0)
-        n = ca.substitute(truncate(self.velocity_moment(), small, 0), ca.SX(w), ca.SX.zeros(3))
-        g0 = None if gravity is None else ca.mtimes(gravity.tensor(), S0) / M
-        return MassCentreShift(M, S0, n, g0)
+        return mass_centre_shift([(self, [ca.DM.eye(3)])], w, gravity)
 
     # -- about the instantaneous mass centre C --------------------------------------
     def about_mass_centre(self, cm_shift=True):
@@ -323,15 +325,41 @@ class MassCentreShift:
 
     def terms(self, w, elements):
         """``(T, V, z, y)`` of the appendage whose mass elements are
-        ``elements`` on a frame of angular velocity ``w`` (class docstring)."""
+        ``elements`` on a frame of angular velocity ``w`` (class docstring).
+        ``S0``, ``n`` or ``g0`` None: identically zero (a symmetric vehicle),
+        and so are their terms."""
         a = Assembly(elements)
         small = a.small
         S0k, S1k, S2k = by_degree(a.first_moment(), small)
         P0k, P1k, P2k = by_degree(a.velocity_moment(), small)
-        P0 = ca.cross(ca.SX(w), ca.SX(self.S0)) + ca.SX(self.n)
-        T = -ca.dot(P0, P2k) / self.M
-        V = ca.SX(0) if self.g0 is None else -2 * ca.dot(ca.SX(self.g0), S1k + S2k)
+        T = V = ca.SX(0)
+        if self.S0 is not None or self.n is not None:
+            P0 = ca.SX.zeros(3) if self.S0 is None else ca.cross(ca.SX(w), ca.SX(self.S0))
+            P0 = P0 if self.n is None else P0 + ca.SX(self.n)
+            T = -ca.dot(P0, P2k) / self.M
+        if self.g0 is not None:
+            V = -2 * ca.dot(ca.SX(self.g0), S1k + S2k)
         return T, V, P0k + P1k, S1k
+
+
+def mass_centre_shift(parts, w, gravity=None):
+    """The :class:`MassCentreShift` of a vehicle made of ``parts``, pairs
+    ``(assembly, rotations)``: the mass elements of one part in its own axes
+    (frame rates ``w``, symbols) and the constant rotations of its copies
+    (the identity for the central body).  One part stands for its copies, so
+    that opposite copies cancel exactly: ``S0``, ``n``, ``g0`` that are then
+    structurally zero (Modi's symmetric headline) are None, and so are their
+    terms."""
+    M, S0, n = ca.SX(0), ca.SX.zeros(3), ca.SX.zeros(3)
+    for assembly, rotations in parts:
+        m_a, s_a, n_a = assembly.undeformed(w)
+        for C in rotations:
+            M = M + m_a
+            S0 = S0 + ca.mtimes(ca.SX(C), s_a)
+            n = n + ca.mtimes(ca.SX(C), n_a)
+    g0 = None if gravity is None else ca.mtimes(gravity.tensor(), S0) / M
+    zero = (lambda a: None if a is None or ca.SX(a).is_zero() else a)
+    return MassCentreShift(M, zero(S0), zero(n), zero(g0))
 
 
 @dataclass
@@ -347,4 +375,4 @@ class MassCentre:
 
 
 __all__ = ["PROFILES", "Profile", "deployment_profile", "stowed_mass", "Continuum", "Rigid", "rigid_element",
-           "Assembly", "MassCentre", "MassCentreShift", "by_degree"]
+           "Assembly", "MassCentre", "MassCentreShift", "by_degree", "mass_centre_shift"]

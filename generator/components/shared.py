@@ -96,7 +96,8 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         term = terms[-1]
         pi = ca.vertcat(*syms) if syms else ca.SX(0, 1)
         pi_value = ca.vertcat(*vals) if vals else ca.SX(0, 1)
-        pi, pi_value, pi_dot = with_rates(m, pi, pi_value)
+        shares = [] if term.z is None else [term.z]
+        pi, pi_value, pi_dot = with_rates(m, pi, pi_value, ca.vertcat(term.T, *shares))
         return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
                          None if axes is None else ca.SX(axes), pi_dot, term.z, term.y)
     return local

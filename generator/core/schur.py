@@ -250,9 +250,9 @@ def field_coupling(m, inst, field, H):
     ``(dq_dot/dv)^T (dpi/dq)^T dL/dpi``.  ``None`` without field entries."""
     if not field:
         return None
-    loc = inst.local
-    rate = loc.rates()
-    return ca.jacobian(ca.vertcat(*[loc.pi_value[rate[k]] for k in field]), m.v)[:, H]
+    val = ca.vertcat(*[inst.local.pi_value[k] for k in field])
+    rate = ca.jtimes(val, ca.vertcat(m.q, m.t), ca.vertcat(m.qdot(), 1))
+    return ca.jacobian(rate, m.v)[:, H]
 
 
 def _columns(m, pl, Qa, Bs, a_h=None, u=None):
@@ -303,6 +303,10 @@ class Assembly:
                   for ty, L in zip(pl.types, self.locals)]
         self.Bp = [[self._extendp(field_coupling(self.m, inst, L.field, self.H)) for inst in ty.members]
                    for ty, L in zip(pl.types, self.locals)]
+        # per type, the union sparsity of its instances' B: the mapped functions
+        # that multiply by B (lift, couple, chain) skip its structural zeros
+        self.Bsp = [_union([ca.SX(L.nw, self.nHe) if B is None else ca.sparsify(B) for B in Bs])
+                    for Bs, L in zip(self.B, self.locals)]
         self.fj = [j for j, L in enumerate(self.locals) if L.nf]      # the types with field entries
         self._rhs = None
 
@@ -312,11 +316,16 @@ class Assembly:
         if not self.na and B is None:
             return None
         nH = len(self.H)
-        rot = ca.SX.zeros(3, nH) if B is None else B
-        rows = [ca.horzcat(ca.SX.zeros(3, self.na), rot)]
+        rot = ca.SX(3, nH) if B is None else B
+        rows = [ca.horzcat(ca.SX(3, self.na), rot)]
         if nw > 3:
-            rows.append(ca.horzcat(inst.C.T, ca.SX.zeros(3, nH)))
+            rows.append(ca.horzcat(inst.C.T, ca.SX(3, nH)))
         return ca.vertcat(*rows)
+
+    def _bblock(self, j):
+        """Type j's B side by side (SX, on its union pattern)."""
+        return ca.horzcat(*[ca.project(ca.SX(self.Bsp[j]) if B is None else ca.sparsify(B), self.Bsp[j])
+                            for B in self.B[j]])
 
     def _extendp(self, Bp):
         return None if Bp is None else ca.horzcat(ca.SX.zeros(Bp.size1(), self.na), Bp)
@@ -486,9 +495,7 @@ class Assembly:
     def _b_matrices(self, std):
         """MX per type: the instances' B (3 x nH each, side by side; zero
         for a prescribed frame), gathered from ``std`` = (t, x, u, p)."""
-        nH = self.nHe
-        outs = [ca.densify(ca.horzcat(*[ca.SX.zeros(L.nw, nH) if B is None else B for B in Bs]))
-                for Bs, L in zip(self.B, self.locals)]
+        outs = [self._bblock(j) for j in range(len(self.B))]
         return self._sx("gather_B", [], outs, [], [f"B_{j}" for j in range(len(self.B))]).call(std)
 
     def _lifted(self, per_type, std=None):
@@ -502,7 +509,7 @@ class Assembly:
         Bm = self._b_matrices(self.std if std is None else std)
         for j, (A, b, C) in enumerate(per_type):
             n, nw = len(self.pl.types[j].members), self.locals[j].nw
-            As, bs, Cs, Bs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw), ca.SX.sym("B", nw, nH)
+            As, bs, Cs, Bs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw), ca.SX.sym("B", self.Bsp[j])
             F = ca.Function("lift", [As, bs, Cs, Bs],
                             [ca.densify(e) for e in ca.cse([ca.mtimes([Bs.T, As, Bs]), ca.mtimes(Bs.T, bs),
                                                             ca.diag(ca.mtimes([Bs.T, Cs, Bs]))])],
@@ -657,8 +664,8 @@ class Assembly:
         for L, ty, mk in zip(self.locals, T, masks):
             gi = ty.members[0].gathered
             grows.append([] if L.nw == 3 else [3, 4, 5] + [L.nw + 2 * L.ne + mk.index(k) for k in gi])
-        outs = [self._call_type(j, L.jac(masks[j]), "type_jac", full[j], r["a_e"][j])
-                for j, L in enumerate(self.locals)]
+        jfs = [L.jac(masks[j]) for j, L in enumerate(self.locals)]
+        outs = [self._call_type(j, F, "type_jac", full[j], r["a_e"][j]) for j, F in enumerate(jfs)]
         z = ca.vertcat(eq.x, eq.u, eq.p)
         nz, nq, nH = z.numel(), eq.q.numel(), self.nHe
         own = []
@@ -670,7 +677,10 @@ class Assembly:
         cols = self._columns(ah)
         Rh, rw_in, gf_in = self._hub_residual(ah)
         Sh = ca.SX.sym("S_hub", nH, nH)
-        D = ca.jacobian(Rh, z)
+        # the derivatives with respect to the shared columns and to the own ones apart
+        # (each by its own sweep: the full dz and slices cost up to twice as much)
+        z_sh, z_own = ca.vertcat(*[z[k] for k in shared]), ca.vertcat(*[z[k] for k in own])
+        D_sh, D_own = ca.jacobian(Rh, z_sh), ca.jacobian(Rh, z_own)
         # per instance: G = dl/dz split into the shared columns and its own,
         # each on the union pattern of its type, and B (nw x nH); the chain
         # rule itself is one mapped function per type
@@ -683,9 +693,9 @@ class Assembly:
             sel = ca.DM(ca.Sparsity.triplet(nl, nl, keep, keep), 1.0)
             for c, inst in enumerate(ty.members):
                 w_, eta_, etad_, pi_, qe_, al_ = (cc[:, c] for cc in cs)
-                G = ca.jacobian(ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_), z)
-                Gs.append(G[:, shared])
-                Go_k = G[:, own[k_own:k_own + 2 * len(inst.speeds)]]
+                lk = ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_)
+                Gs.append(ca.jacobian(lk, z_sh))
+                Go_k = ca.jacobian(lk, z_own[k_own:k_own + 2 * len(inst.speeds)])
                 if grows[j]:           # the gathered rows' own columns: in the rank-6 term
                     Go_k = ca.vertcat(ca.mtimes(sel, Go_k[:nl, :]), Go_k[nl:, :])
                 Go.append(Go_k)
@@ -693,18 +703,18 @@ class Assembly:
             ps, po = _union(Gs), _union(Go)
             gs.append(ca.horzcat(*[ca.project(g, ps) for g in Gs]))
             go.append(ca.horzcat(*[ca.project(g, po) for g in Go]))
-            bs.append(ca.horzcat(*[ca.SX.zeros(self.locals[j].nw, nH) if B is None else B for B in self.B[j]]))
-            chains.append(self._chain(j, nls[j], ps, po, nH, grows[j]))
+            bs.append(self._bblock(j))
+            chains.append(self._chain(j, jfs[j], ps, po, nH, grows[j]))
         Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
         extra, extra_names = [], []
         if self.cp is not None:        # dg/dz_own and each coupled instance's C^T
             g = ca.vertcat(self.u, ca.mtimes(self.cp.W, self.cp.Y))
-            extra = [ca.densify(ca.jacobian(g, z)[:, own])]
+            extra = [ca.densify(ca.jacobian(g, z_own))]
             extra += [ca.horzcat(*[inst.C.T for inst in ty.members]) for ty, gr in zip(T, grows) if gr]
             extra_names = ["dg_own"] + [f"C_T_{j}" for j, gr in enumerate(grows) if gr]
-        hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D[:, shared], -D[:, own], Sinv, dq] + gs + go + bs
+        hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D_sh, -D_own, Sinv, dq] + gs + go + bs
                        + bps + extra, ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"]
                        + [f"g_field_{j}" for j in self.fj],
                        ["R_shared", "R_own", "S_inv", "dqdot"] + [f"G_shared_{j}" for j in range(len(T))]
@@ -751,30 +761,36 @@ class Assembly:
         Jv = _runs(Jv, self._order(), 0)
         return ca.densify(ca.vertcat(dqm, _runs(Jv, _inverse(shared + own), 1)))
 
-    def _chain(self, j, nl, ps, po, nH, grows=()):
+    def _chain(self, j, jf, ps, po, nH, grows=()):
         """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X
         [, Q_field, B_field] [, C^T]) -> Y_shared^T, Y_own, B^T Q G_shared,
         B^T Q G_own, (X_w B)^T [, (P_g C_g)^T, B^T Q_g C_g] with Y = P G
         (``ps``, ``po``: the patterns of the G blocks; with field entries
         ``B^T Q`` has ``B_pi^T dg/dl`` too; ``grows``: the columns of the
-        gathered ``(u, lambda)``, ``C_g = diag(C^T, C^T)``)."""
+        gathered ``(u, lambda)``, ``C_g = diag(C^T, C^T)``; ``jf``: the type's
+        local Jacobian function, whose output patterns P, Q and Q_field keep)."""
         ne, nf, nw = self.locals[j].ne, self.locals[j].nf, self.locals[j].nw
-        P, Q = ca.SX.sym("P", ne, nl), ca.SX.sym("Q", nw, nl)
+        P, Q = ca.SX.sym("P", jf.sparsity_out(0)), ca.SX.sym("Q", jf.sparsity_out(1))
+        nl = P.size2()
         Gs, Go = ca.SX.sym("Gs", ps), ca.SX.sym("Go", po)
-        B, X = ca.SX.sym("B", nw, nH), ca.SX.sym("X", ne, nw + 1)
+        B, X = ca.SX.sym("B", self.Bsp[j]), ca.SX.sym("X", ne, nw + 1)
         ins, names = [P, Q, Gs, Go, B, X], ["P", "Q", "G_shared", "G_own", "B", "X"]
-        BQ = ca.mtimes(B.T, Q)
+        lifts = [(B, Q)]
         if nf:
-            Qg, Bp = ca.SX.sym("Q_field", nf, nl), ca.SX.sym("B_field", nf, nH)
-            BQ = BQ + ca.mtimes(Bp.T, Qg)
+            Qg, Bp = ca.SX.sym("Q_field", jf.sparsity_out(3)), ca.SX.sym("B_field", nf, nH)
+            lifts.append((Bp, Qg))
             ins, names = ins + [Qg, Bp], names + ["Q_field", "B_field"]
-        outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), ca.mtimes(BQ, Gs), ca.mtimes(BQ, Go), ca.mtimes(X[:, :nw], B).T]
+
+        def lifted(G):             # B^T Q G (+ B_pi^T Q_field G): the narrow products first
+            return sum((ca.mtimes(Bk.T, ca.mtimes(Qk, G)) for Bk, Qk in lifts), ca.SX(nH, G.size2()))
+        outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), lifted(Gs), lifted(Go), ca.mtimes(X[:, :nw], B).T]
         onames = ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"]
         if grows:
             Ct = ca.SX.sym("C_T", 3, 3)
             Cg = ca.diagcat(Ct, Ct)
+            sel = ca.DM(ca.Sparsity.triplet(nl, len(grows), list(grows), list(range(len(grows)))), 1.0)
             ins, names = ins + [Ct], names + ["C_T"]
-            outs += [ca.mtimes(P[:, grows], Cg).T, ca.mtimes(BQ[:, grows], Cg)]
+            outs += [ca.mtimes(P[:, grows], Cg).T, lifted(ca.mtimes(sel, Cg))]
             onames += ["U_g_T", "V_g"]
         F = ca.Function("chain", ins, [ca.densify(o) for o in ca.cse(outs)], names, onames)
         return self._per_type(j, F, "chain")
@@ -818,7 +834,7 @@ class Assembly:
         Bm = self._b_matrices(self.std0)
         cpl = []
         for j, (L, o) in enumerate(zip(self.locals, outs)):
-            Bs, Mwe = ca.SX.sym("B", L.nw, nH), ca.SX.sym("M_we", L.nw, L.ne)
+            Bs, Mwe = ca.SX.sym("B", self.Bsp[j]), ca.SX.sym("M_we", L.nw, L.ne)
             F = ca.Function("couple", [Bs, Mwe], [ca.densify(ca.mtimes(Bs.T, Mwe))], ["B", "M_we"], ["M_he"])
             cpl.append(self._per_type(j, F, "couple").call([Bm[j], o[1]])[0])
         M0, _ = self._rest()

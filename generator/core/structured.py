@@ -96,15 +96,18 @@ class Plan:
     rest: dict
 
 
-def with_rates(m, pi, pi_value):
+def with_rates(m, pi, pi_value, T=None):
     """``(pi, pi_value, pi_dot)`` for per-instance arguments ``pi`` valued
     ``pi_value``: a rate symbol is appended for every entry whose value
     varies in time or with the coordinates (a deploying length, a field such
-    as the local vertical), valued ``d/dt`` at zero accelerations,
-    ``d pi_value/d(q, t) . (q_dot, 1)``; ``pi_dot`` maps each entry to its
-    rate (None when no entry moves)."""
+    as the local vertical) and on which ``T`` depends (the kinetic energy in
+    local symbols, with a coupling share: the time derivative of the
+    momenta runs through it; every moving entry when None), valued ``d/dt``
+    at zero accelerations, ``d pi_value/d(q, t) . (q_dot, 1)``; ``pi_dot``
+    maps each entry to its rate (None when no entry needs one)."""
     along = ca.vertcat(m.q, m.t)
-    moving = [k for k in range(pi.numel()) if ca.depends_on(pi_value[k], along)]
+    moving = [k for k in range(pi.numel()) if ca.depends_on(pi_value[k], along)
+              and (T is None or ca.depends_on(T, pi[k]))]
     if not moving:
         return pi, pi_value, None
     rates = ca.SX.sym("pi_rate", len(moving))
@@ -247,7 +250,8 @@ def _substituted(m, term, w):
     pq = ca.SX.sym("pi_q", len(hub_q))
     if hub_q:
         T, V, R, z, y = ca.substitute([T, V, R, z, y], [ca.vertcat(*hub_q)], [pq])
-    pi, pi_value, pi_dot = with_rates(m, ca.vertcat(pi, pq), ca.vertcat(m.p, *hub_q))
+    pi = ca.vertcat(pi, pq)
+    pi, pi_value, pi_dot = with_rates(m, pi, ca.vertcat(m.p, *hub_q), ca.vertcat(T, z))
     z, y = (None, None) if term.z is None else (z, y)
     return LocalForm(T, V, R, wl, eta, etad, t, pi, pi_value, None, pi_dot, z, y)
 
@@ -277,23 +281,25 @@ def _agrees(m, term, w, loc):
         return False                 # an argument (not a rate) that depends on the speeds
     rng = np.random.default_rng(7)
     wl = w if loc.C is None else ca.mtimes(ca.SX(loc.C).T, w)
-    e = ca.vertcat(term.T, term.V, term.R)
+    e, moving = ca.vertcat(term.T, term.V, term.R), term.T
     if term.z is not None:             # the coupling shares, in the hub's axes
-        e = ca.vertcat(e, term.z, term.y)
-    # d/dt at zero accelerations, along (q, t); the speeds are held
+        e, moving = ca.vertcat(e, term.z, term.y), ca.vertcat(term.T, term.z)
+    # d/dt at zero accelerations, along (q, t), of what the equations
+    # differentiate in time (T, and z through u . z); the speeds are held
     along, qdot = ca.vertcat(m.q, m.t), ca.vertcat(m.qdot(), 1)
-    glob = ca.Function("g", [m.x, m.p, m.t], [e, ca.jtimes(e, along, qdot), wl, ca.jtimes(wl, along, qdot),
+    glob = ca.Function("g", [m.x, m.p, m.t], [e, ca.jtimes(moving, along, qdot), wl, ca.jtimes(wl, along, qdot),
                                                loc.pi_value])
     x, p, t = rng.uniform(0.5, 1.0, m.x.numel()), np.array(m.param_vector()), 0.3
     e, edot, wv, wdot, piv = glob(x, p, t)
     vals = ca.Function("v", [m.x], [term.eta, term.eta_dot])(x)
-    el = ca.vertcat(loc.T, loc.V, loc.R)
+    el, ml = ca.vertcat(loc.T, loc.V, loc.R), loc.T
     if loc.z is not None:               # C: numbers at this point (it may hold the parameters)
         Cl = ca.DM.eye(3) if loc.C is None else ca.Function("C", [m.p], [ca.SX(loc.C)])(p)
         el = ca.vertcat(el, ca.mtimes(Cl, loc.z), ca.mtimes(Cl, loc.y))
+        ml = ca.vertcat(loc.T, ca.mtimes(Cl, loc.z))
     pd = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
     wd = ca.SX.sym("wd", 3)
-    dl = ca.jtimes(el, ca.vertcat(loc.w, loc.eta, loc.t, loc.pi), ca.vertcat(wd, loc.eta_dot, 1, pd))
+    dl = ca.jtimes(ml, ca.vertcat(loc.w, loc.eta, loc.t, loc.pi), ca.vertcat(wd, loc.eta_dot, 1, pd))
     lf = ca.Function("l", [loc.w, loc.eta, loc.eta_dot, loc.t, loc.pi, wd], [el, dl])
     e2, edot2 = lf(wv, vals[0], vals[1], t, piv, wdot)
     ref = np.concatenate([np.array(e).ravel(), np.array(edot).ravel()])
