@@ -123,8 +123,11 @@ class Local:
 
     def forcing(self):
         """(l) -> f_e, f_w (alpha stands for alpha_0: the forcing at zero
-        accelerations) and the field force."""
+        accelerations), the field force and, for a coupled type, the rows of
+        ``u`` in its mass blocks, ``dz/dw`` and ``dz/deta_dot``."""
         outs, names = self._field([self.fe, self.fw], ["f_e", "f_w"])
+        if self.nw > 3:
+            outs, names = outs + [self.Mww[3:, :], self.Mwe[3:, :]], names + ["M_uw", "M_ue"]
         return self.function("type_forcing", [], outs, [], names)
 
     def varying(self):
@@ -859,8 +862,10 @@ class Assembly:
         return M, pivots, scale
 
     def forcing(self):
-        """MX: f of M v_dot = f (v order); with a coupling, ``f_r - K_ru K_uu^-1 f_u``
-        (the row of ``u`` eliminated as in :meth:`_square`)."""
+        """MX: f of M v_dot = f (v order).  With a coupling the row of ``u``
+        is eliminated as in :meth:`_square`, ``f_r - K_ru K_uu^-1 f_u`` with
+        ``K_uu = mass I`` (``T`` is linear in ``u``): per instance the rows of
+        ``u`` in its mass blocks, times ``C^T f_u / mass``."""
         T = self.pl.types
         G = self._columns()
         g = self._sx("gather_f", [], sum(G, []), [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
@@ -870,17 +875,34 @@ class Assembly:
         _, f0 = self._rest()
         fw_in = self._syms("f_w", self._nw)
         gf_in = self._field_syms("g_field")
-        hub = self._sx("hub_forcing", fw_in + gf_in, [f0 + self._lift(fw_in) + self._liftp(gf_in)],
-                       [f"f_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj], ["f_h"])
-        fh = hub.call([*self.std, *[o[1] for o in outs], *[outs[j][2] for j in self.fj]])[0]
+        fh = f0 + self._lift(fw_in) + self._liftp(gf_in)
         na = self.na
+        c = ca.vertcat(fh[:na] / self.cp.mass, ca.SX.zeros(len(self.H))) if na else None
+        hub = self._sx("hub_forcing", fw_in + gf_in, [fh] + (self._down(c) if na else []),
+                       [f"f_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj],
+                       ["f_h"] + ([f"d_{j}" for j in range(len(T))] if na else []))
+        ho = hub.call([*self.std, *[o[1] for o in outs], *[outs[j][2] for j in self.fj]])
         if not na:
-            return self._stack(fh, [o[0] for o in outs])
-        Khh, cpl, _, Kinv, _, _, _ = self._mass_pieces()
-        f = ca.vertcat(fh[na:], *[ca.vec(o[0]) for o in outs])
-        Kc = ca.horzcat(Khh[:na, na:], cpl[:na, :])
-        f = f - ca.mtimes(Kc.T, ca.mtimes(Kinv, fh[:na]))
-        return f[self._order()]
+            return self._stack(ho[0], [o[0] for o in outs])
+        f_e, r = [], []
+        for j, (L, o) in enumerate(zip(self.locals, outs)):
+            if L.nw == 3:
+                f_e.append(o[0])
+                r.append(ca.MX.zeros(3, len(T[j].members)))
+                continue
+            fe, Muw, Mue, d = ca.SX.sym("f_e", L.ne), ca.SX.sym("M_uw", 3, L.nw), ca.SX.sym("M_ue", 3, L.ne), \
+                ca.SX.sym("d", L.nw)
+            F = ca.Function("unshift", [fe, Muw, Mue, d], [fe - ca.mtimes(Mue.T, d[3:]), ca.mtimes(Muw.T, d[3:])],
+                            ["f_e", "M_uw", "M_ue", "d"], ["f_e_speeds", "r"])
+            k = 2 + (1 if L.nf else 0)
+            fo = self._per_type(j, F, "unshift").call([o[0], o[k], o[k + 1], ho[1 + j]])
+            f_e.append(fo[0])
+            r.append(fo[1])
+        r_in = self._syms("r", self._nw)
+        fh_in = ca.SX.sym("f_h", self.nHe)
+        hub2 = self._sx("hub_unshift", [fh_in] + r_in, [self._hub(fh_in - self._lift(r_in))],
+                        ["f_h_aux"] + [f"r_{j}" for j in range(len(T))], ["f_h"])
+        return self._stack(hub2.call([*self.std, ho[0], *r])[0], f_e)
 
     def energy(self):
         """MX: [T, V, T + V, Jacobi] and the body momentum rows ``dT/dv_H``.
