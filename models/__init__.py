@@ -35,17 +35,14 @@ VARIANTS = [
     ("dual_spin", {"damper": "platform", "fuel": "rotor", "arrays": 2},
      "dual_spin_damperplatform_fuelrotor_arrays2"),
     ("rigid_libration", {}, "rigid_libration"),
-    # Modi et al. 1983 with the mass centre held at O_r (cm_shift=off): its six deploying beams share one
-    # function on the structured path (issue 14), 2.1 MB of C against the headline's 14 MB
+    # Modi et al. 1983, the headline (six deploying beams, 54 states) and with the mass centre held at O_r
+    # (cm_shift=off): on the structured path (issue 14) the six beams share one function; the shifting
+    # mass centre couples them through an auxiliary velocity (docs/structured.md)
+    ("modi_deploying", {}, "modi_deploying"),
     ("modi_deploying", {"cm_shift": "off"}, "modi_deploying_cm_shiftoff"),
     # FE bodies (issue 18): fe_spinning_beam's constants are machine independent (double-double
     # refined modes, 12-digit invariants) and its C is 0.23 MB.  fe_spacecraft is not here: its C
     # is 16 MB (the jac unit 8.8 MB), over the 3 MB-per-variant budget, and its plate matrices come
     # from scikit-fem; `python -m generator generate fe_spacecraft -o DIR`, timed by make bench.
     ("fe_spinning_beam", {}, "fe_spinning_beam"),
-    # modi_deploying's headline (cm_shift=on) is not in the catalogue: its generated C is 14 MB (over the
-    # 3 MB-per-variant budget; the jac unit alone is 8.9 MB) and takes about 3 min
-    # and 3 GB to compile; generate it on demand with
-    # `python -m generator generate modi_deploying -o DIR` (tests/models/test_modi_deploying.py
-    # generates, compiles and runs it).
 ]

@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1057;
-  psc = work + 1084;
+  piv = work + 1033;
+  psc = work + 1060;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1111];
+  double work[1087];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 32004;
-  psc = work + 32031;
+  piv = work + 30342;
+  psc = work + 30369;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -262,8 +262,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2189;
-  psc = work + 2216;
+  piv = work + 2045;
+  psc = work + 2072;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -341,7 +341,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2243];
+  double work[2099];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -352,8 +352,8 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2230;
-  psc = work + 2257;
+  piv = work + 1898;
+  psc = work + 1925;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(xdot_bar, 54)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -410,7 +410,7 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[2284];
+  double work[1952];
   return modi_deploying_cm_shiftoff_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -421,8 +421,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4408;
-  psc = work + 4435;
+  piv = work + 4350;
+  psc = work + 4377;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -500,7 +500,7 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
 
 int modi_deploying_cm_shiftoff_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[586];
+  double work[562];
   return modi_deploying_cm_shiftoff_forcing_w(t, x, u, p, f, work);
 }
 
@@ -540,7 +540,7 @@ int modi_deploying_cm_shiftoff_energy_w(double t, const double *x, const double 
 
 int modi_deploying_cm_shiftoff_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[398];
+  double work[371];
   return modi_deploying_cm_shiftoff_energy_w(t, x, p, e, work);
 }
 
@@ -596,8 +596,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 32004;
-  psc = work + 32031;
+  piv = work + 30342;
+  psc = work + 30369;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

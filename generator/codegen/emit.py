@@ -107,6 +107,7 @@ class CodegenInfo:
     momentum_doc: list = field(default_factory=list)  # conventions.momentum_doc
     cp_slots: dict = field(default_factory=dict)   # work layout of check_params
     time_dependent: bool = False   # xdot depends on t explicitly
+    naux: int = 0       # auxiliary velocities the factorization adds (a mass-centre coupling)
 
 
 #: The demo's (and the Co-Simulation FMU's) default RK4 step: at most
@@ -191,7 +192,7 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
         ncond=len(model.conditions), demo_step=step, demo_every=max(1, int(round(0.1 / step))),
         attitudes=conventions.attitude_docs(model), momentum_doc=conventions.momentum_doc(model, eq),
         cp_slots=next(f.slots for f in api.fns if f.name == "check_params"),
-        time_dependent=bool(ca.depends_on(eq.xdot, eq.t)))
+        time_dependent=bool(ca.depends_on(eq.xdot, eq.t)), naux=api.npiv - api.nv - api.nc)
 
 
 def casadi_functions(eq, v, mode):
@@ -339,11 +340,13 @@ def _add_evaluations(api):
         m_details.append("With constraints M itself may be singular (e.g. redundant frame angles, "
                          "Samin 1975 sec. 3); the status tests the pivots of Mt = M + rho A^T A, "
                          "the matrix " + v + "_rhs factors (see FLEXGEN_PIVOT_TOL).")
+    mm = api.funs["mass_matrix"]
+    npm = mm.numel_out(mm.index_out("pivots"))      # nv, and the auxiliary velocities' (structured path)
     api.add("mass_matrix", "mass_matrix", "Mass matrix M(t, q, p) = d2T/dv2 of the speeds.",
             [a_t, a_x, a_p, Arg("M", "double *", "", f"{S('NV')} x {S('NV')} column-major "
                                  "(symmetric)", True)],
-            [("M", nv * nv), ("piv", nv), ("psc", nv)], pivots=nv, details=m_details,
-            returns=_RETURNS_PIV, slots=[("piv", nv), ("psc", nv)]).finite_first = True
+            [("M", nv * nv), ("piv", npm), ("psc", npm)], pivots=npm, details=m_details,
+            returns=_RETURNS_PIV, slots=[("piv", npm), ("psc", npm)]).finite_first = True
     api.add("forcing", "forcing", "Generalized forces f of M v' = f (+ A^T lambda): gyroscopic, "
             "potential, dissipative and applied terms.",
             [a_t, a_x, a_u, a_p, Arg("f", "double *", S("NV"), "in the order of the speeds", True)],
@@ -577,7 +580,10 @@ def c_api_metadata(info):
         "constraint_names": [r for r, _, _ in info.constraints],
         "pivot_scales": ["|Mt_kk|, Mt = M + rho A^T A, rho = tr M / tr A^T A, for the first nv "
                          "pivots", "|S_jj|, S = A Mt^-1 A^T, for the last nc pivots"]
-        if info.nc else ["|M_kk| for the nv pivots"],
+        if info.nc else ["|M_kk| for the nv pivots"] + (
+            [f"|K_kk| for the last {info.naux}: K is M augmented by the auxiliary velocity of the "
+             "mass-centre coupling (docs/structured.md), positive definite exactly when M is"]
+            if info.naux else []),
         "demo_step": info.demo_step,
         "casadi_external": {"source": f"{info.v}_external.c", "make_target": "casadi",
                             "library": f"build/lib{info.v}_casadi.so",
