@@ -145,6 +145,7 @@ def build(n_beams=6, n_plates=0, beam_modes=2, plate_modes_length=2, plate_modes
         to_true_anomaly(m, o.theta_dot)
     m.extras["assembly"] = assembly      # mass elements (generator.components.deploy), for inspection
     m.extras["mass_centre"] = mc         # c, J, I, H about the instantaneous mass centre
+    m.extras["mass_centre_shift"] = dep["mass_centre"]   # its split by degree (None with cm_shift=off)
     return m
 
 

@@ -6,8 +6,9 @@ import casadi as ca
 import numpy as np
 
 import generator
-from generator import (Damping, Deployment, Frame, GravityGradient, KeplerOrbit, Section, TipBody, add_beam,
-                       add_libration, add_plate, add_rigid_body, deployment_profile, stowed_mass)
+from generator import (Assembly, Damping, Deployment, Frame, GravityGradient, KeplerOrbit, Model, Section, TipBody,
+                       add_beam, add_libration, add_plate, add_rigid_body, deployment_profile, rigid_element,
+                       stowed_mass)
 
 
 def _rot_z(a):
@@ -144,6 +145,94 @@ def libration_beams():
     for name, root, axes, _, _ in SPECS[:3]:
         add_beam(m, hub, name, L=prof.L, section=Section(rhoA, EI, 1.2 * EI), root=root, axes=axes, modes=2,
                  deployment=Deployment(prof.L_dot, stowed_mass(rhoA, 20.0, prof.L)), gravity=field)
+    return m
+
+
+def _shifted(m, hub, core, appendages, field=None):
+    """Build ``appendages(model, frame, shift)`` (returning their mass
+    elements) with the shifting mass centre of ``core`` and them: first on a
+    scratch model with symbolic frame rates, for the vehicle's undeformed
+    moments (generator.components.deploy.MassCentreShift; an asymmetric
+    vehicle: S0, n and g0 are not zero), then on ``m`` with their terms and
+    coupling shares, and the coupling itself (Model.add_coupling)."""
+    ws = ca.SX.sym("w", 3)
+    shift = Assembly([core] + appendages(Model("scratch"), Frame(ws, name=hub.name), None)).mass_centre_shift(
+        ws, field)
+    appendages(m, hub, shift)
+    Gamma = ca.SX.zeros(3, 3) if field is None else field.tensor()
+    if field is not None:
+        m.add_potential_energy(field.potential(Assembly([core]).second_moment()))
+        m.add_potential_energy(-ca.dot(shift.S0, ca.mtimes(Gamma, shift.S0)) / shift.M)
+    m.add_coupling(shift.M, -2 * Gamma / shift.M)
+    return shift
+
+
+def shifted_beams():
+    """A free hub (quaternion) whose three beams and plate move the mass
+    centre (Koenig's -|P|^2/2M, truncated to second order; no field): every
+    instance couples to every other through the velocity aggregate, carried
+    by the auxiliary velocity of the structured path."""
+    m = generator.Model("shifted_beams", "rigid hub with beams moving the mass centre (structured path)")
+    P = _beam_parameters(m)
+    M_r = m.parameter("M_r", 40.0, "kg", "hub mass", ">0")
+    I_hub = ca.diag(ca.DM([300.0, 350.0, 400.0]))
+    hub = add_rigid_body(m, Frame.fixed(), "hub", inertia=I_hub, attitude="quaternion")
+    L, rhoA, EI, zeta, tip = P
+
+    def appendages(model, frame, shift):
+        els = []
+        for name, root, axes, modes, stiff in SPECS[:3]:
+            els += add_beam(model, frame, name, L=L, section=Section(rhoA, stiff * EI, 1.5 * stiff * EI), root=root,
+                            axes=axes, modes=modes, damping=Damping(zeta=zeta), tip=TipBody(mass=tip),
+                            mass_centre=shift, outputs=False).elements
+        els += add_plate(model, frame, "panel", a=2.0, b=1.0, rho_h=3.0, D=200.0, nu=0.3, root=(0.0, 0.0, 0.7),
+                         axes=np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), modes_length=2,
+                         modes_width=2, mass_centre=shift, outputs=False).elements
+        return els
+    _shifted(m, hub.frame, rigid_element("hub", M_r, I_hub, hub.frame.w), appendages)
+    return m
+
+
+def coupled_beams(koenig=False):
+    """Modi et al. 1983 with the shifting mass centre, small and
+    asymmetric: a body librating in an eccentric orbit (Lagrange angles)
+    with three beams deploying on an s-curve in the orbit's gravity-gradient
+    field.  Every term of the split by degree is there: the per-instance
+    ``-P0 . P2_k/M`` and ``-2 g0 . (S1_k + S2_k)`` (time-varying and field
+    arguments), the hub's ``-<Gamma, S0 S0^T>/M``, and the coupling through
+    the auxiliary velocity and the gathered ``lambda = W Y``.  ``koenig``:
+    the same vehicle written as before the split, Koenig's correction and
+    the potential of the inertia about the mass centre from the whole
+    assembly (``Assembly.about_mass_centre``; the straight-line path)."""
+    m = generator.Model("coupled_beams", "librating body with deploying beams moving the mass centre")
+    e = m.parameter("e", 0.1, "1", "eccentricity", ">=0")
+    mu = m.parameter("mu", 3.986004418e14, "m^3/s^2", "gravitational parameter", ">0")
+    a = m.parameter("a", 7.0e6, "m", "semi-major axis", ">0")
+    rhoA = m.parameter("rhoA", 5.0, "kg/m", "beam mass per length", ">0")
+    EI = m.parameter("EI", 4000.0, "N*m^2", "beam bending stiffness", ">0")
+    M_r = m.parameter("M_r", 300.0, "kg", "central body mass", ">0")
+    o = KeplerOrbit(m, e, mu, a, "time")
+    lib = add_libration(m, o, "body")
+    hub = Frame(lib.w, C=lib.C_bN, name="body")
+    I_core = ca.diag(ca.DM([1500.0, 1000.0, 1250.0]))
+    m.add_kinetic_energy(0.5 * ca.dot(lib.w, ca.mtimes(I_core, lib.w)))
+    field = GravityGradient(o.mu_R3, lib.l)
+    prof = deployment_profile("s_curve", o.time, 8.0, 20.0, 600.0)
+
+    def appendages(model, frame, shift):
+        els = []
+        for name, root, axes, _, _ in SPECS[:3]:
+            els += add_beam(model, frame, name, L=prof.L, section=Section(rhoA, EI, 1.2 * EI), root=root, axes=axes,
+                            modes=2, deployment=Deployment(prof.L_dot, stowed_mass(rhoA, 20.0, prof.L)),
+                            gravity=None if koenig else field, mass_centre=shift, outputs=False).elements
+        return els
+    core = rigid_element("core", M_r, I_core, lib.w)
+    if koenig:
+        mc = Assembly([core] + appendages(m, hub, None)).about_mass_centre(True)
+        m.add_kinetic_energy(mc.T_correction)
+        m.add_potential_energy(field.potential(mc.J))
+        return m
+    _shifted(m, hub, core, appendages, field)
     return m
 
 

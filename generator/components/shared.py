@@ -110,7 +110,7 @@ def mass_centre_terms(name, frame, shift, elements, T, V):
     keyword arguments ``z``, ``y`` of :meth:`Model.add_instance`."""
     if shift is None:
         return T, V, {}
-    if frame.r is not None or frame.v is not None:
+    if any(a is not None and not ca.SX(a).is_zero() for a in (frame.r, frame.v)):
         raise ModelDefinitionError(f"component {name!r}: mass_centre= needs a frame at the reference point O_r "
                                    "that does not translate")
     Tm, Vm, z, y = shift.terms(frame.w, elements)

@@ -302,6 +302,9 @@ class Assembly:
         self.cp, self.na = cp, (3 if cp is not None else 0)
         self.nHe = self.na + len(self.H)
         self.u = None if cp is None else -cp.Z / cp.mass
+        # the gathered arguments: u, and lambda = W Y unless W is zero
+        self.gathered = None if cp is None else (
+            self.u if ca.SX(cp.W).is_zero() else ca.vertcat(self.u, ca.mtimes(cp.W, cp.Y)))
         self.B = [[self._extend(coupling(self.m, inst, self.H), inst, L.nw) for inst in ty.members]
                   for ty, L in zip(pl.types, self.locals)]
         self.Bp = [[self._extendp(field_coupling(self.m, inst, L.field, self.H)) for inst in ty.members]
@@ -666,7 +669,7 @@ class Assembly:
         grows = []
         for L, ty, mk in zip(self.locals, T, masks):
             gi = ty.members[0].gathered
-            grows.append([] if L.nw == 3 else [3, 4, 5] + [L.nw + 2 * L.ne + mk.index(k) for k in gi])
+            grows.append([] if L.nw == 3 else [3, 4, 5] + [L.nw + 2 * L.ne + mk.index(k) for k in gi if k in mk])
         jfs = [L.jac(masks[j]) for j, L in enumerate(self.locals)]
         outs = [self._call_type(j, F, "type_jac", full[j], r["a_e"][j]) for j, F in enumerate(jfs)]
         z = ca.vertcat(eq.x, eq.u, eq.p)
@@ -713,8 +716,7 @@ class Assembly:
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
         extra, extra_names = [], []
         if self.cp is not None:        # dg/dz_own and each coupled instance's C^T
-            g = ca.vertcat(self.u, ca.mtimes(self.cp.W, self.cp.Y))
-            extra = [ca.densify(ca.jacobian(g, z_own))]
+            extra = [ca.densify(ca.jacobian(self.gathered, z_own))]
             extra += [ca.horzcat(*[inst.C.T for inst in ty.members]) for ty, gr in zip(T, grows) if gr]
             extra_names = ["dg_own"] + [f"C_T_{j}" for j, gr in enumerate(grows) if gr]
         hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D_sh, -D_own, Sinv, dq] + gs + go + bs
@@ -745,9 +747,10 @@ class Assembly:
             if self.cp is not None:
                 if grows[j]:
                     UgT.append(res[5])
-                    Vg = Vg + ca.reshape(ca.sum2(ca.reshape(res[6], nH * 6, n)), nH, 6)
+                    ng = self.gathered.numel()
+                    Vg = Vg + ca.reshape(ca.sum2(ca.reshape(res[6], nH * ng, n)), nH, ng)
                 else:
-                    UgT.append(ca.MX.zeros(6, ne * n))
+                    UgT.append(ca.MX.zeros(self.gathered.numel(), ne * n))
         Ysh, Um = ca.horzcat(*YsT).T, ca.horzcat(*UT).T
         Row = Row + ca.horzcat(*Ro)
         Yow = ca.densify(ca.diagcat(*Yo))
@@ -790,7 +793,7 @@ class Assembly:
         onames = ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"]
         if grows:
             Ct = ca.SX.sym("C_T", 3, 3)
-            Cg = ca.diagcat(Ct, Ct)
+            Cg = ca.diagcat(*[Ct] * (len(grows) // 3))
             sel = ca.DM(ca.Sparsity.triplet(nl, len(grows), list(grows), list(range(len(grows)))), 1.0)
             ins, names = ins + [Ct], names + ["C_T"]
             outs += [ca.mtimes(P[:, grows], Cg).T, lifted(ca.mtimes(sel, Cg))]

@@ -216,6 +216,8 @@ def _couple(m, loc, C):
     part, ``-|Z|^2/2 mass``, goes through the auxiliary velocity
     (:class:`~generator.core.schur.Local`, docs/structured.md)."""
     cp = m.coupling
+    if ca.SX(cp.W).is_zero():                 # no position-level coupling
+        return loc, ()
     lam = ca.SX.sym("lambda", 3)
     k0 = loc.pi.numel()
     pd = None if loc.pi_dot is None else ca.vertcat(loc.pi_dot, ca.SX.zeros(3))

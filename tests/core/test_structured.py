@@ -26,7 +26,21 @@ TOL = 1e-12
 
 
 def _engine(eq):
-    return ca.Function("engine", [eq.t, eq.x, eq.u, eq.p], [eq.xdot, derivatives.pivot_scales(eq), eq.pivots])
+    return ca.Function("engine", [eq.t, eq.x, eq.u, eq.p], [eq.xdot, _scales(eq), eq.pivots])
+
+
+def _scales(eq):
+    """The pivot scales the structured rhs must give: |diag M|, or with a
+    mass-centre coupling those of the matrix it factors, M augmented by the
+    auxiliary velocity u: its diagonal is diag(M + G^T G/mass) on the speeds
+    (G = dZ/dv, the -|Z|^2/2 mass term taken back out) and mass on u's
+    three (docs/structured.md)."""
+    cp = eq.model.coupling
+    if cp is None:
+        return derivatives.pivot_scales(eq)
+    G = ca.jacobian(cp.Z, eq.model.v)
+    d = ca.diag(ca.densify(eq.M)) + ca.sum1(G * G).T / cp.mass
+    return ca.vertcat(ca.fabs(d), ca.fabs(cp.mass) * ca.DM.ones(3))
 
 
 def _rel(a, b):
@@ -37,9 +51,9 @@ def _rel(a, b):
 
 
 BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams, sm.deploying_beams,
-                                           sm.field_beams, sm.libration_beams],
+                                           sm.field_beams, sm.libration_beams, sm.shifted_beams, sm.coupled_beams],
                                  ids=["attitude-rates", "lagrange-angles", "prescribed-spin", "deploying", "field",
-                                      "libration-deploying-field"])
+                                      "libration-deploying-field", "mass-centre", "libration-mass-centre-field"])
 
 
 def _structured(m):
@@ -109,7 +123,7 @@ def test_structured_evaluations_equal_the_engine(build):
     ref = {"mass_matrix": ca.Function("g_M", t3, [ca.densify(eq.M), eq.pivots]),
            "forcing": ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f]),
            "energy": ca.Function("g_e", t3, [E]), "momentum": ca.Function("g_h", t3, [eq.h_inertial])}
-    assert ("momentum" in F) == (build in (sm.hub_beams, sm.deploying_beams, sm.field_beams))
+    assert ("momentum" in F) == (build in (sm.hub_beams, sm.deploying_beams, sm.field_beams, sm.shifted_beams))
     for t, x, u, p, _ in _points(m, eq):
         M, piv, _ = F["mass_matrix"](t, x, p)
         M_ref, piv_ref = ref["mass_matrix"](t, x, p)
@@ -249,6 +263,73 @@ def test_modi_with_the_mass_centre_held_takes_the_structured_path():
     vjp = ca.Function("vjp", std + [xb], list(derivatives.vjp(eq, xb)))
     jac = ca.Function("engine_jac", std, [eq.jacobian(w) for w in (eq.x, eq.u, eq.p)])
     rng = np.random.default_rng(11)
+    p0 = np.array(m.param_vector())
+    for _ in range(2):
+        t, x, p = rng.uniform(50, 550), 0.05 * rng.standard_normal(eq.nx), p0 * rng.uniform(0.99, 1.01, p0.size)
+        assert _rel(F["rhs"](t, x, [], p)[0], E(t, x, [], p)) < TOL
+        d = [rng.standard_normal(n) for n in (eq.nx, 0, eq.p.numel())]
+        assert _rel(F["jvp"](t, x, [], p, *d)[1], jvp(t, x, [], p, *d)) < TOL
+        bar = rng.standard_normal(eq.nx)
+        for a, b in zip(F["vjp"](t, x, [], p, bar)[:3], vjp(t, x, [], p, bar)):
+            assert _rel(a, b) < TOL
+        for a, b in zip(F["jac"](t, x, [], p)[:3], jac(t, x, [], p)):
+            assert _rel(a, b) < TOL
+
+
+def test_add_coupling_checks_its_arguments():
+    """Model.add_coupling: shares z and y come in pairs of 3-vectors, the
+    coupling needs shares, is added once, after the instances, and its mass
+    may not depend on the state."""
+    m = generator.Model("bad_coupling", "")
+    q, qd = m.coordinate("c", "x", "m", "")
+    with pytest.raises(generator.ModelDefinitionError, match="both coupling shares z and y"):
+        m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=qd, frame_w=ca.SX.zeros(3), z=ca.vertcat(qd, 0, 0))
+    with pytest.raises(generator.ModelDefinitionError, match="no instance gave coupling shares"):
+        m.add_coupling(1.0, ca.SX.zeros(3, 3))
+    m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=qd, frame_w=ca.SX.zeros(3), z=ca.vertcat(qd, 0, 0),
+                   y=ca.vertcat(q, 0, 0))
+    with pytest.raises(generator.ModelDefinitionError, match="mass depends on the state"):
+        m.add_coupling(1.0 + q ** 2, ca.SX.zeros(3, 3))
+    with pytest.raises(generator.ModelDefinitionError, match="W 3 x 3"):
+        m.add_coupling(1.0, ca.SX.zeros(2, 2))
+    m.add_coupling(2.0, ca.DM.eye(3))
+    with pytest.raises(generator.ModelDefinitionError, match="called twice"):
+        m.add_coupling(2.0, ca.DM.eye(3))
+    with pytest.raises(generator.ModelDefinitionError, match="after add_coupling"):
+        m.add_instance("d", 0, 0, 0, eta=ca.SX(0, 1), eta_dot=ca.SX(0, 1), frame_w=ca.SX.zeros(3))
+    # the energies are those of the coupling: T_c = -|Z|^2/2 mass, V_c = 1/2 Y^T W Y
+    f = ca.Function("e", [m.x], [m.T, m.V])
+    T, V = f([0.3, 0.5])
+    assert float(T) == pytest.approx(0.5 * 0.25 - 0.25 / 4.0, rel=1e-15)
+    assert float(V) == pytest.approx(0.5 * 0.09, rel=1e-15)
+
+
+def test_modi_headline_takes_the_structured_path():
+    """modi_deploying's headline (cm_shift=on, 54 states, Modi et al. 1983
+    eq. (5)): the shifting mass centre couples the six beams; on the
+    structured path they still share one function, whose frame velocity
+    carries the auxiliary velocity u (nw = 6) and whose arguments the
+    gathered lambda = W Y; the symmetric vehicle's undeformed moments cancel
+    exactly, so S0, n and g0 are no arguments.  rhs, jvp, vjp and the dense
+    jac equal the engine's (same tolerance) at points inside the deployment,
+    and the rhs factors NV + 3 pivots."""
+    m = generator.load("modi_deploying")
+    F = m.functions()
+    assert F["rhs"].is_a("MXFunction")
+    eq = m.equations()
+    pl = structured.plan(eq)
+    assert [(len(ty.members), ty.equations.nw, ty.equations.nf) for ty in pl.types] == [(6, 6, 3)]
+    names = [pl.types[0].members[0].local.pi[k].name() for k in range(pl.types[0].members[0].local.pi.numel())]
+    assert not any(n.startswith(("mass_centre_S0", "mass_centre_n", "mass_centre_g0")) for n in names)
+    assert F["rhs"].numel_out(1) == eq.v.numel() + 3
+    dx, du, dp = (ca.SX.sym(n, w.numel()) for n, w in (("dx", eq.x), ("du", eq.u), ("dp", eq.p)))
+    xb = ca.SX.sym("xb", eq.nx)
+    std = [eq.t, eq.x, eq.u, eq.p]
+    E = ca.Function("engine", std, [eq.xdot])
+    jvp = ca.Function("jvp", std + [dx, du, dp], [derivatives.jvp(eq, dx, du, dp)])
+    vjp = ca.Function("vjp", std + [xb], list(derivatives.vjp(eq, xb)))
+    jac = ca.Function("engine_jac", std, [eq.jacobian(w) for w in (eq.x, eq.u, eq.p)])
+    rng = np.random.default_rng(12)
     p0 = np.array(m.param_vector())
     for _ in range(2):
         t, x, p = rng.uniform(50, 550), 0.05 * rng.standard_normal(eq.nx), p0 * rng.uniform(0.99, 1.01, p0.size)
