@@ -87,7 +87,7 @@ def main():
         print(structured.table(srows) + "\n", flush=True)
         path = structured.plot(srows)
         print(f"Plot: {os.path.relpath(path, os.path.dirname(HERE))}\n")
-        print("### modi_deploying with the mass centre held (cm_shift=off), structured path\n")
+        print("### modi_deploying (the headline, cm_shift=on, and with the mass centre held), structured path\n")
         print(structured.HEADER.replace("| beams |", "| vehicle |") + "\n"
               + "\n".join(structured._line(r) for r in structured.modi_rows(log=lambda line: None)) + "\n",
               flush=True)

@@ -82,10 +82,12 @@ def point(N, structured_path, build=None, label=None):
             "generate_s": gen, "units": units, **{k: calls[k] / 1e3 for k in ("rhs", "jac", "jvp", "vjp")}}
 
 
-#: modi_deploying with the mass centre held at O_r (cm_shift=off, the
-#: configuration the structured path takes; docs/structured.md): (beams,
-#: beam_modes per bending direction).
-MODI = ((2, 2), (6, 2), (6, 4), (6, 6))
+#: modi_deploying (docs/structured.md): (cm_shift, beams, beam_modes per
+#: bending direction).  ``on`` is the headline, the shifting mass centre
+#: coupling every beam (the auxiliary velocity of the structured path);
+#: ``off`` holds the mass centre at O_r.
+MODI = tuple(("on", nb, k) for nb, k in ((2, 2), (6, 2), (6, 4), (6, 6))) \
+    + tuple(("off", nb, k) for nb, k in ((2, 2), (6, 2), (6, 4), (6, 6)))
 
 
 def modi_rows(configs=MODI, log=print):
@@ -93,9 +95,9 @@ def modi_rows(configs=MODI, log=print):
     cannot be compiled in practice: the README's frozen table)."""
     import generator
     rows = []
-    for nb, k in configs:
-        r = point(None, True, lambda: generator.load("modi_deploying", cm_shift="off", n_beams=nb, beam_modes=k),
-                  f"modi {nb} x {k}, cm_shift=off")
+    for cm, nb, k in configs:
+        r = point(None, True, lambda: generator.load("modi_deploying", cm_shift=cm, n_beams=nb, beam_modes=k),
+                  f"modi {nb} x {k}, cm_shift={cm}")
         log(_line(r))
         rows.append(r)
     return rows

@@ -282,7 +282,9 @@ class Model:
         ``z``, ``y`` (:meth:`add_instance`): ``T_c = -|Z|^2/(2 mass)`` and
         ``V_c = 1/2 Y^T W Y`` with ``Z = sum z_k``, ``Y = sum y_k`` (a
         :class:`~generator.core.declarations.Coupling`: ``mass`` of the time
-        and the parameters, ``W`` 3 x 3 symmetric).  Koenig's theorem with a
+        and the parameters, ``W`` 3 x 3 symmetric; a mass that depends on
+        the state, such as a driven length's, keeps the model on the
+        straight-line path).  Koenig's theorem with a
         mass centre that the deformations move is of this form (Modi et al.
         1983 eq. (5)); the structured path keeps it off the instances'
         blocks (docs/structured.md)."""
@@ -291,8 +293,6 @@ class Model:
         W = ca.SX(W)
         if W.shape != (3, 3) or ca.SX(mass).numel() != 1:
             raise ModelDefinitionError(f"add_coupling of model {self.name}: mass must be a scalar and W 3 x 3")
-        if ca.depends_on(ca.SX(mass), ca.vertcat(self.q, self.v)):
-            raise ModelDefinitionError(f"add_coupling of model {self.name}: mass depends on the state")
         shares = [t for t in (self._instances or []) if t.z is not None]
         if not shares:
             raise ModelDefinitionError(f"add_coupling of model {self.name}: no instance gave coupling shares")

@@ -143,6 +143,8 @@ def _plan(eq, min_states):
         return f"it has {eq.nx} states, fewer than {min_states}"
     if eq.nc or m.drives:
         return "it has constraints or driven coordinates"
+    if m.coupling is not None and ca.depends_on(ca.SX(m.coupling.mass), ca.vertcat(m.q, m.v)):
+        return "its coupling's mass depends on the state"
     placed = []
     for term in terms:
         inst = _place(m, term)

@@ -278,8 +278,7 @@ def test_modi_with_the_mass_centre_held_takes_the_structured_path():
 
 def test_add_coupling_checks_its_arguments():
     """Model.add_coupling: shares z and y come in pairs of 3-vectors, the
-    coupling needs shares, is added once, after the instances, and its mass
-    may not depend on the state."""
+    coupling needs shares and is added once, after the instances."""
     m = generator.Model("bad_coupling", "")
     q, qd = m.coordinate("c", "x", "m", "")
     with pytest.raises(generator.ModelDefinitionError, match="both coupling shares z and y"):
@@ -288,8 +287,6 @@ def test_add_coupling_checks_its_arguments():
         m.add_coupling(1.0, ca.SX.zeros(3, 3))
     m.add_instance("c", 0.5 * qd ** 2, 0, 0, eta=q, eta_dot=qd, frame_w=ca.SX.zeros(3), z=ca.vertcat(qd, 0, 0),
                    y=ca.vertcat(q, 0, 0))
-    with pytest.raises(generator.ModelDefinitionError, match="mass depends on the state"):
-        m.add_coupling(1.0 + q ** 2, ca.SX.zeros(3, 3))
     with pytest.raises(generator.ModelDefinitionError, match="W 3 x 3"):
         m.add_coupling(1.0, ca.SX.zeros(2, 2))
     m.add_coupling(2.0, ca.DM.eye(3))
@@ -341,3 +338,17 @@ def test_modi_headline_takes_the_structured_path():
             assert _rel(a, b) < TOL
         for a, b in zip(F["jac"](t, x, [], p)[:3], jac(t, x, [], p)):
             assert _rel(a, b) < TOL
+
+
+def test_a_coupling_mass_on_the_state_declines():
+    """A coupling whose mass depends on the state (a driven length's stowed
+    mass, say) keeps the model on the straight-line path."""
+    m = generator.Model("state_mass", "")
+    qs = []
+    for k in range(2):
+        q, qd = m.coordinate(f"c{k}", "x", "m", "")
+        m.add_instance(f"c{k}", 0.5 * qd ** 2, 0.5 * q ** 2, 0, eta=q, eta_dot=qd, frame_w=ca.SX.zeros(3),
+                       z=ca.vertcat(qd, 0, 0), y=ca.vertcat(q, 0, 0))
+        qs.append(q)
+    m.add_coupling(10.0 + qs[0] ** 2, ca.SX.zeros(3, 3))
+    assert structured.plan(m.equations(), 0) == "its coupling's mass depends on the state"
