@@ -123,12 +123,12 @@ def field_beams():
     return m
 
 
-def libration_beams():
-    """Modi et al. 1983 with the centre-of-mass shift off, small: a central
-    body librating (Lagrange angles, w = E(q) v + w_0 with the orbit rate) in
-    an eccentric Kepler orbit, with three beams deploying on an s-curve, each
-    in the gravity-gradient field of the orbit (mu/R^3(t), l(q))."""
-    m = generator.Model("libration_beams", "librating body with deploying beams (structured path)")
+def _librating(m):
+    """A central body librating in an eccentric Kepler orbit (Lagrange
+    angles, w = E(q) v + w_0 with the orbit rate), its kinetic energy, the
+    orbit's gravity-gradient field and an s-curve deployment from 8 to 20 m
+    over 600 s (long beams: a field torque of order 1e-3):
+    ``(rhoA, EI, lib, hub frame, I_core, field, profile)``."""
     e = m.parameter("e", 0.1, "1", "eccentricity", ">=0")
     mu = m.parameter("mu", 3.986004418e14, "m^3/s^2", "gravitational parameter", ">0")
     a = m.parameter("a", 7.0e6, "m", "semi-major axis", ">0")
@@ -136,12 +136,20 @@ def libration_beams():
     EI = m.parameter("EI", 4000.0, "N*m^2", "beam bending stiffness", ">0")
     o = KeplerOrbit(m, e, mu, a, "time")
     lib = add_libration(m, o, "body")
-    hub = Frame(lib.w, C=lib.C_bN, name="body")
     I_core = ca.diag(ca.DM([1500.0, 1000.0, 1250.0]))
     m.add_kinetic_energy(0.5 * ca.dot(lib.w, ca.mtimes(I_core, lib.w)))
-    field = GravityGradient(o.mu_R3, lib.l)
+    return (rhoA, EI, lib, Frame(lib.w, C=lib.C_bN, name="body"), I_core, GravityGradient(o.mu_R3, lib.l),
+            deployment_profile("s_curve", o.time, 8.0, 20.0, 600.0))
+
+
+def libration_beams():
+    """Modi et al. 1983 with the centre-of-mass shift off, small: a central
+    body librating (Lagrange angles, w = E(q) v + w_0 with the orbit rate) in
+    an eccentric Kepler orbit, with three beams deploying on an s-curve, each
+    in the gravity-gradient field of the orbit (mu/R^3(t), l(q))."""
+    m = generator.Model("libration_beams", "librating body with deploying beams (structured path)")
+    rhoA, EI, lib, hub, I_core, field, prof = _librating(m)
     m.add_potential_energy(field.potential(0.5 * ca.trace(I_core) * ca.DM.eye(3) - I_core))
-    prof = deployment_profile("s_curve", o.time, 8.0, 20.0, 600.0)      # long beams: a field torque of order 1e-3
     for name, root, axes, _, _ in SPECS[:3]:
         add_beam(m, hub, name, L=prof.L, section=Section(rhoA, EI, 1.2 * EI), root=root, axes=axes, modes=2,
                  deployment=Deployment(prof.L_dot, stowed_mass(rhoA, 20.0, prof.L)), gravity=field)
@@ -205,19 +213,8 @@ def coupled_beams(koenig=False):
     the potential of the inertia about the mass centre from the whole
     assembly (``Assembly.about_mass_centre``; the straight-line path)."""
     m = generator.Model("coupled_beams", "librating body with deploying beams moving the mass centre")
-    e = m.parameter("e", 0.1, "1", "eccentricity", ">=0")
-    mu = m.parameter("mu", 3.986004418e14, "m^3/s^2", "gravitational parameter", ">0")
-    a = m.parameter("a", 7.0e6, "m", "semi-major axis", ">0")
-    rhoA = m.parameter("rhoA", 5.0, "kg/m", "beam mass per length", ">0")
-    EI = m.parameter("EI", 4000.0, "N*m^2", "beam bending stiffness", ">0")
+    rhoA, EI, lib, hub, I_core, field, prof = _librating(m)
     M_r = m.parameter("M_r", 300.0, "kg", "central body mass", ">0")
-    o = KeplerOrbit(m, e, mu, a, "time")
-    lib = add_libration(m, o, "body")
-    hub = Frame(lib.w, C=lib.C_bN, name="body")
-    I_core = ca.diag(ca.DM([1500.0, 1000.0, 1250.0]))
-    m.add_kinetic_energy(0.5 * ca.dot(lib.w, ca.mtimes(I_core, lib.w)))
-    field = GravityGradient(o.mu_R3, lib.l)
-    prof = deployment_profile("s_curve", o.time, 8.0, 20.0, 600.0)
 
     def appendages(model, frame, shift):
         els = []

@@ -250,11 +250,17 @@ def test_modi_with_the_mass_centre_held_takes_the_structured_path():
     and the dense jac equal the engine's (same tolerance) at points inside
     the deployment."""
     m = generator.load("modi_deploying", cm_shift="off")
-    F = m.functions()
-    assert F["rhs"].is_a("MXFunction")
-    eq = m.equations()
-    pl = structured.plan(eq)
+    assert m.functions()["rhs"].is_a("MXFunction")
+    pl = structured.plan(m.equations())
     assert [(len(ty.members), ty.equations.nf) for ty in pl.types] == [(6, 3)]
+    _modi_against_the_engine(m, 11)
+
+
+def _modi_against_the_engine(m, seed):
+    """rhs, jvp, vjp and the dense jac of a modi_deploying variant against
+    the engine's (TOL) at two points inside the deployment (t in 50..550 s,
+    small deformations, parameters within 1 %)."""
+    F, eq = m.functions(), m.equations()
     dx, du, dp = (ca.SX.sym(n, w.numel()) for n, w in (("dx", eq.x), ("du", eq.u), ("dp", eq.p)))
     xb = ca.SX.sym("xb", eq.nx)
     std = [eq.t, eq.x, eq.u, eq.p]
@@ -262,7 +268,7 @@ def test_modi_with_the_mass_centre_held_takes_the_structured_path():
     jvp = ca.Function("jvp", std + [dx, du, dp], [derivatives.jvp(eq, dx, du, dp)])
     vjp = ca.Function("vjp", std + [xb], list(derivatives.vjp(eq, xb)))
     jac = ca.Function("engine_jac", std, [eq.jacobian(w) for w in (eq.x, eq.u, eq.p)])
-    rng = np.random.default_rng(11)
+    rng = np.random.default_rng(seed)
     p0 = np.array(m.param_vector())
     for _ in range(2):
         t, x, p = rng.uniform(50, 550), 0.05 * rng.standard_normal(eq.nx), p0 * rng.uniform(0.99, 1.01, p0.size)
@@ -319,25 +325,7 @@ def test_modi_headline_takes_the_structured_path():
     names = [pl.types[0].members[0].local.pi[k].name() for k in range(pl.types[0].members[0].local.pi.numel())]
     assert not any(n.startswith(("mass_centre_S0", "mass_centre_n", "mass_centre_g0")) for n in names)
     assert F["rhs"].numel_out(1) == eq.v.numel() + 3
-    dx, du, dp = (ca.SX.sym(n, w.numel()) for n, w in (("dx", eq.x), ("du", eq.u), ("dp", eq.p)))
-    xb = ca.SX.sym("xb", eq.nx)
-    std = [eq.t, eq.x, eq.u, eq.p]
-    E = ca.Function("engine", std, [eq.xdot])
-    jvp = ca.Function("jvp", std + [dx, du, dp], [derivatives.jvp(eq, dx, du, dp)])
-    vjp = ca.Function("vjp", std + [xb], list(derivatives.vjp(eq, xb)))
-    jac = ca.Function("engine_jac", std, [eq.jacobian(w) for w in (eq.x, eq.u, eq.p)])
-    rng = np.random.default_rng(12)
-    p0 = np.array(m.param_vector())
-    for _ in range(2):
-        t, x, p = rng.uniform(50, 550), 0.05 * rng.standard_normal(eq.nx), p0 * rng.uniform(0.99, 1.01, p0.size)
-        assert _rel(F["rhs"](t, x, [], p)[0], E(t, x, [], p)) < TOL
-        d = [rng.standard_normal(n) for n in (eq.nx, 0, eq.p.numel())]
-        assert _rel(F["jvp"](t, x, [], p, *d)[1], jvp(t, x, [], p, *d)) < TOL
-        bar = rng.standard_normal(eq.nx)
-        for a, b in zip(F["vjp"](t, x, [], p, bar)[:3], vjp(t, x, [], p, bar)):
-            assert _rel(a, b) < TOL
-        for a, b in zip(F["jac"](t, x, [], p)[:3], jac(t, x, [], p)):
-            assert _rel(a, b) < TOL
+    _modi_against_the_engine(m, 12)
 
 
 def test_a_coupling_mass_on_the_state_declines():
