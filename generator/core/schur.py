@@ -29,6 +29,15 @@ jvp (implicit differentiation at fixed accelerations, ``M da = -dR``):
 per instance ``Y = -M_ee^-1 dr_e`` and ``Q = -dr_w - M_we Y``; on the hub
 ``S da_h = -dr0 - sum dB^T r_w + sum B^T Q``; then ``da_e = Y - X_w B da_h``.
 
+A coupling across the instances (:meth:`Model.add_coupling`, the shifting
+mass centre): ``-|Z|^2/2 mass`` goes through an auxiliary velocity ``u``
+(Koenig: ``u = -Z/mass``), part of each coupled instance's frame velocity
+``(w, u)`` (``nw = 6``) and leading the hub unknowns ``(a_u, a_h)``;
+``Y^T W Y/2`` through the gathered argument ``lambda = W Y`` in ``pi``.  The
+factored matrix is M augmented by ``u``, positive definite exactly when M
+is (NV + 3 pivots); mass_matrix and forcing eliminate ``u`` back out
+(docs/structured.md, "Couplings across the instances").
+
 vjp (M is symmetric: ``lambda = M^-1 vbar`` by the same elimination, then
 ``z_bar = qdot_z^T qbar - R_z^T lambda``): per instance
 ``Y = M_ee^-1 vbar_e``; on the hub ``S lambda_h = vbar_h - sum B^T X_w^T vbar_e``;

@@ -29,6 +29,11 @@ type around two small SX functions (gathering the instance arguments from
 ``(t, x, u, p)``, and the hub solve), so CasADi's code generator emits each
 type once and loops over its instances.  :func:`plan` decides whether a
 model takes this path (:data:`MIN_INSTANCES`) and says why not otherwise.
+
+Energies that couple every instance through sums of their shares (a
+:class:`~generator.core.declarations.Coupling`: the shifting mass centre of
+Modi et al. 1983 eq. (5)) stay off the instances' blocks: an auxiliary
+velocity and a gathered argument (:func:`_couple`, :mod:`.schur`).
 """
 import dataclasses
 from dataclasses import dataclass
