@@ -175,11 +175,13 @@ def _shifted(m, hub, core, appendages, field=None):
     return shift
 
 
-def shifted_beams():
+def shifted_beams(panel_shares=True):
     """A free hub (quaternion) whose three beams and plate move the mass
     centre (Koenig's -|P|^2/2M, truncated to second order; no field): every
     instance couples to every other through the velocity aggregate, carried
-    by the auxiliary velocity of the structured path."""
+    by the auxiliary velocity of the structured path.  ``panel_shares``
+    False: the plate gives no shares (the assembly's bookkeeping of coupled
+    and uncoupled types side by side; its mass still counts in M)."""
     m = generator.Model("shifted_beams", "rigid hub with beams moving the mass centre (structured path)")
     P = _beam_parameters(m)
     M_r = m.parameter("M_r", 40.0, "kg", "hub mass", ">0")
@@ -195,7 +197,7 @@ def shifted_beams():
                             mass_centre=shift, outputs=False).elements
         els += add_plate(model, frame, "panel", a=2.0, b=1.0, rho_h=3.0, D=200.0, nu=0.3, root=(0.0, 0.0, 0.7),
                          axes=np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]), modes_length=2,
-                         modes_width=2, mass_centre=shift, outputs=False).elements
+                         modes_width=2, mass_centre=shift if panel_shares else None, outputs=False).elements
         return els
     _shifted(m, hub.frame, rigid_element("hub", M_r, I_hub, hub.frame.w), appendages)
     return m

@@ -8,6 +8,7 @@ max(1, |xdot|), is ~1e3 times the measured differences (2e-17 to 1e-14)
 and far below any modelling error (a wrong Euler-Poincare or w_dot term
 gives differences of order 1).  Pivot scales are |diag M| in both."""
 import dataclasses
+import functools
 import os
 import sys
 
@@ -340,3 +341,25 @@ def test_a_coupling_mass_on_the_state_declines():
         qs.append(q)
     m.add_coupling(10.0 + qs[0] ** 2, ca.SX.zeros(3, 3))
     assert structured.plan(m.equations(), 0) == "its coupling's mass depends on the state"
+
+
+def test_coupled_and_uncoupled_types_side_by_side():
+    """A coupled model in which one instance gives no shares: its type keeps
+    nw = 3 (no auxiliary velocity) beside the coupled ones; rhs, jvp, vjp,
+    jac, M, f, energy and momentum still equal the engine's."""
+    build = functools.partial(sm.shifted_beams, panel_shares=False)
+    pl = structured.plan(build().equations(), 0)
+    assert sorted(ty.equations.nw for ty in pl.types) == [3, 6]
+    test_structured_rhs_equals_the_engine(build)
+    test_structured_derivatives_equal_the_engine(build)
+    m = build()
+    F, eq = _structured(m)
+    E = ca.vertcat(eq.T, eq.V, eq.T + eq.V, eq.jacobi)
+    t3 = [eq.t, eq.x, eq.p]
+    ref = [ca.Function("g_M", t3, [ca.densify(eq.M)]), ca.Function("g_e", t3, [E]),
+           ca.Function("g_h", t3, [eq.h_inertial])]
+    for t, x, u, p, _ in _points(m, eq):
+        assert _rel(F["mass_matrix"](t, x, p)[0], ref[0](t, x, p)) < TOL
+        assert _rel(F["forcing"](t, x, u, p), ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f])(t, x, u, p)) < TOL
+        assert _rel(F["energy"](t, x, p), ref[1](t, x, p)) < TOL
+        assert _rel(F["momentum"](t, x, p), ref[2](t, x, p)) < TOL
