@@ -13,6 +13,7 @@ values then have the same local form, and the structured path
 import dataclasses
 
 import casadi as ca
+import numpy as np
 
 from ..core.declarations import LocalForm
 from ..core.errors import ModelDefinitionError
@@ -97,7 +98,8 @@ def local_builder(m, frame, build, args, fixed, axes=None):
         pi = ca.vertcat(*syms) if syms else ca.SX(0, 1)
         pi_value = ca.vertcat(*vals) if vals else ca.SX(0, 1)
         shares = [] if term.z is None else [term.z]
-        pi, pi_value, pi_dot = with_rates(m, pi, pi_value, ca.vertcat(term.T, *shares))
+        ends = list(np.cumsum([0] + [a.numel() for a in syms]))
+        pi, pi_value, pi_dot = with_rates(m, pi, pi_value, ca.vertcat(term.T, *shares), list(zip(ends[:-1], ends[1:])))
         return LocalForm(term.T, term.V, term.R, w, term.eta, term.eta_dot, scratch.t, pi, pi_value,
                          None if axes is None else ca.SX(axes), pi_dot, term.z, term.y)
     return local

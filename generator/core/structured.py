@@ -101,7 +101,7 @@ class Plan:
     rest: dict
 
 
-def with_rates(m, pi, pi_value, T=None):
+def with_rates(m, pi, pi_value, T=None, groups=None):
     """``(pi, pi_value, pi_dot)`` for per-instance arguments ``pi`` valued
     ``pi_value``: a rate symbol is appended for every entry whose value
     varies in time or with the coordinates (a deploying length, a field such
@@ -109,10 +109,19 @@ def with_rates(m, pi, pi_value, T=None):
     local symbols, with a coupling share: the time derivative of the
     momenta runs through it; every moving entry when None), valued ``d/dt``
     at zero accelerations, ``d pi_value/d(q, t) . (q_dot, 1)``; ``pi_dot``
-    maps each entry to its rate (None when no entry needs one)."""
+    maps each entry to its rate (None when no entry needs one).  ``groups``:
+    ``[(start, stop)]`` ranges of entries that are one argument (a vector
+    such as a first moment): all or none of them get rates, so that an
+    instance whose argument has a structurally zero entry shares the type of
+    one whose entry moves."""
     along = ca.vertcat(m.q, m.t)
-    moving = [k for k in range(pi.numel()) if ca.depends_on(pi_value[k], along)
-              and (T is None or ca.depends_on(T, pi[k]))]
+    groups = [(k, k + 1) for k in range(pi.numel())] if groups is None else groups
+    moving = []
+    for a, b in groups:
+        idx = list(range(a, b))
+        if any(ca.depends_on(pi_value[k], along) for k in idx) and \
+                (T is None or any(ca.depends_on(T, pi[k]) for k in idx)):
+            moving += idx
     if not moving:
         return pi, pi_value, None
     rates = ca.SX.sym("pi_rate", len(moving))

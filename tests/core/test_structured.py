@@ -363,3 +363,21 @@ def test_coupled_and_uncoupled_types_side_by_side():
         assert _rel(F["forcing"](t, x, u, p), ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f])(t, x, u, p)) < TOL
         assert _rel(F["energy"](t, x, p), ref[1](t, x, p)) < TOL
         assert _rel(F["momentum"](t, x, p), ref[2](t, x, p)) < TOL
+
+
+def test_an_asymmetric_modi_shares_one_type():
+    """modi_deploying with five beams: the mass centre's undeformed moments
+    S0, n (and g0) no longer cancel, so each beam has them as time-varying
+    and field arguments; a vector argument gets rates as a whole, so that the
+    beams whose own-axes S0 has a structurally zero entry share the type of
+    those whose entry moves: one function for the five.  Four plates with
+    two beams: one type each.  Both against the engine."""
+    m = generator.load("modi_deploying", n_beams=5)
+    pl = structured.plan(m.equations())
+    assert [(len(ty.members), ty.equations.nw) for ty in pl.types] == [(5, 6)]
+    names = [pl.types[0].members[0].local.pi[k].name() for k in range(pl.types[0].members[0].local.pi.numel())]
+    assert {"mass_centre_S0_0", "mass_centre_n_0", "mass_centre_g0_0"} <= set(names)
+    _modi_against_the_engine(m, 13)
+    m = generator.load("modi_deploying", n_beams=2, n_plates=4)
+    assert sorted(len(ty.members) for ty in structured.plan(m.equations()).types) == [2, 4]
+    _modi_against_the_engine(m, 14)
