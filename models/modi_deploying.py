@@ -15,7 +15,11 @@ prescribed Kepler orbit (``orbit=prescribed``) or of the integrated orbit
 (``orbit=coordinates``: R_c and theta are coordinates, 5 + p r N_p + 2 s N_b
 of them, the paper's count).  Gravity: MacCullagh's potential with the full
 inertia I(q, L(t)) about the instantaneous mass centre C, which is
-eliminated algebraically (eq. (5)).
+eliminated algebraically (eq. (5)); with ``cm_shift=on`` Koenig's
+correction and that potential are split by degree in the deformation
+(generator.components.deploy.MassCentreShift, docs/deploy.md): each
+appendage adds its own terms and shares of a coupling (Model.add_coupling),
+so that the six beams share one generated function.
 
 Toggles (each on|off; the paper's aim is to assess these effects):
 ``cm_shift`` (the centre-of-mass shift: off keeps C at O_r),
