@@ -124,7 +124,7 @@ def build(n_beams=6, n_plates=0, beam_modes=2, plate_modes_length=2, plate_modes
     dep = {"rate": rate, "L1": P["L1"], "L_stow": L_stow, "gravity": field, "mass_centre": None}
     opts = (n_beams, n_plates, beam_modes, plate_modes_length, plate_modes_width, stiffening == "on")
     if cm_shift == "on":
-        dep["mass_centre"] = _undeformed(core, P, L, dep, field, *opts)
+        dep["mass_centre"] = _undeformed(core, P, L, dep, *opts)
     _appendages(m, hub, assembly, P, L, dep, *opts)
     # ---- mass centre, gravity gradient, momentum -------------------------------------
     mc = assembly.about_mass_centre(cm_shift == "on")
@@ -254,7 +254,7 @@ def _plate(m, hub, name, A, P, L, dep, modes_length, modes_width, stiffening):
                      mass_centre=dep["mass_centre"])
 
 
-def _undeformed(core, P, L, dep, field, n_beams, n_plates, beam_modes, plate_modes_length, plate_modes_width,
+def _undeformed(core, P, L, dep, n_beams, n_plates, beam_modes, plate_modes_length, plate_modes_width,
                 stiffening):
     """The vehicle's undeformed moments (a MassCentreShift): each kind of
     appendage built once, in its own axes, on a scratch model whose frame
@@ -271,7 +271,7 @@ def _undeformed(core, P, L, dep, field, n_beams, n_plates, beam_modes, plate_mod
         if count:
             parts.append((Assembly(build(Model("scratch")).elements),
                           [appendage_axes(*d) for d in directions[:count]]))
-    return mass_centre_shift(parts, ws, field)
+    return mass_centre_shift(parts, ws, dep["gravity"])
 
 
 def _outputs(m, mc, L, L_dot, o):

@@ -90,7 +90,7 @@ int modi_deploying_casadi_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int*
 #define modi_deploying_casadi_mass_matrix_SZ_ARG 13
 #define modi_deploying_casadi_mass_matrix_SZ_RES 17
 #define modi_deploying_casadi_mass_matrix_SZ_IW 0
-#define modi_deploying_casadi_mass_matrix_SZ_W 7885
+#define modi_deploying_casadi_mass_matrix_SZ_W 7795
 int modi_deploying_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_momentum_checkout(void);
 void modi_deploying_casadi_momentum_release(int mem);

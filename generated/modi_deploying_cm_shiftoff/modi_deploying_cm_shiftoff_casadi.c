@@ -8102,7 +8102,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_mass_matrix_hub_mass:(t,x[54],u[0],p[14],M_instances[3x3],S_instances[3x3],diag_instances[3])->(M_hh[3x3],pivots[3],scale[3],K_uu_inv[]) */
+/* modi_deploying_cm_shiftoff_casadi_mass_matrix_hub_mass:(t,x[54],u[0],p[14],M_instances[3x3],S_instances[3x3],diag_instances[3])->(M_hh[3x3],pivots[3],scale[3]) */
 static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=cos(w[0]);
@@ -8496,7 +8496,6 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[0]=w21;
   res1[1]=w22;
   res1[2]=w23;
-  res1[3]=0;
   if (casadi_f21(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;

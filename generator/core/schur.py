@@ -147,7 +147,7 @@ class Local:
         return ca.Function(name, self.args + list(extra_in), outs, list(LOCAL) + list(names_in), list(names_out))
 
     def eliminate(self):
-        """The rhs per-type Function: ``S``, ``g``, ``X`` (ne x 4), the pivots
+        """The rhs per-type Function: ``S``, ``g``, ``X`` (ne x (nw + 1)), the pivots
         and diagonal of ``M_ee``, and ``M_ww`` (alpha stands for alpha_0)."""
         X = linalg.ldl_solve(self.fac, ca.horzcat(self.Mwe.T, self.fe))
         nw = self.nw
@@ -508,8 +508,8 @@ class Assembly:
         return self._rhs
 
     def _b_matrices(self, std):
-        """MX per type: the instances' B (3 x nH each, side by side; zero
-        for a prescribed frame), gathered from ``std`` = (t, x, u, p)."""
+        """MX per type: the instances' B (nw x nHe each, side by side, on
+        the type's union pattern), gathered from ``std`` = (t, x, u, p)."""
         outs = [self._bblock(j) for j in range(len(self.B))]
         return self._sx("gather_B", [], outs, [], [f"B_{j}" for j in range(len(self.B))]).call(std)
 
@@ -822,24 +822,23 @@ class Assembly:
         n = len(T[j].members)
         return self._per_type(j, F, F.name()).call([w, eta, etad, ca.repmat(self.t, 1, n), pi])
 
-    def _square(self, hub_block, coupling, diag_blocks, Kuu_inv=None):
+    def _square(self, hub_block, coupling, diag_blocks, inv_mass=None):
         """The dense nv x nv matrix [[hub, C], [C^T, blockdiag]] in v order;
         with a coupling the rows and columns of ``u`` lead and are
-        eliminated, ``K_rr - K_ru K_uu^-1 K_ur`` (``Kuu_inv``): the mass
-        matrix of the speeds (Koenig's ``-|Z|^2/2 mass``, rank 3)."""
+        eliminated, ``K_rr - K_ru K_ur / mass`` (``K_uu = mass I``: ``T`` is
+        linear in ``u``; ``inv_mass`` = 1/mass): the mass matrix of the
+        speeds (Koenig's ``-|Z|^2/2 mass``, rank 3)."""
         Mb = ca.diagcat(*[b for blocks in diag_blocks for b in blocks])
         M = ca.densify(ca.vertcat(ca.horzcat(hub_block, coupling), ca.horzcat(coupling.T, ca.densify(Mb))))
         na = self.na
         if na:
             Kc = M[:na, na:]
-            M = M[na:, na:] - ca.mtimes(Kc.T, ca.mtimes(Kuu_inv, Kc))
+            M = M[na:, na:] - inv_mass * ca.mtimes(Kc.T, Kc)
         order = self._order()
         return ca.densify(_runs(_runs(ca.densify(M), order, 0), order, 1))
 
-    def _mass_pieces(self):
-        """MX: the hub block (over the hub unknowns), its coupling to the
-        instances, the instances' diagonal blocks, ``K_uu^-1`` (None without
-        a coupling), the pivots and scales, and the per-type mass outputs."""
+    def mass_matrix(self):
+        """MX: M (dense, v order), its pivots and their scales (those of the rhs)."""
         T = self.pl.types
         nH, na = self.nHe, self.na
         outs = [self._position_call(j, L.mass()) for j, L in enumerate(self.locals)]
@@ -856,27 +855,22 @@ class Assembly:
         Ms, Ss, ds = ca.SX.sym("M_i", nH, nH), ca.SX.sym("S_i", nH, nH), ca.SX.sym("d_i", nH)
         fac = linalg.ldl(M0 + Ss)
         piv = ca.vertcat(*fac.pivots) if nH else ca.SX(0, 1)
-        Khh = M0 + Ms
-        Kinv = linalg.ldl_solve(linalg.ldl(Khh[:na, :na]), ca.SX.eye(na)) if na else ca.SX(0, 0)
-        hub = self._sx("hub_mass", [Ms, Ss, ds], [Khh, piv, ca.fabs(ca.diag(M0) + ds), Kinv],
-                       ["M_instances", "S_instances", "diag_instances"], ["M_hh", "pivots", "scale", "K_uu_inv"])
+        hub = self._sx("hub_mass", [Ms, Ss, ds], [M0 + Ms, piv, ca.fabs(ca.diag(M0) + ds)]
+                       + ([1 / self.cp.mass] if na else []),
+                       ["M_instances", "S_instances", "diag_instances"],
+                       ["M_hh", "pivots", "scale"] + (["inv_mass"] if na else []))
         Ho = hub.call([*self.std0, Mi, Si, di])
         ne = [L.ne for L in self.locals]
         blocks = [ca.horzsplit(o[0], list(range(0, ne[j] * len(T[j].members) + 1, ne[j]))) for j, o in enumerate(outs)]
-        return ca.densify(Ho[0]), ca.densify(ca.horzcat(*cpl)), blocks, (Ho[3] if na else None), Ho[1], Ho[2], outs
-
-    def mass_matrix(self):
-        """MX: M (dense, v order), its pivots and their scales (those of the rhs)."""
-        Khh, cpl, blocks, Kinv, piv, sc, outs = self._mass_pieces()
-        M = self._square(Khh, cpl, blocks, Kinv)
-        pivots = self._stack_aux(piv, [o[4] for o in outs])
-        scale = self._stack_aux(sc, [ca.fabs(o[5]) for o in outs])
+        M = self._square(ca.densify(Ho[0]), ca.densify(ca.horzcat(*cpl)), blocks, Ho[3] if na else None)
+        pivots = self._stack_aux(Ho[1], [o[4] for o in outs])
+        scale = self._stack_aux(Ho[2], [ca.fabs(o[5]) for o in outs])
         return M, pivots, scale
 
     def forcing(self):
         """MX: f of M v_dot = f (v order).  With a coupling the row of ``u``
-        is eliminated as in :meth:`_square`, ``f_r - K_ru K_uu^-1 f_u`` with
-        ``K_uu = mass I`` (``T`` is linear in ``u``): per instance the rows of
+        is eliminated as in :meth:`_square`, ``f_r - K_ru f_u / mass``
+        (``K_uu = mass I``): per instance the rows of
         ``u`` in its mass blocks, times ``C^T f_u / mass``."""
         T = self.pl.types
         G = self._columns()
