@@ -55,6 +55,8 @@ def test_by_degree_splits_a_polynomial():
     e = ca.vertcat(3 * t + a * t - 2 * b + a * b + t * b ** 2, t)
     e0, e1, e2 = (ca.Function("f", [a, b, t], [x]) for x in deploy.by_degree(e, ca.vertcat(a, b)))
     args = (0.7, -1.3, 2.0)
+    # against the parts written by hand; values of order 1 to 5 from a few operations (the degree-2
+    # part is a difference of the whole and the lower parts): 1e-15 and 1e-14 are a few ulps
     assert np.allclose(np.array(e0(*args)).ravel(), [6.0, 2.0], rtol=0, atol=1e-15)
     assert np.allclose(np.array(e1(*args)).ravel(), [0.7 * 2.0 + 2.6, 0.0], rtol=0, atol=1e-15)
     assert np.allclose(np.array(e2(*args)).ravel(), [0.7 * -1.3 + 2.0 * 1.69, 0.0], rtol=0, atol=1e-14)

@@ -301,7 +301,8 @@ def test_add_coupling_checks_its_arguments():
         m.add_coupling(2.0, ca.DM.eye(3))
     with pytest.raises(generator.ModelDefinitionError, match="after add_coupling"):
         m.add_instance("d", 0, 0, 0, eta=ca.SX(0, 1), eta_dot=ca.SX(0, 1), frame_w=ca.SX.zeros(3))
-    # the energies are those of the coupling: T_c = -|Z|^2/2 mass, V_c = 1/2 Y^T W Y
+    # the energies are those of the coupling: T_c = -|Z|^2/2 mass, V_c = 1/2 Y^T W Y, against their
+    # closed forms; a few double operations on numbers of order 0.1: 1e-15 relative is a few ulps
     f = ca.Function("e", [m.x], [m.T, m.V])
     T, V = f([0.3, 0.5])
     assert float(T) == pytest.approx(0.5 * 0.25 - 0.25 / 4.0, rel=1e-15)
