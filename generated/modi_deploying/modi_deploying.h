@@ -195,7 +195,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_MODEL_HASH "1286e0d714ec8df200ef8c96067561e33d4097d5b8281cd3e7c25887f3a02698"  /* sha256 of modi_deploying.json */
+#define MODI_DEPLOYING_MODEL_HASH "5aba614bf4275b1021dcdb5968428f06a7fc6f9508bd9d8a161cf116060f4700"  /* sha256 of modi_deploying.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_NX 54  /* states: coordinates then speeds */
@@ -213,7 +213,7 @@ enum flexgen_status {
    augmented matrix is positive definite exactly when M is; the pivot test
    covers its NV + 3 pivots. */
 /* doubles of work for every *_w function */
-#define MODI_DEPLOYING_WORK_SIZE 34752
+#define MODI_DEPLOYING_WORK_SIZE 34787
 #define MODI_DEPLOYING_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -279,7 +279,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_jac: it needs 34752 doubles of work, more than the
+/* No plain modi_deploying_jac: it needs 34787 doubles of work, more than the
    4096-double stack bound; call modi_deploying_jac_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work);
 
@@ -449,7 +449,7 @@ int modi_deploying_outputs_w(double t, const double *x, const double *u, const d
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_linearize: it needs 34752 doubles of work, more than the
+/* No plain modi_deploying_linearize: it needs 34787 doubles of work, more than the
    4096-double stack bound; call modi_deploying_linearize_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 

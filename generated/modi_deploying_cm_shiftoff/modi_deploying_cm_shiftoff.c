@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1033;
-  psc = work + 1060;
+  piv = work + 998;
+  psc = work + 1025;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1087];
+  double work[1052];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30342;
-  psc = work + 30369;
+  piv = work + 30294;
+  psc = work + 30321;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -262,8 +262,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2045;
-  psc = work + 2072;
+  piv = work + 1989;
+  psc = work + 2016;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -341,7 +341,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2099];
+  double work[2043];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -352,8 +352,8 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1898;
-  psc = work + 1925;
+  piv = work + 1621;
+  psc = work + 1648;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(xdot_bar, 54)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -410,7 +410,7 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[1952];
+  double work[1675];
   return modi_deploying_cm_shiftoff_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -421,8 +421,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4350;
-  psc = work + 4377;
+  piv = work + 4357;
+  psc = work + 4384;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -464,7 +464,7 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
 int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work)
 {
   const double *cs_arg[18];
-  double *cs_res[7];
+  double *cs_res[8];
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -492,6 +492,7 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
   cs_res[4] = 0;
   cs_res[5] = 0;
   cs_res[6] = 0;
+  cs_res[7] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_forcing(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_finite_(f, 27)) return FLEXGEN_NONFINITE;
@@ -500,7 +501,7 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
 
 int modi_deploying_cm_shiftoff_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[562];
+  double work[544];
   return modi_deploying_cm_shiftoff_forcing_w(t, x, u, p, f, work);
 }
 
@@ -540,7 +541,7 @@ int modi_deploying_cm_shiftoff_energy_w(double t, const double *x, const double 
 
 int modi_deploying_cm_shiftoff_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[371];
+  double work[366];
   return modi_deploying_cm_shiftoff_energy_w(t, x, p, e, work);
 }
 
@@ -596,8 +597,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30342;
-  psc = work + 30369;
+  piv = work + 30294;
+  psc = work + 30321;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

@@ -46,6 +46,7 @@ product ``l_bar = r_e,l^T lambda_e + r_w,l^T B lambda_h`` and, on the hub,
 the reverse of the gathering and of ``M0 a_h - f0 + sum B^T r_w``.
 """
 import casadi as ca
+import numpy as np
 
 from . import linalg
 from .lagrange import mass_and_forcing
@@ -69,7 +70,10 @@ class Local:
         self.ne = ne = eta.numel()
         # a coupled instance (a Coupling's share z): its frame velocity is (w, u),
         # u the auxiliary velocity of the hub (Koenig), entering T as u . z
-        T = loc.T
+        # merge repeated subexpressions before differentiating: the
+        # derivatives of identical copies are not identical (their seeds
+        # differ), so they are merged only if the copies are first
+        T, V, R = (_cse(e) for e in (loc.T, loc.V, loc.R))
         if loc.z is not None:
             u = ca.SX.sym("u", 3)
             T = T + ca.dot(u, loc.z)
@@ -81,18 +85,20 @@ class Local:
         self.sym = dict(w=w, eta=eta, eta_dot=etad, t=t, pi=loc.pi, q_e=ca.SX.sym("q_e", ne),
                         alpha=ca.SX.sym("alpha", nw))
         self.args = [self.sym[k] for k in LOCAL]
-        self._T, self._V, self._R = T, loc.V, loc.R
-        Mz = ca.hessian(T, ca.vertcat(w, etad))[0]
+        self._T, self._V, self._R = T, V, R
+        zd = ca.vertcat(w, etad)
+        p_z = _cse(ca.gradient(T, zd))                 # the momenta (H, p_e)
+        Mz = ca.jacobian(p_z, zd)
         self.Mww, self.Mwe, self.Mee = Mz[:nw, :nw], Mz[:nw, nw:], Mz[nw:, nw:]
-        pe, H = ca.gradient(T, etad), ca.gradient(T, w)
+        H, pe = p_z[:nw], p_z[nw:]
         # d/dt|_a: along the coordinates, time and the time-varying arguments
         self.pi_dot = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
         along, rate = ca.vertcat(eta, t, loc.pi), ca.vertcat(etad, 1, self.pi_dot)
         alpha = self.sym["alpha"]
-        self.fe0 = ca.gradient(T - loc.V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(loc.R, etad) \
+        self.fe0 = ca.gradient(T - V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(R, etad) \
             + self.sym["q_e"]
         ep = ca.cross(w3, H[:3])                   # Euler-Poincare on the rotation only
-        self.fw0 = -ca.vertcat(ep, ca.SX.zeros(nw - 3)) - ca.jtimes(H, along, rate) - ca.gradient(loc.R, w)
+        self.fw0 = -ca.vertcat(ep, ca.SX.zeros(nw - 3)) - ca.jtimes(H, along, rate) - ca.gradient(R, w)
         self.fe = self.fe0 - ca.mtimes(self.Mwe.T, alpha)
         self.fw = self.fw0 - ca.mtimes(self.Mww, alpha)
         self.fac = linalg.ldl(self.Mee)
@@ -102,7 +108,7 @@ class Local:
         # the field entries of pi (functions of the hub's coordinates): their
         # generalized force dL/dpi, lifted onto the hub rows by d pi_dot/dv_H
         self.field, self.nf = list(field), len(field)
-        self.g = ca.gradient(loc.T - loc.V, ca.vertcat(*[loc.pi[k] for k in field])) if field else None
+        self.g = ca.gradient(_cse(loc.T - loc.V), ca.vertcat(*[loc.pi[k] for k in field])) if field else None
 
     def _plain(self, name, outs, names_out):
         """A per-type Function of (w, eta, eta_dot, t, pi) only."""
@@ -200,13 +206,16 @@ class Local:
         y = ca.vertcat(self.sym["w"], self.sym["eta"], self.sym["eta_dot"], *[pi[k] for k in mask])
         ne = self.ne
         # r is linear in q_e (-I on r_e) and alpha (M_ew, M_ww): those columns in closed form
-        Je = ca.horzcat(ca.jacobian(self.r_e, y), -ca.SX.eye(ne), self.Mwe.T)
-        Jw = ca.horzcat(ca.jacobian(self.r_w, y), ca.SX.zeros(self.nw, ne), self.Mww)
+        nw, nf = self.nw, self.nf
+        # one sweep over r_e, r_w and g (merged first: they share most of their graph)
+        J = ca.jacobian(_cse(ca.vertcat(self.r_e, self.r_w, *([self.g] if nf else []))), y)
+        Je = ca.horzcat(J[:ne, :], -ca.SX.eye(ne), self.Mwe.T)
+        Jw = ca.horzcat(J[ne:ne + nw, :], ca.SX.zeros(nw, ne), self.Mww)
         P = linalg.ldl_solve(self.fac, -Je)
         Q = -Jw - ca.mtimes(self.Mwe, P)
         outs, names = [P, Q, self.r_w], ["P", "Q", "r_w"]
-        if self.nf:           # dg/dl (g holds no q_e and no alpha)
-            outs.append(ca.horzcat(ca.jacobian(self.g, y), ca.SX.zeros(self.nf, ne + self.nw)))
+        if nf:                # dg/dl (g holds no q_e and no alpha)
+            outs.append(ca.horzcat(J[ne + nw:, :], ca.SX.zeros(nf, ne + nw)))
             names.append("Q_field")
         return self.function("type_jac", [self.a_e], outs, ["a_e"], names)
 
@@ -229,7 +238,7 @@ class Local:
         w, eta, etad, t = s["w"], s["eta"], s["eta_dot"], s["t"]
         le, lw = ca.SX.sym("lambda_e", self.ne), ca.SX.sym("lambda_w", self.nw)
         zd, lam, az = ca.vertcat(w, etad), ca.vertcat(lw, le), ca.vertcat(s["alpha"], self.a_e)
-        lp = ca.jtimes(self._T, zd, lam)
+        lp = _cse(ca.jtimes(self._T, zd, lam))
         w3 = self.w3
         phi = ca.jtimes(lp, ca.vertcat(zd, eta, t, s["pi"]), ca.vertcat(az, etad, 1, self.pi_dot)) \
             + ca.jtimes(self._T, w3, ca.cross(lw[:3], w3)) \
@@ -240,8 +249,13 @@ class Local:
             phi = phi - ca.dot(lg, self.g)
             extra, names = extra + [lg], names + ["lambda_g"]
         z = self.varying()
-        g = ca.gradient(phi, ca.vertcat(z, lw))
+        g = ca.gradient(_cse(phi), ca.vertcat(z, lw))
         return self.function("type_vjp", extra, [g[:z.numel()], g[z.numel():]], names, ["l_bar", "r_w"])
+
+
+def _cse(e):
+    """``e`` (SX) with its repeated subexpressions merged."""
+    return ca.cse(ca.SX(e))
 
 
 def coupling(m, inst, H):
@@ -289,15 +303,23 @@ def _columns(m, pl, Qa, Bs, a_h=None, u=None):
             alpha = ca.vertcat(alpha, ca.SX.zeros(3)) if aux else alpha
             cols["alpha"].append(alpha if a_h is None or B is None else alpha + ca.mtimes(B, a_h))
         out.append([ca.densify(ca.horzcat(*cols[k])) for k in VARYING])    # dense: no integer work in C
-    return out
+    # merged across the instances before anything differentiates them: their
+    # copies of the hub's terms (the frame's acceleration, the gathered u)
+    # then have one adjoint, not one per instance
+    flat = ca.cse([c for cs in out for c in cs])
+    n = len(VARYING)
+    return [flat[n * j:n * j + n] for j in range(len(out))]
 
 
 class Assembly:
     """The MX graphs of one structured model (module docstring): built with
     the model's symbols once, each method adds one public function."""
 
-    def __init__(self, eq, pl, name):
+    def __init__(self, eq, pl, name, prefix="", common=None):
         self.eq, self.pl, self.name, self.m = eq, pl, name, eq.model
+        # the Functions that several public functions call alike (named
+        # prefix + name, built once: emitted once in a unit that holds both)
+        self.prefix, self.common = prefix, ({} if common is None else common)
         self.Qa = self.m.generalized_forces
         self.H = pl.hub
         self.t, self.x, self.u, self.p = (ca.MX.sym(k, s.numel())
@@ -353,17 +375,24 @@ class Assembly:
     def _columns(self, a_h=None):
         return _columns(self.m, self.pl, self.Qa, self.B, a_h, self.u)
 
-    def _sx(self, name, extra_in, outs, names_in, names_out):
+    def _sx(self, name, extra_in, outs, names_in, names_out, full=None):
         eq = self.eq
         outs = ca.cse([ca.SX(o) for o in outs])
-        return ca.Function(f"{self.name}_{name}", [eq.t, eq.x, eq.u, eq.p] + list(extra_in), outs,
+        return ca.Function(full or f"{self.name}_{name}", [eq.t, eq.x, eq.u, eq.p] + list(extra_in), outs,
                            ["t", "x", "u", "p"] + list(names_in), list(names_out))
 
-    def _per_type(self, j, F, suffix):
+    def _per_type(self, j, F, suffix, full=None):
         ty = self.pl.types[j]
         ins = F.sx_in()
-        return ca.Function(f"{self.name}_{suffix}{j}", ins, F.call(ins), F.name_in(), F.name_out()).map(
-            len(ty.members))
+        return ca.Function(full or f"{self.name}_{suffix}{j}", ins, F.call(ins), F.name_in(),
+                           F.name_out()).map(len(ty.members))
+
+    def _common(self, name, make):
+        """The shared Function ``prefix + name``, built by ``make(full name)`` once."""
+        full = self.prefix + name
+        if full not in self.common:
+            self.common[full] = make(full)
+        return self.common[full]
 
     def _call_type(self, j, F, suffix, cols, *extra):
         n = len(self.pl.types[j].members)
@@ -426,7 +455,7 @@ class Assembly:
         rw_in, gf_in = self._syms("r_w", self._nw), self._field_syms("g_field")
         M0, f0 = self._rest()
         r0 = ca.mtimes(M0, ah) - f0
-        return r0 + self._lift(rw_in) - self._liftp(gf_in), rw_in, gf_in
+        return _cse(r0 + self._lift(rw_in) - self._liftp(gf_in)), rw_in, gf_in
 
     def _down(self, a):
         """Per type, ``B_k a`` for each instance (nw x n; zero for prescribed frames)."""
@@ -452,6 +481,14 @@ class Assembly:
         the auxiliary velocity (``hub`` over the hub unknowns)."""
         return ca.vertcat(self._stack(self._hub(hub), per_type), hub[:self.na])
 
+    def _gather(self):
+        """(t, x, u, p) -> the local arguments per type (:data:`VARYING`,
+        alpha_0 for alpha) and qdot: shared by the rhs and the forcing."""
+        eq, T = self.eq, self.pl.types
+        names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
+        return self._common("gather", lambda full: self._sx(
+            "", [], sum(self._columns(), []) + [eq.qdot], [], names + ["qdot"], full))
+
     # ----- the public functions' graphs -----------------------------------
     def rhs(self, dz=None):
         """MX: xdot, pivots, pivot scales, and the intermediate values the
@@ -461,12 +498,11 @@ class Assembly:
         if self._rhs is not None:
             return self._rhs
         eq, m, T = self.eq, self.m, self.pl.types
-        cols0 = sum(self._columns(), [])
-        names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
         if dz is None:
-            gather = self._sx("gather", [], cols0 + [eq.qdot], [], names + ["qdot"])
-            G = gather(*self.std)
+            G = self._gather()(*self.std)
         else:
+            cols0 = sum(self._columns(), [])
+            names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
             z, dzs = ca.vertcat(eq.x, eq.u, eq.p), ca.SX.sym("dz", eq.x.numel() + eq.u.numel() + eq.p.numel())
             dcols = [ca.densify(ca.vertcat(*[ca.reshape(ca.jtimes(ca.vec(c), z, dzs), c.size1(), c.size2())
                                              for c in cols0[6 * j:6 * j + 5]])) for j in range(len(T))]
@@ -504,14 +540,19 @@ class Assembly:
         scale = self._stack_aux(Hout[2], [ca.fabs(o[4]) for o in outs])
         self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
                          S_hub=Hout[-1], M_ww=[o[5] for o in outs], cols=cols, g_field=gf,
+                         a_w=[Hout[3 + j] for j in range(len(T))],
                          tangents=[o[6 + (self.locals[j].nf > 0):] for j, o in enumerate(outs)])
         return self._rhs
 
     def _b_matrices(self, std):
         """MX per type: the instances' B (nw x nHe each, side by side, on
         the type's union pattern), gathered from ``std`` = (t, x, u, p)."""
-        outs = [self._bblock(j) for j in range(len(self.B))]
-        return self._sx("gather_B", [], outs, [], [f"B_{j}" for j in range(len(self.B))]).call(std)
+        nT = len(self.B)
+        calls = self.__dict__.setdefault("_bcalls", {})      # one call per (t, x, u, p) of this graph
+        if id(std) not in calls:
+            calls[id(std)] = self._common("gather_B", lambda full: self._sx(
+                "", [], [self._bblock(j) for j in range(nT)], [], [f"B_{j}" for j in range(nT)], full)).call(std)
+        return calls[id(std)]
 
     def _lifted(self, per_type, std=None):
         """MX ``[sum B^T A B, sum B^T b, diag sum B^T C B]`` over all instances
@@ -524,16 +565,21 @@ class Assembly:
         Bm = self._b_matrices(self.std if std is None else std)
         for j, (A, b, C) in enumerate(per_type):
             n, nw = len(self.pl.types[j].members), self.locals[j].nw
-            As, bs, Cs, Bs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw), ca.SX.sym("B", self.Bsp[j])
-            F = ca.Function("lift", [As, bs, Cs, Bs],
-                            [ca.densify(e) for e in ca.cse([ca.mtimes([Bs.T, As, Bs]), ca.mtimes(Bs.T, bs),
-                                                            ca.diag(ca.mtimes([Bs.T, Cs, Bs]))])],
-                            ["A", "b", "C", "B"], ["BtAB", "Btb", "diag_BtCB"])
-            SA, Sb, SC = self._per_type(j, F, "lift").call([A, b, C, Bm[j]])
+            SA, Sb, SC = self._common(f"lift{j}", lambda full: self._per_type(
+                j, self._lift_type(j), "", full)).call([A, b, C, Bm[j]])
             out[0] = out[0] + ca.reshape(ca.sum2(ca.reshape(SA, nH * nH, n)), nH, nH)
             out[1] = out[1] + ca.sum2(Sb)
             out[2] = out[2] + ca.sum2(SC)
         return out
+
+    def _lift_type(self, j):
+        """(A, b, C, B) -> B^T A B, B^T b, diag(B^T C B) for one instance of type j."""
+        nw = self.locals[j].nw
+        As, bs, Cs, Bs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw), ca.SX.sym("B", self.Bsp[j])
+        return ca.Function("lift", [As, bs, Cs, Bs],
+                           [ca.densify(e) for e in ca.cse([ca.mtimes([Bs.T, As, Bs]), ca.mtimes(Bs.T, bs),
+                                                           ca.diag(ca.mtimes([Bs.T, Cs, Bs]))])],
+                           ["A", "b", "C", "B"], ["BtAB", "Btb", "diag_BtCB"])
 
     def _back(self, j, suffix, X, Y, b):
         """Per instance ``Y - X_w b`` (``Y`` None: ``X_f``), mapped."""
@@ -650,13 +696,9 @@ class Assembly:
         return out(*self.std, r["a_h"], Hout[0], xbar[:nq], *lbar, *rw, *r["g_field"])
 
     def _full_columns(self, r):
-        """MX: the local arguments at the solution (alpha = B a_h + alpha_0)."""
-        T = self.pl.types
-        ah = ca.SX.sym("a_h", self.nHe)
-        ga = self._sx("gather_a", [ah], sum(self._columns(ah), []), ["a_h"],
-                      [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
-        full = ga(*self.std, r["a_h"])
-        return [full[6 * j:6 * j + 6] for j in range(len(T))]
+        """MX: the local arguments at the solution, alpha = alpha_0 + B a_h
+        (``B a_h`` per instance from the hub solve: nothing is gathered again)."""
+        return [list(cs[:5]) + [cs[5] + aw] for cs, aw in zip(r["cols"], r["a_w"])]
 
     def jac(self):
         """MX d(xdot)/d(x, u, p) as one dense nx x (nx + nu + np) matrix,
@@ -699,17 +741,25 @@ class Assembly:
         # per instance: G = dl/dz split into the shared columns and its own,
         # each on the union pattern of its type, and B (nw x nH); the chain
         # rule itself is one mapped function per type
+        ls = [[ca.vertcat(*[cc[:, c] for cc in cs[:3]], *[cs[3][k, c] for k in masks[j]],
+                          *[cc[:, c] for cc in cs[4:]]) for c in range(len(T[j].members))]
+              for j, cs in enumerate(cols)]
+        # the shared columns of every instance in one sweep: the hub's terms
+        # they all hold (alpha_0, the gathered u) are differentiated once
+        flat = [lk for lj in ls for lk in lj]
+        G_all = ca.jacobian(ca.vertcat(*flat), z_sh)
+        offs = np.cumsum([0] + [lk.numel() for lk in flat])
         gs, go, bs, chains = [], [], [], []
-        k_own = 0
-        for j, (ty, cs) in enumerate(zip(T, cols)):
+        k_own, k_inst = 0, 0
+        for j, ty in enumerate(T):
             Gs, Go = [], []
             nl = nls[j] - self.locals[j].ne - self.locals[j].nw
             keep = [i for i in range(nl) if i not in set(grows[j])]
             sel = ca.DM(ca.Sparsity.triplet(nl, nl, keep, keep), 1.0)
             for c, inst in enumerate(ty.members):
-                w_, eta_, etad_, pi_, qe_, al_ = (cc[:, c] for cc in cs)
-                lk = ca.vertcat(w_, eta_, etad_, *[pi_[k] for k in masks[j]], qe_, al_)
-                Gs.append(ca.jacobian(lk, z_sh))
+                lk = ls[j][c]
+                Gs.append(G_all[int(offs[k_inst]):int(offs[k_inst + 1]), :])
+                k_inst += 1
                 Go_k = ca.jacobian(lk, z_own[k_own:k_own + 2 * len(inst.speeds)])
                 if grows[j]:           # the gathered rows' own columns: in the rank-6 term
                     Go_k = ca.vertcat(ca.mtimes(sel, Go_k[:nl, :]), Go_k[nl:, :])
@@ -814,9 +864,9 @@ class Assembly:
         """A per-type Function of (w, eta, eta_dot, t, pi) over the instances."""
         T = self.pl.types
         if not hasattr(self, "_posG"):
-            cols = self._columns()
-            outs = [c for cs in cols for c in cs[:4]]
-            g = self._sx("gather_x", [], outs, [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING[:4]])
+            g = self._common("gather_x", lambda full: self._sx(
+                "", [], [c for cs in self._columns() for c in cs[:4]], [],
+                [f"{k}_{j}" for j in range(len(T)) for k in VARYING[:4]], full))
             self._posG = g(*self.std0)
         w, eta, etad, pi = self._posG[4 * j:4 * j + 4]
         n = len(T[j].members)
@@ -873,9 +923,7 @@ class Assembly:
         (``K_uu = mass I``): per instance the rows of
         ``u`` in its mass blocks, times ``C^T f_u / mass``."""
         T = self.pl.types
-        G = self._columns()
-        g = self._sx("gather_f", [], sum(G, []), [], [f"{k}_{j}" for j in range(len(T)) for k in VARYING])
-        cols = g(*self.std)
+        cols = self._gather()(*self.std)
         outs = [self._call_type(j, L.forcing(), "type_forcing", cols[6 * j:6 * j + 6])
                 for j, L in enumerate(self.locals)]
         _, f0 = self._rest()
@@ -1006,39 +1054,43 @@ def functions(eq, pl, prefix, jac=True):
     """The structured rhs, jvp, vjp and (``jac``) dense jac as MX Functions
     named ``prefix + name``, with the inputs and outputs of the straight-line
     ones (:mod:`generator.core.functions`)."""
-    A = Assembly(eq, pl, prefix + "rhs")
+    common = {}
+
+    def assembly(name):
+        return Assembly(eq, pl, prefix + name, prefix, common)
+    A = assembly("rhs")
     r = A.rhs()
     std, names = A.std, ["t", "x", "u", "p"]
     out = {"rhs": ca.Function(prefix + "rhs", std, [r["xdot"], r["pivots"], r["scale"]], names,
                               ["xdot", "pivots", "pivot_scale"])}
-    J = Assembly(eq, pl, prefix + "jvp")
+    J = assembly("jvp")
     d = [ca.MX.sym(k, s.numel()) for k, s in (("dx", eq.x), ("du", eq.u), ("dp", eq.p))]
     dxdot = J.jvp(*d)
     rj = J.rhs()
     out["jvp"] = ca.Function(prefix + "jvp", J.std + d, [rj["xdot"], dxdot, rj["pivots"], rj["scale"]],
                              names + ["dx", "du", "dp"], ["xdot", "dxdot", "pivots", "pivot_scale"])
-    V = Assembly(eq, pl, prefix + "vjp")
+    V = assembly("vjp")
     rv = V.rhs()
     xb = ca.MX.sym("xdot_bar", eq.nx)
     out["vjp"] = ca.Function(prefix + "vjp", V.std + [xb], list(V.vjp(xb)) + [rv["pivots"], rv["scale"]],
                              names + ["xdot_bar"], ["x_bar", "u_bar", "p_bar", "pivots", "pivot_scale"])
-    E = Assembly(eq, pl, prefix + "mass_matrix")
+    E = assembly("mass_matrix")
     M, piv, sc = E.mass_matrix()
     t3 = [E.t, E.x, E.p]
     out["mass_matrix"] = ca.Function(prefix + "mass_matrix", t3, [M, piv, sc], ["t", "x", "p"],
                                      ["M", "pivots", "pivot_scale"])
-    E = Assembly(eq, pl, prefix + "forcing")
+    E = assembly("forcing")
     out["forcing"] = ca.Function(prefix + "forcing", E.std, [E.forcing()], names, ["f"])
-    E = Assembly(eq, pl, prefix + "energy")
+    E = assembly("energy")
     e, p_h = E.energy()
     out["energy"] = ca.Function(prefix + "energy", [E.t, E.x, E.p], [e], ["t", "x", "p"], ["e"])
-    E = Assembly(eq, pl, prefix + "momentum")
+    E = assembly("momentum")
     h = E.momentum(E.energy()[1])
     if h is not None:
         out["momentum"] = ca.Function(prefix + "momentum", [E.t, E.x, E.p], [h], ["t", "x", "p"], ["h_inertial"])
     if not jac:
         return out
-    Jb = Assembly(eq, pl, prefix + "jac")
+    Jb = assembly("jac")
     rj = Jb.rhs()
     J = Jb.jac()
     nx, nu = eq.nx, eq.u.numel()
