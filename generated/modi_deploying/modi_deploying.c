@@ -148,8 +148,8 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2188;
-  psc = work + 2218;
+  piv = work + 1663;
+  psc = work + 1693;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[2248];
+  double work[1723];
   return modi_deploying_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 34727;
-  psc = work + 34757;
+  piv = work + 34310;
+  psc = work + 34340;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -264,8 +264,8 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 3756;
-  psc = work + 3786;
+  piv = work + 3609;
+  psc = work + 3639;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(dx, 54) || !modi_deploying_finite_(du, 0) || !modi_deploying_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -343,7 +343,7 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[3816];
+  double work[3669];
   return modi_deploying_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -354,8 +354,8 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2968;
-  psc = work + 2998;
+  piv = work + 2479;
+  psc = work + 2509;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(xdot_bar, 54)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -412,7 +412,7 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[3028];
+  double work[2539];
   return modi_deploying_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -423,8 +423,8 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 7865;
-  psc = work + 7895;
+  piv = work + 7772;
+  psc = work + 7802;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -602,8 +602,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 34727;
-  psc = work + 34757;
+  piv = work + 34310;
+  psc = work + 34340;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 998;
-  psc = work + 1025;
+  piv = work + 962;
+  psc = work + 989;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1052];
+  double work[1016];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30294;
-  psc = work + 30321;
+  piv = work + 30231;
+  psc = work + 30258;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -262,8 +262,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1989;
-  psc = work + 2016;
+  piv = work + 1944;
+  psc = work + 1971;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -341,7 +341,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2043];
+  double work[1998];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -352,8 +352,8 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1621;
-  psc = work + 1648;
+  piv = work + 1576;
+  psc = work + 1603;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(xdot_bar, 54)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -410,7 +410,7 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[1675];
+  double work[1630];
   return modi_deploying_cm_shiftoff_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -421,8 +421,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4357;
-  psc = work + 4384;
+  piv = work + 4348;
+  psc = work + 4375;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -597,8 +597,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30294;
-  psc = work + 30321;
+  piv = work + 30231;
+  psc = work + 30258;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

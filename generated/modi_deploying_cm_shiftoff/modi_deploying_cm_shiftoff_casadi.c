@@ -39,6 +39,8 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
+#define casadi_c0 CASADI_PREFIX(c0)
+#define casadi_c1 CASADI_PREFIX(c1)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
 #define casadi_densify CASADI_PREFIX(densify)
@@ -63,7 +65,6 @@ extern "C" {
 #define casadi_f25 CASADI_PREFIX(f25)
 #define casadi_f26 CASADI_PREFIX(f26)
 #define casadi_f27 CASADI_PREFIX(f27)
-#define casadi_f28 CASADI_PREFIX(f28)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -72,12 +73,17 @@ extern "C" {
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fill CASADI_PREFIX(fill)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
+#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
+#define casadi_s12 CASADI_PREFIX(s12)
+#define casadi_s13 CASADI_PREFIX(s13)
+#define casadi_s14 CASADI_PREFIX(s14)
+#define casadi_s15 CASADI_PREFIX(s15)
+#define casadi_s16 CASADI_PREFIX(s16)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -130,30 +136,44 @@ static void casadi_clear(casadi_real* x, casadi_int n) {
   }
 }
 
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
-static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
+static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
+  casadi_int ncol_x, ncol_y, ncol_z, cc;
+  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
+  ncol_x = sp_x[1];
+  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
+  ncol_y = sp_y[1];
+  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
+  ncol_z = sp_z[1];
+  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
   if (tr) {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<ncol_x; ++j) {
-        for (k=0; k<nrow_x; ++k) {
-          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
+    for (cc=0; cc<ncol_z; ++cc) {
+      casadi_int kk;
+      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
+        w[row_y[kk]] = y[kk];
+      }
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        casadi_int kk1;
+        casadi_int rr = row_z[kk];
+        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
+          z[kk] += x[kk1] * w[row_x[kk1]];
         }
       }
     }
   } else {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<nrow_x; ++j) {
-        for (k=0; k<ncol_x; ++k) {
-          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
+    for (cc=0; cc<ncol_y; ++cc) {
+      casadi_int kk;
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        w[row_z[kk]] = z[kk];
+      }
+      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
+        casadi_int kk1;
+        casadi_int rr = row_y[kk];
+        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
+          w[row_x[kk1]] += x[kk1]*y[kk];
         }
+      }
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        z[kk] = w[row_z[kk]];
       }
     }
   }
@@ -201,7 +221,34 @@ static const casadi_int casadi_s3[3] = {54, 1, 1};
 static const casadi_int casadi_s4[3] = {4, 1, 1};
 static const casadi_int casadi_s5[3] = {0, 1, 1};
 static const casadi_int casadi_s6[3] = {27, 1, 1};
-static const casadi_int casadi_s7[75] = 
+static const casadi_int casadi_s7[13] = 
+  {9, 1, 0, 9, 0, 1, 2, 3,
+  4, 5, 6, 7, 8};
+static const casadi_int casadi_s8[58] = 
+  {54, 1, 0, 54, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17, 18, 19,
+  20, 21, 22, 23, 24, 25, 26, 27,
+  28, 29, 30, 31, 32, 33, 34, 35,
+  36, 37, 38, 39, 40, 41, 42, 43,
+  44, 45, 46, 47, 48, 49, 50, 51,
+  52, 53};
+static const casadi_int casadi_s9[111] = 
+  {9, 54, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 25, 26, 27, 28, 29,
+  30, 31, 32, 33, 34, 35, 36, 37,
+  38, 39, 40, 41, 42, 43, 44, 45,
+  46, 47, 48, 49, 50, 51, 52, 53,
+  54, 4, 5, 3, 7, 8, 6, 1,
+  2, 0, 4, 5, 3, 7, 8, 6,
+  1, 2, 0, 8, 6, 7, 2, 0,
+  1, 5, 3, 4, 8, 6, 7, 2,
+  0, 1, 5, 3, 4, 0, 1, 2,
+  3, 4, 5, 6, 7, 8, 0, 1,
+  2, 3, 4, 5, 6, 7, 8};
+static const casadi_int casadi_s10[75] = 
   {24, 24, 0, 2, 4, 6, 8, 10,
   12, 14, 16, 18, 20, 22, 24, 26,
   28, 30, 32, 34, 36, 38, 40, 42,
@@ -212,9 +259,33 @@ static const casadi_int casadi_s7[75] =
   15, 14, 15, 16, 17, 16, 17, 18,
   19, 18, 19, 20, 21, 20, 21, 22,
   23, 22, 23};
-static const casadi_int casadi_s8[3] = {27, 27, 1};
-static const casadi_int casadi_s9[3] = {3, 1, 1};
-static const casadi_int casadi_s10[3] = {26, 1, 1};
+static const casadi_int casadi_s11[3] = {27, 27, 1};
+static const casadi_int casadi_s12[3] = {3, 1, 1};
+static const casadi_int casadi_s13[3] = {26, 1, 1};
+static const casadi_int casadi_s14[7] = {3, 1, 0, 3, 0, 1, 2};
+static const casadi_int casadi_s15[22] = 
+  {18, 1, 0, 18, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17};
+static const casadi_int casadi_s16[39] = 
+  {3, 18, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 1, 2, 0,
+  1, 2, 0, 2, 0, 1, 2, 0,
+  1, 0, 1, 2, 0, 1, 2};
+
+static const casadi_real casadi_c0[54] = 
+  {1., 1., 1., 1., 1., 1., 1., 1.,
+  1., 1., -1., 1., -1., 1., -1., 1.,
+  -1., 1., 1., 1., 1., 1., 1., 1.,
+  1., 1., 1., 1., -1., 1., -1., 1.,
+  -1., 1., -1., 1., 1., 1., 1., 1.,
+  1., 1., 1., 1., 1., 1., -1., 1.,
+  -1., 1., -1., 1., -1., 1.};
+static const casadi_real casadi_c1[18] = 
+  {1., 1., 1., -1., 1., -1., 1., 1.,
+  1., -1., 1., -1., 1., 1., 1., -1.,
+  1., -1.};
 
 static const casadi_real casadi_zeros[54] = 
   {0.};
@@ -6495,320 +6566,142 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_gather_B:(t,x[54],u[0],p[14])->(B_0[3x18]) */
+/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x3],b[3],C[3x3])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
 static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
   w[2]=arg[1]? arg[1][1] : 0;
   w[3]=cos(w[2]);
   w[4]=(w[1]*w[3]);
-  if (res[0]!=0) res[0][0]=w[4];
+  w[5]=arg[4]? arg[4][4] : 0;
+  w[6]=(w[4]*w[5]);
+  w[2]=sin(w[2]);
+  w[7]=arg[4]? arg[4][3] : 0;
+  w[8]=(w[2]*w[7]);
+  w[6]=(w[6]-w[8]);
   w[0]=cos(w[0]);
   w[3]=(w[0]*w[3]);
-  if (res[0]!=0) res[0][1]=w[3];
-  w[2]=sin(w[2]);
-  w[5]=(-w[2]);
-  if (res[0]!=0) res[0][2]=w[5];
-  if (res[0]!=0) res[0][3]=w[0];
-  w[6]=(-w[1]);
-  if (res[0]!=0) res[0][4]=w[6];
-  w[7]=0.;
-  if (res[0]!=0) res[0][5]=w[7];
-  if (res[0]!=0) res[0][6]=w[7];
-  if (res[0]!=0) res[0][7]=w[7];
-  w[8]=1.;
-  if (res[0]!=0) res[0][8]=w[8];
-  w[9]=(-w[4]);
-  if (res[0]!=0) res[0][9]=w[9];
-  if (res[0]!=0) res[0][10]=w[3];
-  if (res[0]!=0) res[0][11]=w[2];
-  w[10]=(-w[0]);
-  if (res[0]!=0) res[0][12]=w[10];
-  if (res[0]!=0) res[0][13]=w[6];
-  if (res[0]!=0) res[0][14]=w[7];
-  if (res[0]!=0) res[0][15]=w[7];
-  if (res[0]!=0) res[0][16]=w[7];
-  w[11]=-1.;
-  if (res[0]!=0) res[0][17]=w[11];
-  if (res[0]!=0) res[0][18]=w[3];
-  if (res[0]!=0) res[0][19]=w[5];
-  if (res[0]!=0) res[0][20]=w[4];
-  if (res[0]!=0) res[0][21]=w[6];
-  if (res[0]!=0) res[0][22]=w[7];
-  if (res[0]!=0) res[0][23]=w[0];
-  if (res[0]!=0) res[0][24]=w[7];
-  if (res[0]!=0) res[0][25]=w[8];
-  if (res[0]!=0) res[0][26]=w[7];
-  w[12]=(-w[3]);
-  if (res[0]!=0) res[0][27]=w[12];
-  if (res[0]!=0) res[0][28]=w[5];
-  if (res[0]!=0) res[0][29]=w[9];
-  if (res[0]!=0) res[0][30]=w[1];
-  if (res[0]!=0) res[0][31]=w[7];
-  if (res[0]!=0) res[0][32]=w[10];
-  if (res[0]!=0) res[0][33]=w[7];
-  if (res[0]!=0) res[0][34]=w[8];
-  if (res[0]!=0) res[0][35]=w[7];
-  if (res[0]!=0) res[0][36]=w[5];
-  if (res[0]!=0) res[0][37]=w[4];
-  if (res[0]!=0) res[0][38]=w[3];
-  if (res[0]!=0) res[0][39]=w[7];
-  if (res[0]!=0) res[0][40]=w[0];
-  if (res[0]!=0) res[0][41]=w[6];
-  if (res[0]!=0) res[0][42]=w[8];
-  if (res[0]!=0) res[0][43]=w[7];
-  if (res[0]!=0) res[0][44]=w[7];
-  if (res[0]!=0) res[0][45]=w[2];
-  if (res[0]!=0) res[0][46]=w[4];
-  if (res[0]!=0) res[0][47]=w[12];
-  if (res[0]!=0) res[0][48]=w[7];
-  if (res[0]!=0) res[0][49]=w[0];
-  if (res[0]!=0) res[0][50]=w[1];
-  if (res[0]!=0) res[0][51]=w[11];
-  if (res[0]!=0) res[0][52]=w[7];
-  if (res[0]!=0) res[0][53]=w[7];
-  return 0;
-}
-
-/* modi_deploying_cm_shiftoff_casadi_lift0:(A[3x3],b[3],C[3x3],B[3x3])->(BtAB[3x3],Btb[3],diag_BtCB[3]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[3]? arg[3][0] : 0;
-  w[1]=arg[0]? arg[0][0] : 0;
-  w[2]=(w[0]*w[1]);
-  w[3]=arg[3]? arg[3][1] : 0;
-  w[4]=arg[0]? arg[0][1] : 0;
-  w[5]=(w[3]*w[4]);
-  w[2]=(w[2]+w[5]);
-  w[5]=arg[3]? arg[3][2] : 0;
-  w[6]=arg[0]? arg[0][2] : 0;
-  w[7]=(w[5]*w[6]);
-  w[2]=(w[2]+w[7]);
-  w[7]=(w[2]*w[0]);
-  w[8]=arg[0]? arg[0][3] : 0;
-  w[9]=(w[0]*w[8]);
-  w[10]=arg[0]? arg[0][4] : 0;
-  w[11]=(w[3]*w[10]);
-  w[9]=(w[9]+w[11]);
-  w[11]=arg[0]? arg[0][5] : 0;
-  w[12]=(w[5]*w[11]);
-  w[9]=(w[9]+w[12]);
-  w[12]=(w[9]*w[3]);
-  w[7]=(w[7]+w[12]);
-  w[12]=arg[0]? arg[0][6] : 0;
-  w[13]=(w[0]*w[12]);
-  w[14]=arg[0]? arg[0][7] : 0;
-  w[15]=(w[3]*w[14]);
-  w[13]=(w[13]+w[15]);
-  w[15]=arg[0]? arg[0][8] : 0;
-  w[16]=(w[5]*w[15]);
-  w[13]=(w[13]+w[16]);
-  w[16]=(w[13]*w[5]);
-  w[7]=(w[7]+w[16]);
-  if (res[0]!=0) res[0][0]=w[7];
-  w[7]=arg[3]? arg[3][3] : 0;
-  w[16]=(w[7]*w[1]);
-  w[17]=arg[3]? arg[3][4] : 0;
-  w[18]=(w[17]*w[4]);
-  w[16]=(w[16]+w[18]);
-  w[18]=arg[3]? arg[3][5] : 0;
-  w[19]=(w[18]*w[6]);
-  w[16]=(w[16]+w[19]);
-  w[19]=(w[16]*w[0]);
-  w[20]=(w[7]*w[8]);
-  w[21]=(w[17]*w[10]);
-  w[20]=(w[20]+w[21]);
-  w[21]=(w[18]*w[11]);
-  w[20]=(w[20]+w[21]);
-  w[21]=(w[20]*w[3]);
-  w[19]=(w[19]+w[21]);
-  w[21]=(w[7]*w[12]);
-  w[22]=(w[17]*w[14]);
-  w[21]=(w[21]+w[22]);
-  w[22]=(w[18]*w[15]);
-  w[21]=(w[21]+w[22]);
-  w[22]=(w[21]*w[5]);
-  w[19]=(w[19]+w[22]);
-  if (res[0]!=0) res[0][1]=w[19];
-  w[19]=arg[3]? arg[3][6] : 0;
-  w[1]=(w[19]*w[1]);
-  w[22]=arg[3]? arg[3][7] : 0;
-  w[4]=(w[22]*w[4]);
-  w[1]=(w[1]+w[4]);
-  w[4]=arg[3]? arg[3][8] : 0;
-  w[6]=(w[4]*w[6]);
-  w[1]=(w[1]+w[6]);
-  w[6]=(w[1]*w[0]);
-  w[8]=(w[19]*w[8]);
-  w[10]=(w[22]*w[10]);
-  w[8]=(w[8]+w[10]);
-  w[11]=(w[4]*w[11]);
-  w[8]=(w[8]+w[11]);
-  w[11]=(w[8]*w[3]);
-  w[6]=(w[6]+w[11]);
-  w[12]=(w[19]*w[12]);
-  w[14]=(w[22]*w[14]);
-  w[12]=(w[12]+w[14]);
-  w[15]=(w[4]*w[15]);
-  w[12]=(w[12]+w[15]);
-  w[15]=(w[12]*w[5]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][2]=w[6];
-  w[6]=(w[2]*w[7]);
-  w[15]=(w[9]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[13]*w[18]);
-  w[6]=(w[6]+w[15]);
+  w[8]=arg[4]? arg[4][5] : 0;
+  w[9]=(w[3]*w[8]);
+  w[6]=(w[6]+w[9]);
+  w[9]=(w[6]*w[4]);
+  w[10]=arg[4]? arg[4][1] : 0;
+  w[11]=(w[4]*w[10]);
+  w[12]=arg[4]? arg[4][0] : 0;
+  w[13]=(w[2]*w[12]);
+  w[11]=(w[11]-w[13]);
+  w[13]=arg[4]? arg[4][2] : 0;
+  w[14]=(w[3]*w[13]);
+  w[11]=(w[11]+w[14]);
+  w[14]=(w[11]*w[2]);
+  w[9]=(w[9]-w[14]);
+  w[14]=arg[4]? arg[4][7] : 0;
+  w[15]=(w[4]*w[14]);
+  w[16]=arg[4]? arg[4][6] : 0;
+  w[17]=(w[2]*w[16]);
+  w[15]=(w[15]-w[17]);
+  w[17]=arg[4]? arg[4][8] : 0;
+  w[18]=(w[3]*w[17]);
+  w[15]=(w[15]+w[18]);
+  w[18]=(w[15]*w[3]);
+  w[9]=(w[9]+w[18]);
+  if (res[0]!=0) res[0][0]=w[9];
+  w[5]=(w[0]*w[5]);
+  w[8]=(w[1]*w[8]);
+  w[5]=(w[5]-w[8]);
+  w[8]=(w[5]*w[4]);
+  w[10]=(w[0]*w[10]);
+  w[13]=(w[1]*w[13]);
+  w[10]=(w[10]-w[13]);
+  w[13]=(w[10]*w[2]);
+  w[8]=(w[8]-w[13]);
+  w[14]=(w[0]*w[14]);
+  w[17]=(w[1]*w[17]);
+  w[14]=(w[14]-w[17]);
+  w[17]=(w[14]*w[3]);
+  w[8]=(w[8]+w[17]);
+  if (res[0]!=0) res[0][1]=w[8];
+  w[8]=(w[7]*w[4]);
+  w[17]=(w[12]*w[2]);
+  w[8]=(w[8]-w[17]);
+  w[17]=(w[16]*w[3]);
+  w[8]=(w[8]+w[17]);
+  if (res[0]!=0) res[0][2]=w[8];
+  w[6]=(w[6]*w[0]);
+  w[15]=(w[15]*w[1]);
+  w[6]=(w[6]-w[15]);
   if (res[0]!=0) res[0][3]=w[6];
-  w[6]=(w[16]*w[7]);
-  w[15]=(w[20]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[21]*w[18]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][4]=w[6];
-  w[6]=(w[1]*w[7]);
-  w[15]=(w[8]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[12]*w[18]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][5]=w[6];
-  w[2]=(w[2]*w[19]);
-  w[9]=(w[9]*w[22]);
-  w[2]=(w[2]+w[9]);
-  w[13]=(w[13]*w[4]);
-  w[2]=(w[2]+w[13]);
-  if (res[0]!=0) res[0][6]=w[2];
-  w[16]=(w[16]*w[19]);
-  w[20]=(w[20]*w[22]);
-  w[16]=(w[16]+w[20]);
-  w[21]=(w[21]*w[4]);
-  w[16]=(w[16]+w[21]);
-  if (res[0]!=0) res[0][7]=w[16];
-  w[1]=(w[1]*w[19]);
-  w[8]=(w[8]*w[22]);
-  w[1]=(w[1]+w[8]);
-  w[12]=(w[12]*w[4]);
-  w[1]=(w[1]+w[12]);
-  if (res[0]!=0) res[0][8]=w[1];
-  w[1]=arg[1]? arg[1][0] : 0;
-  w[12]=(w[0]*w[1]);
-  w[8]=arg[1]? arg[1][1] : 0;
-  w[16]=(w[3]*w[8]);
-  w[12]=(w[12]+w[16]);
-  w[16]=arg[1]? arg[1][2] : 0;
-  w[21]=(w[5]*w[16]);
-  w[12]=(w[12]+w[21]);
-  if (res[1]!=0) res[1][0]=w[12];
-  w[12]=(w[7]*w[1]);
-  w[21]=(w[17]*w[8]);
-  w[12]=(w[12]+w[21]);
-  w[21]=(w[18]*w[16]);
-  w[12]=(w[12]+w[21]);
+  w[5]=(w[5]*w[0]);
+  w[14]=(w[14]*w[1]);
+  w[5]=(w[5]-w[14]);
+  if (res[0]!=0) res[0][4]=w[5];
+  w[7]=(w[7]*w[0]);
+  w[16]=(w[16]*w[1]);
+  w[7]=(w[7]-w[16]);
+  if (res[0]!=0) res[0][5]=w[7];
+  if (res[0]!=0) res[0][6]=w[11];
+  if (res[0]!=0) res[0][7]=w[10];
+  if (res[0]!=0) res[0][8]=w[12];
+  w[12]=arg[5]? arg[5][1] : 0;
+  w[10]=(w[4]*w[12]);
+  w[11]=arg[5]? arg[5][0] : 0;
+  w[7]=(w[2]*w[11]);
+  w[10]=(w[10]-w[7]);
+  w[7]=arg[5]? arg[5][2] : 0;
+  w[16]=(w[3]*w[7]);
+  w[10]=(w[10]+w[16]);
+  if (res[1]!=0) res[1][0]=w[10];
+  w[12]=(w[0]*w[12]);
+  w[7]=(w[1]*w[7]);
+  w[12]=(w[12]-w[7]);
   if (res[1]!=0) res[1][1]=w[12];
-  w[1]=(w[19]*w[1]);
-  w[8]=(w[22]*w[8]);
-  w[1]=(w[1]+w[8]);
-  w[16]=(w[4]*w[16]);
-  w[1]=(w[1]+w[16]);
-  if (res[1]!=0) res[1][2]=w[1];
-  w[1]=arg[2]? arg[2][0] : 0;
-  w[16]=(w[0]*w[1]);
-  w[8]=arg[2]? arg[2][1] : 0;
-  w[12]=(w[3]*w[8]);
-  w[16]=(w[16]+w[12]);
-  w[12]=arg[2]? arg[2][2] : 0;
-  w[21]=(w[5]*w[12]);
-  w[16]=(w[16]+w[21]);
-  w[16]=(w[16]*w[0]);
-  w[21]=arg[2]? arg[2][3] : 0;
-  w[20]=(w[0]*w[21]);
-  w[2]=arg[2]? arg[2][4] : 0;
-  w[13]=(w[3]*w[2]);
-  w[20]=(w[20]+w[13]);
-  w[13]=arg[2]? arg[2][5] : 0;
-  w[9]=(w[5]*w[13]);
-  w[20]=(w[20]+w[9]);
-  w[20]=(w[20]*w[3]);
-  w[16]=(w[16]+w[20]);
-  w[20]=arg[2]? arg[2][6] : 0;
-  w[0]=(w[0]*w[20]);
-  w[9]=arg[2]? arg[2][7] : 0;
-  w[3]=(w[3]*w[9]);
-  w[0]=(w[0]+w[3]);
-  w[3]=arg[2]? arg[2][8] : 0;
-  w[6]=(w[5]*w[3]);
-  w[0]=(w[0]+w[6]);
-  w[0]=(w[0]*w[5]);
-  w[16]=(w[16]+w[0]);
-  if (res[2]!=0) res[2][0]=w[16];
-  w[16]=(w[7]*w[1]);
-  w[0]=(w[17]*w[8]);
-  w[16]=(w[16]+w[0]);
-  w[0]=(w[18]*w[12]);
-  w[16]=(w[16]+w[0]);
-  w[16]=(w[16]*w[7]);
-  w[0]=(w[7]*w[21]);
-  w[5]=(w[17]*w[2]);
-  w[0]=(w[0]+w[5]);
-  w[5]=(w[18]*w[13]);
-  w[0]=(w[0]+w[5]);
-  w[0]=(w[0]*w[17]);
-  w[16]=(w[16]+w[0]);
-  w[7]=(w[7]*w[20]);
-  w[17]=(w[17]*w[9]);
-  w[7]=(w[7]+w[17]);
-  w[17]=(w[18]*w[3]);
-  w[7]=(w[7]+w[17]);
-  w[7]=(w[7]*w[18]);
-  w[16]=(w[16]+w[7]);
-  if (res[2]!=0) res[2][1]=w[16];
-  w[1]=(w[19]*w[1]);
-  w[8]=(w[22]*w[8]);
-  w[1]=(w[1]+w[8]);
-  w[12]=(w[4]*w[12]);
-  w[1]=(w[1]+w[12]);
-  w[1]=(w[1]*w[19]);
-  w[21]=(w[19]*w[21]);
-  w[2]=(w[22]*w[2]);
-  w[21]=(w[21]+w[2]);
-  w[13]=(w[4]*w[13]);
-  w[21]=(w[21]+w[13]);
-  w[21]=(w[21]*w[22]);
-  w[1]=(w[1]+w[21]);
-  w[19]=(w[19]*w[20]);
-  w[22]=(w[22]*w[9]);
-  w[19]=(w[19]+w[22]);
-  w[3]=(w[4]*w[3]);
-  w[19]=(w[19]+w[3]);
-  w[19]=(w[19]*w[4]);
-  w[1]=(w[1]+w[19]);
-  if (res[2]!=0) res[2][2]=w[1];
-  return 0;
-}
-
-/* map6_modi_deploying_cm_shiftoff_casadi_lift0:(A[3x18],b[3x6],C[3x18],B[3x18])->(BtAB[3x18],Btb[3x6],diag_BtCB[3x6]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_int i;
-  casadi_real* *res1;
-  const casadi_real* *arg1;
-  arg1 = arg+4;
-  for (i=0; i<4; ++i) arg1[i]=arg[i];
-  res1 = res+3;
-  for (i=0; i<3; ++i) res1[i]=res[i];
-  for (i=0; i<6; ++i) {
-    if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-    if (arg1[0]) arg1[0]+=9;
-    if (arg1[1]) arg1[1]+=3;
-    if (arg1[2]) arg1[2]+=9;
-    if (arg1[3]) arg1[3]+=9;
-    if (res1[0]) res1[0]+=9;
-    if (res1[1]) res1[1]+=3;
-    if (res1[2]) res1[2]+=3;
-  }
+  if (res[1]!=0) res[1][2]=w[11];
+  w[11]=arg[6]? arg[6][4] : 0;
+  w[12]=(w[4]*w[11]);
+  w[7]=arg[6]? arg[6][3] : 0;
+  w[7]=(w[2]*w[7]);
+  w[12]=(w[12]-w[7]);
+  w[7]=arg[6]? arg[6][5] : 0;
+  w[10]=(w[3]*w[7]);
+  w[12]=(w[12]+w[10]);
+  w[12]=(w[12]*w[4]);
+  w[10]=arg[6]? arg[6][1] : 0;
+  w[10]=(w[4]*w[10]);
+  w[16]=arg[6]? arg[6][0] : 0;
+  w[5]=(w[2]*w[16]);
+  w[10]=(w[10]-w[5]);
+  w[5]=arg[6]? arg[6][2] : 0;
+  w[5]=(w[3]*w[5]);
+  w[10]=(w[10]+w[5]);
+  w[10]=(w[10]*w[2]);
+  w[12]=(w[12]-w[10]);
+  w[10]=arg[6]? arg[6][7] : 0;
+  w[4]=(w[4]*w[10]);
+  w[5]=arg[6]? arg[6][6] : 0;
+  w[2]=(w[2]*w[5]);
+  w[4]=(w[4]-w[2]);
+  w[2]=arg[6]? arg[6][8] : 0;
+  w[5]=(w[3]*w[2]);
+  w[4]=(w[4]+w[5]);
+  w[4]=(w[4]*w[3]);
+  w[12]=(w[12]+w[4]);
+  if (res[2]!=0) res[2][0]=w[12];
+  w[11]=(w[0]*w[11]);
+  w[7]=(w[1]*w[7]);
+  w[11]=(w[11]-w[7]);
+  w[11]=(w[11]*w[0]);
+  w[0]=(w[0]*w[10]);
+  w[2]=(w[1]*w[2]);
+  w[0]=(w[0]-w[2]);
+  w[0]=(w[0]*w[1]);
+  w[11]=(w[11]-w[0]);
+  if (res[2]!=0) res[2][1]=w[11];
+  if (res[2]!=0) res[2][2]=w[16];
   return 0;
 }
 
 /* modi_deploying_cm_shiftoff_casadi_mass_matrix_hub_mass:(t,x[54],u[0],p[14],M_instances[3x3],S_instances[3x3],diag_instances[3])->(M_hh[3x3],pivots[3],scale[3]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][1] : 0;
@@ -6926,8 +6819,83 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
+/* modi_deploying_cm_shiftoff_casadi_gather_B:(t,x[54],u[0],p[14])->(B_0[3x18]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  w[0]=arg[1]? arg[1][2] : 0;
+  w[1]=sin(w[0]);
+  w[2]=arg[1]? arg[1][1] : 0;
+  w[3]=cos(w[2]);
+  w[4]=(w[1]*w[3]);
+  if (res[0]!=0) res[0][0]=w[4];
+  w[0]=cos(w[0]);
+  w[3]=(w[0]*w[3]);
+  if (res[0]!=0) res[0][1]=w[3];
+  w[2]=sin(w[2]);
+  w[5]=(-w[2]);
+  if (res[0]!=0) res[0][2]=w[5];
+  if (res[0]!=0) res[0][3]=w[0];
+  w[6]=(-w[1]);
+  if (res[0]!=0) res[0][4]=w[6];
+  w[7]=0.;
+  if (res[0]!=0) res[0][5]=w[7];
+  if (res[0]!=0) res[0][6]=w[7];
+  if (res[0]!=0) res[0][7]=w[7];
+  w[8]=1.;
+  if (res[0]!=0) res[0][8]=w[8];
+  w[9]=(-w[4]);
+  if (res[0]!=0) res[0][9]=w[9];
+  if (res[0]!=0) res[0][10]=w[3];
+  if (res[0]!=0) res[0][11]=w[2];
+  w[10]=(-w[0]);
+  if (res[0]!=0) res[0][12]=w[10];
+  if (res[0]!=0) res[0][13]=w[6];
+  if (res[0]!=0) res[0][14]=w[7];
+  if (res[0]!=0) res[0][15]=w[7];
+  if (res[0]!=0) res[0][16]=w[7];
+  w[11]=-1.;
+  if (res[0]!=0) res[0][17]=w[11];
+  if (res[0]!=0) res[0][18]=w[3];
+  if (res[0]!=0) res[0][19]=w[5];
+  if (res[0]!=0) res[0][20]=w[4];
+  if (res[0]!=0) res[0][21]=w[6];
+  if (res[0]!=0) res[0][22]=w[7];
+  if (res[0]!=0) res[0][23]=w[0];
+  if (res[0]!=0) res[0][24]=w[7];
+  if (res[0]!=0) res[0][25]=w[8];
+  if (res[0]!=0) res[0][26]=w[7];
+  w[12]=(-w[3]);
+  if (res[0]!=0) res[0][27]=w[12];
+  if (res[0]!=0) res[0][28]=w[5];
+  if (res[0]!=0) res[0][29]=w[9];
+  if (res[0]!=0) res[0][30]=w[1];
+  if (res[0]!=0) res[0][31]=w[7];
+  if (res[0]!=0) res[0][32]=w[10];
+  if (res[0]!=0) res[0][33]=w[7];
+  if (res[0]!=0) res[0][34]=w[8];
+  if (res[0]!=0) res[0][35]=w[7];
+  if (res[0]!=0) res[0][36]=w[5];
+  if (res[0]!=0) res[0][37]=w[4];
+  if (res[0]!=0) res[0][38]=w[3];
+  if (res[0]!=0) res[0][39]=w[7];
+  if (res[0]!=0) res[0][40]=w[0];
+  if (res[0]!=0) res[0][41]=w[6];
+  if (res[0]!=0) res[0][42]=w[8];
+  if (res[0]!=0) res[0][43]=w[7];
+  if (res[0]!=0) res[0][44]=w[7];
+  if (res[0]!=0) res[0][45]=w[2];
+  if (res[0]!=0) res[0][46]=w[4];
+  if (res[0]!=0) res[0][47]=w[12];
+  if (res[0]!=0) res[0][48]=w[7];
+  if (res[0]!=0) res[0][49]=w[0];
+  if (res[0]!=0) res[0][50]=w[1];
+  if (res[0]!=0) res[0][51]=w[11];
+  if (res[0]!=0) res[0][52]=w[7];
+  if (res[0]!=0) res[0][53]=w[7];
+  return 0;
+}
+
 /* modi_deploying_cm_shiftoff_casadi_mass_matrix_couple0:(B[3x3],M_we[3x4])->(M_he[3x4]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[0]? arg[0][0] : 0;
   w[1]=arg[1]? arg[1][0] : 0;
   w[2]=(w[0]*w[1]);
@@ -7025,7 +6993,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_mass_matrix_couple0:(B[3x18],M_we[3x24])->(M_he[3x24]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -7034,7 +7002,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+1;
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f19(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=9;
     if (arg1[1]) arg1[1]+=12;
     if (res1[0]) res1[0]+=12;
@@ -7045,107 +7013,119 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 /* modi_deploying_cm_shiftoff_casadi_mass_matrix:(t,x[54],p[14])->(M[27x27],pivots[27],pivot_scale[27]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
-  casadi_real **res1=res+3, *rr, w00, *w04=w+70, *w05=w+79, *w06=w+97, *w07=w+121, *w08=w+145, *w09=w+241, *w10=w+247, *w11=w+295, *w12=w+367;
-  casadi_real *w13=w+421, *w14=w+445, *w15=w+469, *w16=w+523, *w17=w+577, *w18=w+631, *w19=w+649, *w20=w+658, *w21=w+661, *w22=w+670, *w23=w+673, *w24=w+676;
-  casadi_real *w25=w+748, *w26=w+829, *w27=w+910, *w28=w+918, *w29=w+926, *w30=w+934, *w31=w+942, *w32=w+950, *w33=w+958, *w34=w+1534, *w35=w+2182, *w36=w+2830;
-  casadi_real *w37=w+3559;
-  const casadi_real **arg1=arg+3, *cs, *wr01, *wr03;
+  casadi_real **res1=res+3, *rr, w00, *w04=w+70, *w05=w+79, *w06=w+133, *w07=w+151, *w08=w+175, *w09=w+199, *w10=w+295, *w11=w+301, *w12=w+349;
+  casadi_real *w13=w+421, *w14=w+475, *w15=w+499, *w16=w+523, *w17=w+577, *w18=w+631, *w19=w+634, *w20=w+643, *w21=w+652, *w22=w+655, *w23=w+664, *w24=w+667;
+  casadi_real *w25=w+739, *w26=w+820, *w27=w+901, *w28=w+909, *w29=w+917, *w30=w+925, *w31=w+933, *w32=w+941, *w33=w+949, *w34=w+1525, *w35=w+2173, *w36=w+2821;
+  casadi_real *w37=w+3550;
+  const casadi_real **arg1=arg+3, *cs, *wr01, *wr03, *wr05;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[2] ? arg[2] : casadi_zeros;
   casadi_clear(w04, 9);
+  wr05 = casadi_c0;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  res1[0]=w05;
-  res1[1]=w06;
-  res1[2]=w07;
-  res1[3]=w08;
+  res1[0]=w06;
+  res1[1]=w07;
+  res1[2]=w08;
+  res1[3]=w09;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w09+ i*1);
+    casadi_copy((&w00), 1, w10+ i*1);
   }
-  arg1[0]=w05;
-  arg1[1]=w06;
-  arg1[2]=w07;
-  arg1[3]=w09;
-  arg1[4]=w08;
-  res1[0]=w10;
-  res1[1]=w11;
-  res1[2]=w12;
+  arg1[0]=w06;
+  arg1[1]=w07;
+  arg1[2]=w08;
+  arg1[3]=w10;
+  arg1[4]=w09;
+  res1[0]=w11;
+  res1[1]=w12;
+  res1[2]=w13;
   res1[3]=0;
-  res1[4]=w13;
-  res1[5]=w14;
-  res1[6]=w15;
+  res1[4]=w14;
+  res1[5]=w15;
+  res1[6]=w16;
   if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
-  casadi_clear(w05, 18);
-  arg1[0]=(&w00);
-  arg1[1]=wr01;
-  arg1[2]=0;
-  arg1[3]=wr03;
-  res1[0]=w16;
-  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w12;
-  arg1[1]=w05;
-  arg1[2]=w12;
-  arg1[3]=w16;
-  res1[0]=w17;
-  res1[1]=0;
-  res1[2]=w18;
-  if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w09, 6, 1.);
-  casadi_mtimes_dense(w17, 9, 6, w09, 1, w04, 0);
+  casadi_copy(w13, 54, w17);
+  casadi_mtimes(wr05, casadi_s9, w17, casadi_s8, w04, casadi_s7, w, 0);
+  casadi_clear(w18, 3);
   casadi_clear(w19, 9);
-  arg1[0]=w15;
-  arg1[1]=w05;
-  arg1[2]=w15;
-  arg1[3]=w16;
-  res1[0]=w17;
-  res1[1]=0;
-  res1[2]=0;
-  if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w09, 6, 1.);
-  casadi_mtimes_dense(w17, 9, 6, w09, 1, w19, 0);
-  casadi_clear(w20, 3);
-  casadi_fill(w09, 6, 1.);
-  casadi_mtimes_dense(w18, 3, 6, w09, 1, w20, 0);
+  wr05 = casadi_c0;
+  casadi_mtimes(wr05, casadi_s9, w13, casadi_s8, w19, casadi_s7, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
   arg1[4]=w04;
-  arg1[5]=w19;
-  arg1[6]=w20;
-  res1[0]=w21;
-  res1[1]=w22;
+  arg1[5]=w18;
+  arg1[6]=w19;
+  res1[0]=w20;
+  res1[1]=0;
+  res1[2]=w21;
+  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+  casadi_clear(w04, 9);
+  wr05 = casadi_c0;
+  casadi_copy(w16, 54, w13);
+  casadi_mtimes(wr05, casadi_s9, w13, casadi_s8, w04, casadi_s7, w, 0);
+  casadi_clear(w18, 3);
+  casadi_clear(w19, 9);
+  wr05 = casadi_c0;
+  casadi_mtimes(wr05, casadi_s9, w16, casadi_s8, w19, casadi_s7, w, 0);
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w04;
+  arg1[5]=w18;
+  arg1[6]=w19;
+  res1[0]=w22;
+  res1[1]=0;
+  res1[2]=0;
+  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w20;
+  arg1[5]=w22;
+  arg1[6]=w21;
+  res1[0]=w04;
+  res1[1]=w18;
   res1[2]=w23;
-  if (casadi_f17(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w16;
-  arg1[1]=w11;
+  if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  res1[0]=w05;
+  if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w05;
+  arg1[1]=w12;
   res1[0]=w24;
-  if (casadi_f18(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f17(arg1, res1, iw, w, 0)) return 1;
   rr=w25;
-  for (i=0, cs=w21; i<9; ++i) *rr++ = *cs++;
+  for (i=0, cs=w04; i<9; ++i) *rr++ = *cs++;
   for (i=0, cs=w24; i<72; ++i) *rr++ = *cs++;
   for (i=0, rr=w26, cs=w25; i<27; ++i) for (j=0; j<3; ++j) rr[i+j*27] = *cs++;
-  for (i=0, rr=w11, cs=w24; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
-  casadi_copy(w10, 8, w27);
-  casadi_copy(w10+8, 8, w28);
-  casadi_copy(w10+16, 8, w29);
-  casadi_copy(w10+24, 8, w30);
-  casadi_copy(w10+32, 8, w31);
-  casadi_copy(w10+40, 8, w32);
-  rr=w10;
+  for (i=0, rr=w12, cs=w24; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
+  casadi_copy(w11, 8, w27);
+  casadi_copy(w11+8, 8, w28);
+  casadi_copy(w11+16, 8, w29);
+  casadi_copy(w11+24, 8, w30);
+  casadi_copy(w11+32, 8, w31);
+  casadi_copy(w11+40, 8, w32);
+  rr=w11;
   for (i=0, cs=w27; i<8; ++i) *rr++ = *cs++;
   for (i=0, cs=w28; i<8; ++i) *rr++ = *cs++;
   for (i=0, cs=w29; i<8; ++i) *rr++ = *cs++;
   for (i=0, cs=w30; i<8; ++i) *rr++ = *cs++;
   for (i=0, cs=w31; i<8; ++i) *rr++ = *cs++;
   for (i=0, cs=w32; i<8; ++i) *rr++ = *cs++;
-  casadi_densify(w10, casadi_s7, w33, 0);
+  casadi_densify(w11, casadi_s10, w33, 0);
   rr=w34;
-  for (i=0, cs=w11; i<72; ++i) *rr++ = *cs++;
+  for (i=0, cs=w12; i<72; ++i) *rr++ = *cs++;
   for (i=0, cs=w33; i<576; ++i) *rr++ = *cs++;
   for (i=0, rr=w35, cs=w34; i<27; ++i) for (j=0; j<24; ++j) rr[i+j*27] = *cs++;
   rr=w36;
@@ -7153,11 +7133,11 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   for (i=0, cs=w35; i<648; ++i) *rr++ = *cs++;
   for (i=0, rr=w37, cs=w36; i<27; ++i) for (j=0; j<27; ++j) rr[i+j*27] = *cs++;
   casadi_copy(w37, 729, res[0]);
-  casadi_copy(w22, 3, res[1]);
-  if (res[1]) casadi_copy(w13, 24, res[1]+3);
+  casadi_copy(w18, 3, res[1]);
+  if (res[1]) casadi_copy(w14, 24, res[1]+3);
   casadi_copy(w23, 3, res[2]);
-  for (i=0, rr=w14, cs=w14; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[2]) casadi_copy(w14, 24, res[2]+3);
+  for (i=0, rr=w15, cs=w15; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[2]) casadi_copy(w15, 24, res[2]+3);
   return 0;
 }
 
@@ -7217,7 +7197,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_mass_matrix_sparsity_in(casa
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s8;
+    case 0: return casadi_s11;
     case 1: return casadi_s6;
     case 2: return casadi_s6;
     default: return 0;
@@ -7228,7 +7208,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work(casadi_int *sz_arg, casad
   if (sz_arg) *sz_arg = 13;
   if (sz_res) *sz_res = 17;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 4288;
+  if (sz_w) *sz_w = 4279;
   return 0;
 }
 
@@ -7236,12 +7216,12 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work_bytes(casadi_int *sz_arg,
   if (sz_arg) *sz_arg = 13*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 4288*sizeof(casadi_real);
+  if (sz_w) *sz_w = 4279*sizeof(casadi_real);
   return 0;
 }
 
 /* modi_deploying_cm_shiftoff_casadi_momentum:(t,x[54],p[14])->(h_inertial[3]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][1] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][0] : 0;
@@ -9684,7 +9664,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 int modi_deploying_cm_shiftoff_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 int modi_deploying_cm_shiftoff_casadi_momentum_checkout(void) {
@@ -9737,7 +9717,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_momentum_sparsity_in(casadi_
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_momentum_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s9;
+    case 0: return casadi_s12;
     default: return 0;
   }
 }
@@ -9759,7 +9739,7 @@ int modi_deploying_cm_shiftoff_casadi_momentum_work_bytes(casadi_int *sz_arg, ca
 }
 
 /* modi_deploying_cm_shiftoff_casadi_operating_point:(p[14])->(x0[54],u0[0]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=0.;
   if (res[0]!=0) res[0][0]=w[0];
   if (res[0]!=0) res[0][1]=w[0];
@@ -9819,7 +9799,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 int modi_deploying_cm_shiftoff_casadi_operating_point(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 int modi_deploying_cm_shiftoff_casadi_operating_point_checkout(void) {
@@ -9892,7 +9872,7 @@ int modi_deploying_cm_shiftoff_casadi_operating_point_work_bytes(casadi_int *sz_
 }
 
 /* modi_deploying_cm_shiftoff_casadi_outputs:(t,x[54],u[0],p[14])->(y[26]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][3] : 0;
   w[1]=(2.*w[0]);
   w[2]=-2.;
@@ -10952,7 +10932,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 int modi_deploying_cm_shiftoff_casadi_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 int modi_deploying_cm_shiftoff_casadi_outputs_checkout(void) {
@@ -11007,7 +10987,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_outputs_sparsity_in(casadi_i
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_outputs_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s10;
+    case 0: return casadi_s13;
     default: return 0;
   }
 }
@@ -11029,7 +11009,7 @@ int modi_deploying_cm_shiftoff_casadi_outputs_work_bytes(casadi_int *sz_arg, cas
 }
 
 /* modi_deploying_cm_shiftoff_casadi_rhs_type0:(w[3],eta[4],eta_dot[4],t,pi[16],q_e[4],alpha[3])->(S[3x3],g[3],X[4x4],pivots[4],diag_Mee[4],M_ww[3x3],g_field[3]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][3] : 0;
   w[1]=arg[4]? arg[4][1] : 0;
   w[2]=arg[4]? arg[4][0] : 0;
@@ -13176,7 +13156,7 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_rhs_type0:(w[3x6],eta[4x6],eta_dot[4x6],t[1x6],pi[16x6],q_e[4x6],alpha[3x6])->(S[3x18],g[3x6],X[4x24],pivots[4x6],diag_Mee[4x6],M_ww[3x18],g_field[3x6]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -13185,7 +13165,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+7;
   for (i=0; i<7; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=3;
     if (arg1[1]) arg1[1]+=4;
     if (arg1[2]) arg1[2]+=4;
@@ -13205,7 +13185,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_rhs_hub:(t,x[54],u[0],p[14],S_instances[3x3],g_instances[3],diag_instances[3],g_field_0[3x6])->(a_h[3],pivots[3],scale[3],S[3x3],a_w_0[3x6]) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][2] : 0;
@@ -14036,7 +14016,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_rhs_back0:(X[4x4],b[3])->(a_e[4]) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[0]? arg[0][12] : 0;
   w[1]=arg[0]? arg[0][0] : 0;
   w[2]=arg[1]? arg[1][0] : 0;
@@ -14088,7 +14068,7 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_rhs_back0:(X[4x24],b[3x6])->(a_e[4x6]) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -14097,7 +14077,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+1;
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f28(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=16;
     if (arg1[1]) arg1[1]+=3;
     if (res1[0]) res1[0]+=4;
@@ -14106,12 +14086,12 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_rhs:(t,x[54],u[0],p[14])->(xdot[54],pivots[27],pivot_scale[27]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
-  casadi_real **res1=res+3, *rr, w00, *w04=w+272, *w05=w+290, *w06=w+314, *w07=w+338, *w08=w+434, *w09=w+458, *w10=w+476, *w11=w+503, *w12=w+512;
-  casadi_real *w13=w+518, *w14=w+572, *w15=w+590, *w16=w+686, *w17=w+710, *w18=w+734, *w19=w+788, *w20=w+806, *w21=w+860, *w22=w+914, *w23=w+917, *w24=w+920;
-  casadi_real *w25=w+923, *w26=w+926;
-  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03;
+  casadi_real **res1=res+3, *rr, w00, *w04=w+272, *w05=w+290, *w06=w+314, *w07=w+338, *w08=w+434, *w09=w+458, *w10=w+476, *w11=w+503, *w13=w+512;
+  casadi_real *w14=w+518, *w15=w+572, *w16=w+590, *w17=w+686, *w18=w+710, *w19=w+734, *w20=w+788, *w21=w+806, *w22=w+809, *w23=w+818, *w24=w+827, *w25=w+830;
+  casadi_real *w26=w+833, *w27=w+836;
+  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr04, *wr12;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -14129,76 +14109,73 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w10, 27, res[0]);
   casadi_clear(w11, 9);
+  wr12 = casadi_c0;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w12+ i*1);
+    casadi_copy((&w00), 1, w13+ i*1);
   }
   arg1[0]=w04;
   arg1[1]=w05;
   arg1[2]=w06;
-  arg1[3]=w12;
+  arg1[3]=w13;
   arg1[4]=w07;
   arg1[5]=w08;
   arg1[6]=w09;
-  res1[0]=w13;
-  res1[1]=w14;
-  res1[2]=w15;
-  res1[3]=w16;
-  res1[4]=w17;
-  res1[5]=w18;
-  res1[6]=w19;
-  if (casadi_f24(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=(&w00);
-  arg1[1]=wr01;
-  arg1[2]=0;
-  arg1[3]=wr03;
-  res1[0]=w20;
-  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w13;
-  arg1[1]=w14;
-  arg1[2]=w18;
-  arg1[3]=w20;
-  res1[0]=w21;
-  res1[1]=w04;
-  res1[2]=w09;
-  if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w12, 6, 1.);
-  casadi_mtimes_dense(w21, 9, 6, w12, 1, w11, 0);
-  casadi_clear(w22, 3);
-  casadi_fill(w12, 6, 1.);
-  casadi_mtimes_dense(w04, 3, 6, w12, 1, w22, 0);
-  casadi_clear(w23, 3);
-  casadi_fill(w12, 6, 1.);
-  casadi_mtimes_dense(w09, 3, 6, w12, 1, w23, 0);
+  res1[0]=w14;
+  res1[1]=w15;
+  res1[2]=w16;
+  res1[3]=w17;
+  res1[4]=w18;
+  res1[5]=w19;
+  res1[6]=w20;
+  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
+  casadi_mtimes(wr12, casadi_s9, w14, casadi_s8, w11, casadi_s7, w, 0);
+  casadi_clear(w21, 3);
+  wr04 = casadi_c1;
+  casadi_mtimes(wr04, casadi_s16, w15, casadi_s15, w21, casadi_s14, w, 0);
+  casadi_clear(w22, 9);
+  wr12 = casadi_c0;
+  casadi_mtimes(wr12, casadi_s9, w19, casadi_s8, w22, casadi_s7, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
   arg1[4]=w11;
-  arg1[5]=w22;
-  arg1[6]=w23;
-  arg1[7]=w19;
-  res1[0]=w24;
-  res1[1]=w25;
-  res1[2]=w26;
+  arg1[5]=w21;
+  arg1[6]=w22;
+  res1[0]=w23;
+  res1[1]=w24;
+  res1[2]=w25;
+  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w23;
+  arg1[5]=w24;
+  arg1[6]=w25;
+  arg1[7]=w20;
+  res1[0]=w21;
+  res1[1]=w26;
+  res1[2]=w27;
   res1[3]=0;
-  res1[4]=w09;
-  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w24, 3, res[0]+27);
-  arg1[0]=w15;
-  arg1[1]=w09;
+  res1[4]=w04;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w21, 3, res[0]+27);
+  arg1[0]=w16;
+  arg1[1]=w04;
   res1[0]=w05;
-  if (casadi_f27(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w05, 24, res[0]+30);
-  casadi_copy(w25, 3, res[1]);
-  if (res[1]) casadi_copy(w16, 24, res[1]+3);
-  casadi_copy(w26, 3, res[2]);
-  for (i=0, rr=w17, cs=w17; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[2]) casadi_copy(w17, 24, res[2]+3);
+  casadi_copy(w26, 3, res[1]);
+  if (res[1]) casadi_copy(w17, 24, res[1]+3);
+  casadi_copy(w27, 3, res[2]);
+  for (i=0, rr=w18, cs=w18; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[2]) casadi_copy(w18, 24, res[2]+3);
   return 0;
 }
 
 int modi_deploying_cm_shiftoff_casadi_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 int modi_deploying_cm_shiftoff_casadi_rhs_checkout(void) {
@@ -14266,7 +14243,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work(casadi_int *sz_arg, casadi_int* s
   if (sz_arg) *sz_arg = 18;
   if (sz_res) *sz_res = 17;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 929;
+  if (sz_w) *sz_w = 839;
   return 0;
 }
 
@@ -14274,7 +14251,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 929*sizeof(casadi_real);
+  if (sz_w) *sz_w = 839*sizeof(casadi_real);
   return 0;
 }
 

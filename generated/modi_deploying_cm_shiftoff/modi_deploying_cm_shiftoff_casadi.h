@@ -90,7 +90,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work_bytes(casadi_int *sz_arg,
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_ARG 13
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_RES 17
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4288
+#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4279
 int modi_deploying_cm_shiftoff_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_momentum_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_momentum_release(int mem);
@@ -162,7 +162,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_RES 17
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 929
+#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 839
 void modi_deploying_cm_shiftoff_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi__casadi_real_size(void);
@@ -198,7 +198,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_ARG 20
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_RES 19
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 30279
+#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 30216
 void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void);
@@ -234,7 +234,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_ARG 31
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_RES 36
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1906
+#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1807
 void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_real_size(void);
@@ -270,7 +270,7 @@ int modi_deploying_cm_shiftoff_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_vjp_SZ_ARG 27
 #define modi_deploying_cm_shiftoff_casadi_vjp_SZ_RES 19
 #define modi_deploying_cm_shiftoff_casadi_vjp_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_vjp_SZ_W 1525
+#define modi_deploying_cm_shiftoff_casadi_vjp_SZ_W 1480
 void modi_deploying_cm_shiftoff_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_vjp__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_vjp__casadi_real_size(void);

@@ -39,6 +39,8 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
+#define casadi_c0 CASADI_PREFIX(c0)
+#define casadi_c1 CASADI_PREFIX(c1)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
 #define casadi_densify CASADI_PREFIX(densify)
@@ -47,8 +49,6 @@ extern "C" {
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f12 CASADI_PREFIX(f12)
-#define casadi_f13 CASADI_PREFIX(f13)
-#define casadi_f14 CASADI_PREFIX(f14)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -60,11 +60,18 @@ extern "C" {
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fill CASADI_PREFIX(fill)
 #define casadi_fmin CASADI_PREFIX(fmin)
+#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
 #define casadi_s11 CASADI_PREFIX(s11)
+#define casadi_s12 CASADI_PREFIX(s12)
+#define casadi_s13 CASADI_PREFIX(s13)
+#define casadi_s14 CASADI_PREFIX(s14)
+#define casadi_s15 CASADI_PREFIX(s15)
+#define casadi_s16 CASADI_PREFIX(s16)
+#define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -117,30 +124,44 @@ static void casadi_copy(const casadi_real* x, casadi_int n, casadi_real* y) {
   }
 }
 
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
-static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
+static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
+  casadi_int ncol_x, ncol_y, ncol_z, cc;
+  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
+  ncol_x = sp_x[1];
+  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
+  ncol_y = sp_y[1];
+  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
+  ncol_z = sp_z[1];
+  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
   if (tr) {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<ncol_x; ++j) {
-        for (k=0; k<nrow_x; ++k) {
-          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
+    for (cc=0; cc<ncol_z; ++cc) {
+      casadi_int kk;
+      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
+        w[row_y[kk]] = y[kk];
+      }
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        casadi_int kk1;
+        casadi_int rr = row_z[kk];
+        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
+          z[kk] += x[kk1] * w[row_x[kk1]];
         }
       }
     }
   } else {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<nrow_x; ++j) {
-        for (k=0; k<ncol_x; ++k) {
-          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
+    for (cc=0; cc<ncol_y; ++cc) {
+      casadi_int kk;
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        w[row_z[kk]] = z[kk];
+      }
+      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
+        casadi_int kk1;
+        casadi_int rr = row_y[kk];
+        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
+          w[row_x[kk1]] += x[kk1]*y[kk];
         }
+      }
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        z[kk] = w[row_z[kk]];
       }
     }
   }
@@ -172,6 +193,35 @@ static void casadi_densify(const casadi_real* x, const casadi_int* sp_x, casadi_
   }
 }
 
+static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
+  casadi_int i;
+  if (x) {
+    for (i=0; i<n; ++i) *x++ = alpha;
+  }
+}
+
+static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
+    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
+  casadi_int i, j, k;
+  if (tr) {
+    for (i=0; i<ncol_y; ++i) {
+      for (j=0; j<ncol_x; ++j) {
+        for (k=0; k<nrow_x; ++k) {
+          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
+        }
+      }
+    }
+  } else {
+    for (i=0; i<ncol_y; ++i) {
+      for (j=0; j<nrow_x; ++j) {
+        for (k=0; k<ncol_x; ++k) {
+          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
+        }
+      }
+    }
+  }
+}
+
 /* Configuration this file was compiled with */
 void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -181,7 +231,45 @@ void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* mino
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[98] = 
+static const casadi_int casadi_s0[13] = 
+  {9, 1, 0, 9, 0, 1, 2, 3,
+  4, 5, 6, 7, 8};
+static const casadi_int casadi_s1[58] = 
+  {54, 1, 0, 54, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17, 18, 19,
+  20, 21, 22, 23, 24, 25, 26, 27,
+  28, 29, 30, 31, 32, 33, 34, 35,
+  36, 37, 38, 39, 40, 41, 42, 43,
+  44, 45, 46, 47, 48, 49, 50, 51,
+  52, 53};
+static const casadi_int casadi_s2[111] = 
+  {9, 54, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 25, 26, 27, 28, 29,
+  30, 31, 32, 33, 34, 35, 36, 37,
+  38, 39, 40, 41, 42, 43, 44, 45,
+  46, 47, 48, 49, 50, 51, 52, 53,
+  54, 4, 5, 3, 7, 8, 6, 1,
+  2, 0, 4, 5, 3, 7, 8, 6,
+  1, 2, 0, 8, 6, 7, 2, 0,
+  1, 5, 3, 4, 8, 6, 7, 2,
+  0, 1, 5, 3, 4, 0, 1, 2,
+  3, 4, 5, 6, 7, 8, 0, 1,
+  2, 3, 4, 5, 6, 7, 8};
+static const casadi_int casadi_s3[7] = {3, 1, 0, 3, 0, 1, 2};
+static const casadi_int casadi_s4[22] = 
+  {18, 1, 0, 18, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17};
+static const casadi_int casadi_s5[39] = 
+  {3, 18, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 1, 2, 0,
+  1, 2, 0, 2, 0, 1, 2, 0,
+  1, 0, 1, 2, 0, 1, 2};
+static const casadi_int casadi_s6[98] = 
   {27, 68, 0, 0, 0, 0, 0, 0,
   0, 0, 0, 0, 0, 0, 0, 0,
   0, 0, 0, 0, 0, 0, 0, 0,
@@ -195,7 +283,7 @@ static const casadi_int casadi_s0[98] =
   9, 10, 11, 12, 13, 14, 15, 16,
   17, 18, 19, 20, 21, 22, 23, 24,
   25, 26};
-static const casadi_int casadi_s1[58] = 
+static const casadi_int casadi_s7[58] = 
   {3, 20, 0, 3, 6, 9, 12, 15,
   17, 20, 23, 26, 26, 29, 32, 35,
   35, 35, 35, 35, 35, 35, 35, 0,
@@ -204,7 +292,7 @@ static const casadi_int casadi_s1[58] =
   0, 1, 2, 0, 1, 2, 0, 1,
   2, 0, 1, 2, 0, 1, 2, 0,
   1, 2};
-static const casadi_int casadi_s2[69] = 
+static const casadi_int casadi_s8[69] = 
   {3, 18, 0, 3, 6, 8, 11, 14,
   16, 19, 22, 24, 27, 30, 32, 35,
   38, 40, 43, 46, 48, 0, 1, 2,
@@ -214,7 +302,7 @@ static const casadi_int casadi_s2[69] =
   0, 1, 2, 0, 2, 0, 1, 2,
   0, 1, 2, 1, 2, 0, 1, 2,
   0, 1, 2, 1, 2};
-static const casadi_int casadi_s3[243] = 
+static const casadi_int casadi_s9[243] = 
   {24, 48, 0, 4, 8, 12, 16, 20,
   24, 28, 32, 36, 40, 44, 48, 52,
   56, 60, 64, 68, 72, 76, 80, 84,
@@ -246,14 +334,27 @@ static const casadi_int casadi_s3[243] =
   21, 22, 23, 20, 21, 22, 23, 20,
   21, 22, 23, 20, 21, 22, 23, 20,
   21, 22, 23};
-static const casadi_int casadi_s4[3] = {1, 1, 1};
-static const casadi_int casadi_s5[3] = {54, 1, 1};
-static const casadi_int casadi_s6[3] = {0, 1, 1};
-static const casadi_int casadi_s7[3] = {14, 1, 1};
-static const casadi_int casadi_s8[3] = {54, 54, 1};
-static const casadi_int casadi_s9[3] = {54, 0, 1};
-static const casadi_int casadi_s10[3] = {54, 14, 1};
-static const casadi_int casadi_s11[3] = {27, 1, 1};
+static const casadi_int casadi_s10[3] = {1, 1, 1};
+static const casadi_int casadi_s11[3] = {54, 1, 1};
+static const casadi_int casadi_s12[3] = {0, 1, 1};
+static const casadi_int casadi_s13[3] = {14, 1, 1};
+static const casadi_int casadi_s14[3] = {54, 54, 1};
+static const casadi_int casadi_s15[3] = {54, 0, 1};
+static const casadi_int casadi_s16[3] = {54, 14, 1};
+static const casadi_int casadi_s17[3] = {27, 1, 1};
+
+static const casadi_real casadi_c0[54] = 
+  {1., 1., 1., 1., 1., 1., 1., 1.,
+  1., 1., -1., 1., -1., 1., -1., 1.,
+  -1., 1., 1., 1., 1., 1., 1., 1.,
+  1., 1., 1., 1., -1., 1., -1., 1.,
+  -1., 1., -1., 1., 1., 1., 1., 1.,
+  1., 1., 1., 1., 1., 1., -1., 1.,
+  -1., 1., -1., 1., -1., 1.};
+static const casadi_real casadi_c1[18] = 
+  {1., 1., 1., -1., 1., -1., 1., 1.,
+  1., -1., 1., -1., 1., 1., 1., -1.,
+  1., -1.};
 
 static const casadi_real casadi_zeros[54] = 
   {0.};
@@ -3209,320 +3310,142 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_gather_B:(t,x[54],u[0],p[14])->(B_0[3x18]) */
+/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x3],b[3],C[3x3])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
   w[2]=arg[1]? arg[1][1] : 0;
   w[3]=cos(w[2]);
   w[4]=(w[1]*w[3]);
-  if (res[0]!=0) res[0][0]=w[4];
+  w[5]=arg[4]? arg[4][4] : 0;
+  w[6]=(w[4]*w[5]);
+  w[2]=sin(w[2]);
+  w[7]=arg[4]? arg[4][3] : 0;
+  w[8]=(w[2]*w[7]);
+  w[6]=(w[6]-w[8]);
   w[0]=cos(w[0]);
   w[3]=(w[0]*w[3]);
-  if (res[0]!=0) res[0][1]=w[3];
-  w[2]=sin(w[2]);
-  w[5]=(-w[2]);
-  if (res[0]!=0) res[0][2]=w[5];
-  if (res[0]!=0) res[0][3]=w[0];
-  w[6]=(-w[1]);
-  if (res[0]!=0) res[0][4]=w[6];
-  w[7]=0.;
-  if (res[0]!=0) res[0][5]=w[7];
-  if (res[0]!=0) res[0][6]=w[7];
-  if (res[0]!=0) res[0][7]=w[7];
-  w[8]=1.;
-  if (res[0]!=0) res[0][8]=w[8];
-  w[9]=(-w[4]);
-  if (res[0]!=0) res[0][9]=w[9];
-  if (res[0]!=0) res[0][10]=w[3];
-  if (res[0]!=0) res[0][11]=w[2];
-  w[10]=(-w[0]);
-  if (res[0]!=0) res[0][12]=w[10];
-  if (res[0]!=0) res[0][13]=w[6];
-  if (res[0]!=0) res[0][14]=w[7];
-  if (res[0]!=0) res[0][15]=w[7];
-  if (res[0]!=0) res[0][16]=w[7];
-  w[11]=-1.;
-  if (res[0]!=0) res[0][17]=w[11];
-  if (res[0]!=0) res[0][18]=w[3];
-  if (res[0]!=0) res[0][19]=w[5];
-  if (res[0]!=0) res[0][20]=w[4];
-  if (res[0]!=0) res[0][21]=w[6];
-  if (res[0]!=0) res[0][22]=w[7];
-  if (res[0]!=0) res[0][23]=w[0];
-  if (res[0]!=0) res[0][24]=w[7];
-  if (res[0]!=0) res[0][25]=w[8];
-  if (res[0]!=0) res[0][26]=w[7];
-  w[12]=(-w[3]);
-  if (res[0]!=0) res[0][27]=w[12];
-  if (res[0]!=0) res[0][28]=w[5];
-  if (res[0]!=0) res[0][29]=w[9];
-  if (res[0]!=0) res[0][30]=w[1];
-  if (res[0]!=0) res[0][31]=w[7];
-  if (res[0]!=0) res[0][32]=w[10];
-  if (res[0]!=0) res[0][33]=w[7];
-  if (res[0]!=0) res[0][34]=w[8];
-  if (res[0]!=0) res[0][35]=w[7];
-  if (res[0]!=0) res[0][36]=w[5];
-  if (res[0]!=0) res[0][37]=w[4];
-  if (res[0]!=0) res[0][38]=w[3];
-  if (res[0]!=0) res[0][39]=w[7];
-  if (res[0]!=0) res[0][40]=w[0];
-  if (res[0]!=0) res[0][41]=w[6];
-  if (res[0]!=0) res[0][42]=w[8];
-  if (res[0]!=0) res[0][43]=w[7];
-  if (res[0]!=0) res[0][44]=w[7];
-  if (res[0]!=0) res[0][45]=w[2];
-  if (res[0]!=0) res[0][46]=w[4];
-  if (res[0]!=0) res[0][47]=w[12];
-  if (res[0]!=0) res[0][48]=w[7];
-  if (res[0]!=0) res[0][49]=w[0];
-  if (res[0]!=0) res[0][50]=w[1];
-  if (res[0]!=0) res[0][51]=w[11];
-  if (res[0]!=0) res[0][52]=w[7];
-  if (res[0]!=0) res[0][53]=w[7];
-  return 0;
-}
-
-/* modi_deploying_cm_shiftoff_casadi_lift0:(A[3x3],b[3],C[3x3],B[3x3])->(BtAB[3x3],Btb[3],diag_BtCB[3]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[3]? arg[3][0] : 0;
-  w[1]=arg[0]? arg[0][0] : 0;
-  w[2]=(w[0]*w[1]);
-  w[3]=arg[3]? arg[3][1] : 0;
-  w[4]=arg[0]? arg[0][1] : 0;
-  w[5]=(w[3]*w[4]);
-  w[2]=(w[2]+w[5]);
-  w[5]=arg[3]? arg[3][2] : 0;
-  w[6]=arg[0]? arg[0][2] : 0;
-  w[7]=(w[5]*w[6]);
-  w[2]=(w[2]+w[7]);
-  w[7]=(w[2]*w[0]);
-  w[8]=arg[0]? arg[0][3] : 0;
-  w[9]=(w[0]*w[8]);
-  w[10]=arg[0]? arg[0][4] : 0;
-  w[11]=(w[3]*w[10]);
-  w[9]=(w[9]+w[11]);
-  w[11]=arg[0]? arg[0][5] : 0;
-  w[12]=(w[5]*w[11]);
-  w[9]=(w[9]+w[12]);
-  w[12]=(w[9]*w[3]);
-  w[7]=(w[7]+w[12]);
-  w[12]=arg[0]? arg[0][6] : 0;
-  w[13]=(w[0]*w[12]);
-  w[14]=arg[0]? arg[0][7] : 0;
-  w[15]=(w[3]*w[14]);
-  w[13]=(w[13]+w[15]);
-  w[15]=arg[0]? arg[0][8] : 0;
-  w[16]=(w[5]*w[15]);
-  w[13]=(w[13]+w[16]);
-  w[16]=(w[13]*w[5]);
-  w[7]=(w[7]+w[16]);
-  if (res[0]!=0) res[0][0]=w[7];
-  w[7]=arg[3]? arg[3][3] : 0;
-  w[16]=(w[7]*w[1]);
-  w[17]=arg[3]? arg[3][4] : 0;
-  w[18]=(w[17]*w[4]);
-  w[16]=(w[16]+w[18]);
-  w[18]=arg[3]? arg[3][5] : 0;
-  w[19]=(w[18]*w[6]);
-  w[16]=(w[16]+w[19]);
-  w[19]=(w[16]*w[0]);
-  w[20]=(w[7]*w[8]);
-  w[21]=(w[17]*w[10]);
-  w[20]=(w[20]+w[21]);
-  w[21]=(w[18]*w[11]);
-  w[20]=(w[20]+w[21]);
-  w[21]=(w[20]*w[3]);
-  w[19]=(w[19]+w[21]);
-  w[21]=(w[7]*w[12]);
-  w[22]=(w[17]*w[14]);
-  w[21]=(w[21]+w[22]);
-  w[22]=(w[18]*w[15]);
-  w[21]=(w[21]+w[22]);
-  w[22]=(w[21]*w[5]);
-  w[19]=(w[19]+w[22]);
-  if (res[0]!=0) res[0][1]=w[19];
-  w[19]=arg[3]? arg[3][6] : 0;
-  w[1]=(w[19]*w[1]);
-  w[22]=arg[3]? arg[3][7] : 0;
-  w[4]=(w[22]*w[4]);
-  w[1]=(w[1]+w[4]);
-  w[4]=arg[3]? arg[3][8] : 0;
-  w[6]=(w[4]*w[6]);
-  w[1]=(w[1]+w[6]);
-  w[6]=(w[1]*w[0]);
-  w[8]=(w[19]*w[8]);
-  w[10]=(w[22]*w[10]);
-  w[8]=(w[8]+w[10]);
-  w[11]=(w[4]*w[11]);
-  w[8]=(w[8]+w[11]);
-  w[11]=(w[8]*w[3]);
-  w[6]=(w[6]+w[11]);
-  w[12]=(w[19]*w[12]);
-  w[14]=(w[22]*w[14]);
-  w[12]=(w[12]+w[14]);
-  w[15]=(w[4]*w[15]);
-  w[12]=(w[12]+w[15]);
-  w[15]=(w[12]*w[5]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][2]=w[6];
-  w[6]=(w[2]*w[7]);
-  w[15]=(w[9]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[13]*w[18]);
-  w[6]=(w[6]+w[15]);
+  w[8]=arg[4]? arg[4][5] : 0;
+  w[9]=(w[3]*w[8]);
+  w[6]=(w[6]+w[9]);
+  w[9]=(w[6]*w[4]);
+  w[10]=arg[4]? arg[4][1] : 0;
+  w[11]=(w[4]*w[10]);
+  w[12]=arg[4]? arg[4][0] : 0;
+  w[13]=(w[2]*w[12]);
+  w[11]=(w[11]-w[13]);
+  w[13]=arg[4]? arg[4][2] : 0;
+  w[14]=(w[3]*w[13]);
+  w[11]=(w[11]+w[14]);
+  w[14]=(w[11]*w[2]);
+  w[9]=(w[9]-w[14]);
+  w[14]=arg[4]? arg[4][7] : 0;
+  w[15]=(w[4]*w[14]);
+  w[16]=arg[4]? arg[4][6] : 0;
+  w[17]=(w[2]*w[16]);
+  w[15]=(w[15]-w[17]);
+  w[17]=arg[4]? arg[4][8] : 0;
+  w[18]=(w[3]*w[17]);
+  w[15]=(w[15]+w[18]);
+  w[18]=(w[15]*w[3]);
+  w[9]=(w[9]+w[18]);
+  if (res[0]!=0) res[0][0]=w[9];
+  w[5]=(w[0]*w[5]);
+  w[8]=(w[1]*w[8]);
+  w[5]=(w[5]-w[8]);
+  w[8]=(w[5]*w[4]);
+  w[10]=(w[0]*w[10]);
+  w[13]=(w[1]*w[13]);
+  w[10]=(w[10]-w[13]);
+  w[13]=(w[10]*w[2]);
+  w[8]=(w[8]-w[13]);
+  w[14]=(w[0]*w[14]);
+  w[17]=(w[1]*w[17]);
+  w[14]=(w[14]-w[17]);
+  w[17]=(w[14]*w[3]);
+  w[8]=(w[8]+w[17]);
+  if (res[0]!=0) res[0][1]=w[8];
+  w[8]=(w[7]*w[4]);
+  w[17]=(w[12]*w[2]);
+  w[8]=(w[8]-w[17]);
+  w[17]=(w[16]*w[3]);
+  w[8]=(w[8]+w[17]);
+  if (res[0]!=0) res[0][2]=w[8];
+  w[6]=(w[6]*w[0]);
+  w[15]=(w[15]*w[1]);
+  w[6]=(w[6]-w[15]);
   if (res[0]!=0) res[0][3]=w[6];
-  w[6]=(w[16]*w[7]);
-  w[15]=(w[20]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[21]*w[18]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][4]=w[6];
-  w[6]=(w[1]*w[7]);
-  w[15]=(w[8]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[12]*w[18]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][5]=w[6];
-  w[2]=(w[2]*w[19]);
-  w[9]=(w[9]*w[22]);
-  w[2]=(w[2]+w[9]);
-  w[13]=(w[13]*w[4]);
-  w[2]=(w[2]+w[13]);
-  if (res[0]!=0) res[0][6]=w[2];
-  w[16]=(w[16]*w[19]);
-  w[20]=(w[20]*w[22]);
-  w[16]=(w[16]+w[20]);
-  w[21]=(w[21]*w[4]);
-  w[16]=(w[16]+w[21]);
-  if (res[0]!=0) res[0][7]=w[16];
-  w[1]=(w[1]*w[19]);
-  w[8]=(w[8]*w[22]);
-  w[1]=(w[1]+w[8]);
-  w[12]=(w[12]*w[4]);
-  w[1]=(w[1]+w[12]);
-  if (res[0]!=0) res[0][8]=w[1];
-  w[1]=arg[1]? arg[1][0] : 0;
-  w[12]=(w[0]*w[1]);
-  w[8]=arg[1]? arg[1][1] : 0;
-  w[16]=(w[3]*w[8]);
-  w[12]=(w[12]+w[16]);
-  w[16]=arg[1]? arg[1][2] : 0;
-  w[21]=(w[5]*w[16]);
-  w[12]=(w[12]+w[21]);
-  if (res[1]!=0) res[1][0]=w[12];
-  w[12]=(w[7]*w[1]);
-  w[21]=(w[17]*w[8]);
-  w[12]=(w[12]+w[21]);
-  w[21]=(w[18]*w[16]);
-  w[12]=(w[12]+w[21]);
+  w[5]=(w[5]*w[0]);
+  w[14]=(w[14]*w[1]);
+  w[5]=(w[5]-w[14]);
+  if (res[0]!=0) res[0][4]=w[5];
+  w[7]=(w[7]*w[0]);
+  w[16]=(w[16]*w[1]);
+  w[7]=(w[7]-w[16]);
+  if (res[0]!=0) res[0][5]=w[7];
+  if (res[0]!=0) res[0][6]=w[11];
+  if (res[0]!=0) res[0][7]=w[10];
+  if (res[0]!=0) res[0][8]=w[12];
+  w[12]=arg[5]? arg[5][1] : 0;
+  w[10]=(w[4]*w[12]);
+  w[11]=arg[5]? arg[5][0] : 0;
+  w[7]=(w[2]*w[11]);
+  w[10]=(w[10]-w[7]);
+  w[7]=arg[5]? arg[5][2] : 0;
+  w[16]=(w[3]*w[7]);
+  w[10]=(w[10]+w[16]);
+  if (res[1]!=0) res[1][0]=w[10];
+  w[12]=(w[0]*w[12]);
+  w[7]=(w[1]*w[7]);
+  w[12]=(w[12]-w[7]);
   if (res[1]!=0) res[1][1]=w[12];
-  w[1]=(w[19]*w[1]);
-  w[8]=(w[22]*w[8]);
-  w[1]=(w[1]+w[8]);
-  w[16]=(w[4]*w[16]);
-  w[1]=(w[1]+w[16]);
-  if (res[1]!=0) res[1][2]=w[1];
-  w[1]=arg[2]? arg[2][0] : 0;
-  w[16]=(w[0]*w[1]);
-  w[8]=arg[2]? arg[2][1] : 0;
-  w[12]=(w[3]*w[8]);
-  w[16]=(w[16]+w[12]);
-  w[12]=arg[2]? arg[2][2] : 0;
-  w[21]=(w[5]*w[12]);
-  w[16]=(w[16]+w[21]);
-  w[16]=(w[16]*w[0]);
-  w[21]=arg[2]? arg[2][3] : 0;
-  w[20]=(w[0]*w[21]);
-  w[2]=arg[2]? arg[2][4] : 0;
-  w[13]=(w[3]*w[2]);
-  w[20]=(w[20]+w[13]);
-  w[13]=arg[2]? arg[2][5] : 0;
-  w[9]=(w[5]*w[13]);
-  w[20]=(w[20]+w[9]);
-  w[20]=(w[20]*w[3]);
-  w[16]=(w[16]+w[20]);
-  w[20]=arg[2]? arg[2][6] : 0;
-  w[0]=(w[0]*w[20]);
-  w[9]=arg[2]? arg[2][7] : 0;
-  w[3]=(w[3]*w[9]);
-  w[0]=(w[0]+w[3]);
-  w[3]=arg[2]? arg[2][8] : 0;
-  w[6]=(w[5]*w[3]);
-  w[0]=(w[0]+w[6]);
-  w[0]=(w[0]*w[5]);
-  w[16]=(w[16]+w[0]);
-  if (res[2]!=0) res[2][0]=w[16];
-  w[16]=(w[7]*w[1]);
-  w[0]=(w[17]*w[8]);
-  w[16]=(w[16]+w[0]);
-  w[0]=(w[18]*w[12]);
-  w[16]=(w[16]+w[0]);
-  w[16]=(w[16]*w[7]);
-  w[0]=(w[7]*w[21]);
-  w[5]=(w[17]*w[2]);
-  w[0]=(w[0]+w[5]);
-  w[5]=(w[18]*w[13]);
-  w[0]=(w[0]+w[5]);
-  w[0]=(w[0]*w[17]);
-  w[16]=(w[16]+w[0]);
-  w[7]=(w[7]*w[20]);
-  w[17]=(w[17]*w[9]);
-  w[7]=(w[7]+w[17]);
-  w[17]=(w[18]*w[3]);
-  w[7]=(w[7]+w[17]);
-  w[7]=(w[7]*w[18]);
-  w[16]=(w[16]+w[7]);
-  if (res[2]!=0) res[2][1]=w[16];
-  w[1]=(w[19]*w[1]);
-  w[8]=(w[22]*w[8]);
-  w[1]=(w[1]+w[8]);
-  w[12]=(w[4]*w[12]);
-  w[1]=(w[1]+w[12]);
-  w[1]=(w[1]*w[19]);
-  w[21]=(w[19]*w[21]);
-  w[2]=(w[22]*w[2]);
-  w[21]=(w[21]+w[2]);
-  w[13]=(w[4]*w[13]);
-  w[21]=(w[21]+w[13]);
-  w[21]=(w[21]*w[22]);
-  w[1]=(w[1]+w[21]);
-  w[19]=(w[19]*w[20]);
-  w[22]=(w[22]*w[9]);
-  w[19]=(w[19]+w[22]);
-  w[3]=(w[4]*w[3]);
-  w[19]=(w[19]+w[3]);
-  w[19]=(w[19]*w[4]);
-  w[1]=(w[1]+w[19]);
-  if (res[2]!=0) res[2][2]=w[1];
-  return 0;
-}
-
-/* map6_modi_deploying_cm_shiftoff_casadi_lift0:(A[3x18],b[3x6],C[3x18],B[3x18])->(BtAB[3x18],Btb[3x6],diag_BtCB[3x6]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_int i;
-  casadi_real* *res1;
-  const casadi_real* *arg1;
-  arg1 = arg+4;
-  for (i=0; i<4; ++i) arg1[i]=arg[i];
-  res1 = res+3;
-  for (i=0; i<3; ++i) res1[i]=res[i];
-  for (i=0; i<6; ++i) {
-    if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-    if (arg1[0]) arg1[0]+=9;
-    if (arg1[1]) arg1[1]+=3;
-    if (arg1[2]) arg1[2]+=9;
-    if (arg1[3]) arg1[3]+=9;
-    if (res1[0]) res1[0]+=9;
-    if (res1[1]) res1[1]+=3;
-    if (res1[2]) res1[2]+=3;
-  }
+  if (res[1]!=0) res[1][2]=w[11];
+  w[11]=arg[6]? arg[6][4] : 0;
+  w[12]=(w[4]*w[11]);
+  w[7]=arg[6]? arg[6][3] : 0;
+  w[7]=(w[2]*w[7]);
+  w[12]=(w[12]-w[7]);
+  w[7]=arg[6]? arg[6][5] : 0;
+  w[10]=(w[3]*w[7]);
+  w[12]=(w[12]+w[10]);
+  w[12]=(w[12]*w[4]);
+  w[10]=arg[6]? arg[6][1] : 0;
+  w[10]=(w[4]*w[10]);
+  w[16]=arg[6]? arg[6][0] : 0;
+  w[5]=(w[2]*w[16]);
+  w[10]=(w[10]-w[5]);
+  w[5]=arg[6]? arg[6][2] : 0;
+  w[5]=(w[3]*w[5]);
+  w[10]=(w[10]+w[5]);
+  w[10]=(w[10]*w[2]);
+  w[12]=(w[12]-w[10]);
+  w[10]=arg[6]? arg[6][7] : 0;
+  w[4]=(w[4]*w[10]);
+  w[5]=arg[6]? arg[6][6] : 0;
+  w[2]=(w[2]*w[5]);
+  w[4]=(w[4]-w[2]);
+  w[2]=arg[6]? arg[6][8] : 0;
+  w[5]=(w[3]*w[2]);
+  w[4]=(w[4]+w[5]);
+  w[4]=(w[4]*w[3]);
+  w[12]=(w[12]+w[4]);
+  if (res[2]!=0) res[2][0]=w[12];
+  w[11]=(w[0]*w[11]);
+  w[7]=(w[1]*w[7]);
+  w[11]=(w[11]-w[7]);
+  w[11]=(w[11]*w[0]);
+  w[0]=(w[0]*w[10]);
+  w[2]=(w[1]*w[2]);
+  w[0]=(w[0]-w[2]);
+  w[0]=(w[0]*w[1]);
+  w[11]=(w[11]-w[0]);
+  if (res[2]!=0) res[2][1]=w[11];
+  if (res[2]!=0) res[2][2]=w[16];
   return 0;
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jac_hub:(t,x[54],u[0],p[14],S_instances[3x3],g_instances[3],diag_instances[3],g_field_0[3x6])->(a_h[3],pivots[3],scale[3],S[3x3],a_w_0[3x6]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][2] : 0;
@@ -4353,7 +4276,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jac_back0:(X[4x4],b[3])->(a_e[4]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[0]? arg[0][12] : 0;
   w[1]=arg[0]? arg[0][0] : 0;
   w[2]=arg[1]? arg[1][0] : 0;
@@ -4405,7 +4328,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_jac_back0:(X[4x24],b[3x6])->(a_e[4x6]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -4414,7 +4337,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1 = res+1;
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=16;
     if (arg1[1]) arg1[1]+=3;
     if (res1[0]) res1[0]+=4;
@@ -4423,7 +4346,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jac_type_jac0:(w[3],eta[4],eta_dot[4],t,pi[16],q_e[4],alpha[3],a_e[4])->(P[4x32,108nz],Q[3x32],r_w[3],Q_field[3x32,57nz]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=-5.0000000000000000e-01;
   w[1]=9.9999999999999989e-01;
   w[2]=arg[4]? arg[4][1] : 0;
@@ -13040,7 +12963,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_jac_type_jac0:(w[3x6],eta[4x6],eta_dot[4x6],t[1x6],pi[16x6],q_e[4x6],alpha[3x6],a_e[4x6])->(P[4x192,648nz],Q[3x192],r_w[3x6],Q_field[3x192,342nz]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -13049,7 +12972,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+4;
   for (i=0; i<4; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=3;
     if (arg1[1]) arg1[1]+=4;
     if (arg1[2]) arg1[2]+=4;
@@ -13067,7 +12990,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jac_hub_jac:(t,x[54],u[0],p[14],a_h[3],r_w_0[3x6],S_hub[3x3],g_field_0[3x6])->(R_shared[3x20,35nz],R_own[3x48,0nz],S_inv[3x3],dqdot[27x68,27nz],G_shared_0[32x120,540nz],G_own_0[32x48,48nz],B_0[3x18],B_field_0[3x18,48nz]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][2] : 0;
@@ -19019,7 +18942,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jac_chain0:(P[4x32,108nz],Q[3x32],G_shared[32x20,90nz],G_own[32x8,8nz],B[3x3],X[4x4],Q_field[3x32,57nz],B_field[3x3])->(Y_shared_T[20x4],Y_own[4x8],R_shared[3x20],R_own[3x8],U_T[3x4]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[0]? arg[0][0] : 0;
   w[1]=arg[2]? arg[2][0] : 0;
   w[2]=(w[0]*w[1]);
@@ -21728,7 +21651,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_jac_chain0:(P[4x192,648nz],Q[3x192],G_shared[32x120,540nz],G_own[32x48,48nz],B[3x18],X[4x24],Q_field[3x192,342nz],B_field[3x18])->(Y_shared_T[20x24],Y_own[4x48],R_shared[3x120],R_own[3x48],U_T[3x24]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -21737,7 +21660,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+5;
   for (i=0; i<5; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=108;
     if (arg1[1]) arg1[1]+=96;
     if (arg1[2]) arg1[2]+=90;
@@ -21758,227 +21681,224 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 /* modi_deploying_cm_shiftoff_casadi_jac:(t,x[54],u[0],p[14])->(dfdx[54x54],dfdu[54x0],dfdp[54x14],pivots[27],pivot_scale[27]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
-  casadi_real **res1=res+5, *rr, w00, *w01=w+610, *w04=w+664, *w05=w+673, *w06=w+691, *w07=w+715, *w08=w+739, *w09=w+835, *w10=w+859, *w11=w+877;
-  casadi_real *w12=w+883, *w13=w+937, *w14=w+955, *w15=w+1051, *w16=w+1075, *w17=w+1099, *w18=w+1153, *w19=w+1171, *w20=w+1225, *w21=w+1279, *w22=w+1297, *w23=w+1315;
-  casadi_real *w24=w+1318, *w25=w+1321, *w26=w+1324, *w27=w+1327, *w28=w+1330, *w29=w+1339, *w30=w+1363, *w31=w+2011, *w32=w+2587, *w33=w+2929, *w34=w+2964, *w35=w+2991;
-  casadi_real *w36=w+3531, *w37=w+3579, *w38=w+3627, *w39=w+5463, *w40=w+7299, *w41=w+7359, *w42=w+7419, *w43=w+7479, *w44=w+7959, *w45=w+8151, *w46=w+8511, *w47=w+8655;
-  casadi_real *w48=w+8727, *w49=w+8871, *w50=w+9075, *w51=w+9279, *w52=w+9759, *w53=w+9831, *w54=w+9863, *w55=w+9895, *w56=w+9927, *w57=w+9959, *w58=w+9991, *w59=w+10023;
-  casadi_real *w60=w+11175, *w61=w+12327, *w62=w+13959, *w63=w+15591, *w64=w+17427, *w65=w+17508, *w66=w+17616, *w67=w+17724, *w68=w+17832, *w69=w+17940, *w70=w+18048, *w71=w+18156;
-  casadi_real *w72=w+18237, *w73=w+18345, *w74=w+18453, *w75=w+18561, *w76=w+18669, *w77=w+18777, *w78=w+18885, *w79=w+19263, *w80=w+22935, *w81=w+26607, *w82=w+29523;
-  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03;
+  casadi_real **res1=res+5, *rr, w00, *w01=w+610, *w04=w+664, *w05=w+673, *w06=w+727, *w07=w+745, *w08=w+769, *w09=w+793, *w10=w+889, *w11=w+913;
+  casadi_real *w12=w+931, *w13=w+937, *w14=w+991, *w15=w+1009, *w16=w+1105, *w17=w+1129, *w18=w+1153, *w19=w+1207, *w20=w+1225, *w21=w+1228, *w22=w+1246, *w23=w+1255;
+  casadi_real *w24=w+1264, *w25=w+1267, *w26=w+1270, *w27=w+1273, *w28=w+1276, *w29=w+1300, *w30=w+1948, *w31=w+2524, *w32=w+2866, *w33=w+2901, *w34=w+2928, *w35=w+3468;
+  casadi_real *w36=w+3516, *w37=w+3564, *w38=w+5400, *w39=w+7236, *w40=w+7296, *w41=w+7356, *w42=w+7416, *w43=w+7896, *w44=w+8088, *w45=w+8448, *w46=w+8592, *w47=w+8664;
+  casadi_real *w48=w+8808, *w49=w+9012, *w50=w+9216, *w51=w+9696, *w52=w+9768, *w53=w+9800, *w54=w+9832, *w55=w+9864, *w56=w+9896, *w57=w+9928, *w58=w+9960, *w59=w+11112;
+  casadi_real *w60=w+12264, *w61=w+13896, *w62=w+15528, *w63=w+17364, *w64=w+17445, *w65=w+17553, *w66=w+17661, *w67=w+17769, *w68=w+17877, *w69=w+17985, *w70=w+18093, *w71=w+18174;
+  casadi_real *w72=w+18282, *w73=w+18390, *w74=w+18498, *w75=w+18606, *w76=w+18714, *w77=w+18822, *w78=w+19200, *w79=w+22872, *w80=w+26544, *w81=w+29460;
+  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr05, *wr21;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
   casadi_clear(w04, 9);
+  wr05 = casadi_c0;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  res1[0]=w05;
-  res1[1]=w06;
-  res1[2]=w07;
-  res1[3]=w08;
-  res1[4]=w09;
-  res1[5]=w10;
+  res1[0]=w06;
+  res1[1]=w07;
+  res1[2]=w08;
+  res1[3]=w09;
+  res1[4]=w10;
+  res1[5]=w11;
   res1[6]=0;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w11+ i*1);
+    casadi_copy((&w00), 1, w12+ i*1);
   }
-  arg1[0]=w05;
-  arg1[1]=w06;
-  arg1[2]=w07;
-  arg1[3]=w11;
-  arg1[4]=w08;
-  arg1[5]=w09;
-  arg1[6]=w10;
-  res1[0]=w12;
-  res1[1]=w13;
-  res1[2]=w14;
-  res1[3]=w15;
-  res1[4]=w16;
-  res1[5]=w17;
-  res1[6]=w18;
+  arg1[0]=w06;
+  arg1[1]=w07;
+  arg1[2]=w08;
+  arg1[3]=w12;
+  arg1[4]=w09;
+  arg1[5]=w10;
+  arg1[6]=w11;
+  res1[0]=w13;
+  res1[1]=w14;
+  res1[2]=w15;
+  res1[3]=w16;
+  res1[4]=w17;
+  res1[5]=w18;
+  res1[6]=w19;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=(&w00);
-  arg1[1]=wr01;
-  arg1[2]=0;
-  arg1[3]=wr03;
-  res1[0]=w19;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w12;
-  arg1[1]=w13;
-  arg1[2]=w17;
-  arg1[3]=w19;
-  res1[0]=w20;
-  res1[1]=w21;
-  res1[2]=w22;
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w11, 6, 1.);
-  casadi_mtimes_dense(w20, 9, 6, w11, 1, w04, 0);
-  casadi_clear(w23, 3);
-  casadi_fill(w11, 6, 1.);
-  casadi_mtimes_dense(w21, 3, 6, w11, 1, w23, 0);
-  casadi_clear(w24, 3);
-  casadi_fill(w11, 6, 1.);
-  casadi_mtimes_dense(w22, 3, 6, w11, 1, w24, 0);
+  casadi_mtimes(wr05, casadi_s2, w13, casadi_s1, w04, casadi_s0, w, 0);
+  casadi_clear(w20, 3);
+  wr21 = casadi_c1;
+  casadi_mtimes(wr21, casadi_s5, w14, casadi_s4, w20, casadi_s3, w, 0);
+  casadi_clear(w22, 9);
+  wr05 = casadi_c0;
+  casadi_mtimes(wr05, casadi_s2, w18, casadi_s1, w22, casadi_s0, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
   arg1[4]=w04;
-  arg1[5]=w23;
-  arg1[6]=w24;
-  arg1[7]=w18;
-  res1[0]=w25;
-  res1[1]=w26;
-  res1[2]=w27;
-  res1[3]=w28;
-  res1[4]=w22;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w11+ i*1);
-  }
-  for (i=0, rr=w10, cs=w22; i<18; ++i) (*rr++) += (*cs++);
-  arg1[0]=w14;
-  arg1[1]=w22;
-  res1[0]=w29;
-  if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w05;
-  arg1[1]=w06;
-  arg1[2]=w07;
-  arg1[3]=w11;
-  arg1[4]=w08;
-  arg1[5]=w09;
-  arg1[6]=w10;
-  arg1[7]=w29;
-  res1[0]=w30;
-  res1[1]=w31;
-  res1[2]=w22;
-  res1[3]=w32;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  arg1[5]=w20;
+  arg1[6]=w22;
+  res1[0]=w23;
+  res1[1]=w24;
+  res1[2]=w25;
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w25;
-  arg1[5]=w22;
-  arg1[6]=w28;
-  arg1[7]=w18;
-  res1[0]=w33;
-  res1[1]=0;
-  res1[2]=w04;
-  res1[3]=w34;
-  res1[4]=w35;
-  res1[5]=w36;
-  res1[6]=w20;
-  res1[7]=w37;
-  if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
-  casadi_densify(w34, casadi_s0, w38, 0);
-  for (i=0, rr=w39, cs=w38; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
-  casadi_clear(w40, 60);
-  casadi_densify(w33, casadi_s1, w41, 0);
-  casadi_clear(w42, 60);
-  casadi_densify(w37, casadi_s2, w01, 0);
-  arg1[0]=w30;
-  arg1[1]=w31;
-  arg1[2]=w35;
-  arg1[3]=w36;
+  arg1[4]=w23;
+  arg1[5]=w24;
+  arg1[6]=w25;
+  arg1[7]=w19;
+  res1[0]=w20;
+  res1[1]=w26;
+  res1[2]=w27;
+  res1[3]=w04;
+  res1[4]=w21;
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  for (i=0;i<6;++i) {
+    casadi_copy((&w00), 1, w12+ i*1);
+  }
+  for (i=0, rr=w11, cs=w21; i<18; ++i) (*rr++) += (*cs++);
+  arg1[0]=w15;
+  arg1[1]=w21;
+  res1[0]=w28;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=w06;
+  arg1[1]=w07;
+  arg1[2]=w08;
+  arg1[3]=w12;
+  arg1[4]=w09;
+  arg1[5]=w10;
+  arg1[6]=w11;
+  arg1[7]=w28;
+  res1[0]=w29;
+  res1[1]=w30;
+  res1[2]=w21;
+  res1[3]=w31;
+  if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
   arg1[4]=w20;
-  arg1[5]=w14;
-  arg1[6]=w32;
+  arg1[5]=w21;
+  arg1[6]=w04;
+  arg1[7]=w19;
+  res1[0]=w32;
+  res1[1]=0;
+  res1[2]=w23;
+  res1[3]=w33;
+  res1[4]=w34;
+  res1[5]=w35;
+  res1[6]=w05;
+  res1[7]=w36;
+  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
+  casadi_densify(w33, casadi_s6, w37, 0);
+  for (i=0, rr=w38, cs=w37; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
+  casadi_clear(w39, 60);
+  casadi_densify(w32, casadi_s7, w40, 0);
+  casadi_clear(w41, 60);
+  casadi_densify(w36, casadi_s8, w01, 0);
+  arg1[0]=w29;
+  arg1[1]=w30;
+  arg1[2]=w34;
+  arg1[3]=w35;
+  arg1[4]=w05;
+  arg1[5]=w15;
+  arg1[6]=w31;
   arg1[7]=w01;
-  res1[0]=w43;
-  res1[1]=w44;
-  res1[2]=w45;
-  res1[3]=w46;
-  res1[4]=w47;
-  if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w11, 6, 1.);
-  casadi_mtimes_dense(w45, 60, 6, w11, 1, w42, 0);
-  for (i=0, rr=w41, cs=w42; i<60; ++i) (*rr++) += (*cs++);
-  casadi_mtimes_dense(w04, 3, 3, w41, 20, w40, 0);
-  casadi_clear(w48, 144);
-  casadi_mtimes_dense(w04, 3, 3, w46, 48, w48, 0);
-  rr=w49;
-  for (i=0, cs=w40; i<60; ++i) *rr++ = *cs++;
-  for (i=0, cs=w48; i<144; ++i) *rr++ = *cs++;
-  for (i=0, rr=w50, cs=w49; i<68; ++i) for (j=0; j<3; ++j) rr[i+j*68] = *cs++;
-  for (i=0, rr=w51, cs=w43; i<24; ++i) for (j=0; j<20; ++j) rr[i+j*24] = *cs++;
-  casadi_clear(w43, 480);
-  for (i=0, rr=w52, cs=w47; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
-  casadi_mtimes_dense(w52, 24, 3, w40, 20, w43, 0);
-  for (i=0, rr=w51, cs=w43; i<480; ++i) (*rr++) -= (*cs++);
-  casadi_copy(w44, 32, w53);
-  casadi_copy(w44+32, 32, w54);
-  casadi_copy(w44+64, 32, w55);
-  casadi_copy(w44+96, 32, w56);
-  casadi_copy(w44+128, 32, w57);
-  casadi_copy(w44+160, 32, w58);
-  rr=w44;
+  res1[0]=w42;
+  res1[1]=w43;
+  res1[2]=w44;
+  res1[3]=w45;
+  res1[4]=w46;
+  if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
+  casadi_fill(w12, 6, 1.);
+  casadi_mtimes_dense(w44, 60, 6, w12, 1, w41, 0);
+  for (i=0, rr=w40, cs=w41; i<60; ++i) (*rr++) += (*cs++);
+  casadi_mtimes_dense(w23, 3, 3, w40, 20, w39, 0);
+  casadi_clear(w47, 144);
+  casadi_mtimes_dense(w23, 3, 3, w45, 48, w47, 0);
+  rr=w48;
+  for (i=0, cs=w39; i<60; ++i) *rr++ = *cs++;
+  for (i=0, cs=w47; i<144; ++i) *rr++ = *cs++;
+  for (i=0, rr=w49, cs=w48; i<68; ++i) for (j=0; j<3; ++j) rr[i+j*68] = *cs++;
+  for (i=0, rr=w50, cs=w42; i<24; ++i) for (j=0; j<20; ++j) rr[i+j*24] = *cs++;
+  casadi_clear(w42, 480);
+  for (i=0, rr=w51, cs=w46; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
+  casadi_mtimes_dense(w51, 24, 3, w39, 20, w42, 0);
+  for (i=0, rr=w50, cs=w42; i<480; ++i) (*rr++) -= (*cs++);
+  casadi_copy(w43, 32, w52);
+  casadi_copy(w43+32, 32, w53);
+  casadi_copy(w43+64, 32, w54);
+  casadi_copy(w43+96, 32, w55);
+  casadi_copy(w43+128, 32, w56);
+  casadi_copy(w43+160, 32, w57);
+  rr=w43;
+  for (i=0, cs=w52; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w53; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w54; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w55; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w56; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w57; i<32; ++i) *rr++ = *cs++;
-  for (i=0, cs=w58; i<32; ++i) *rr++ = *cs++;
-  casadi_densify(w44, casadi_s3, w59, 0);
-  casadi_clear(w60, 1152);
-  casadi_mtimes_dense(w52, 24, 3, w48, 48, w60, 0);
-  for (i=0, rr=w59, cs=w60; i<1152; ++i) (*rr++) -= (*cs++);
-  rr=w61;
-  for (i=0, cs=w51; i<480; ++i) *rr++ = *cs++;
-  for (i=0, cs=w59; i<1152; ++i) *rr++ = *cs++;
-  for (i=0, rr=w62, cs=w61; i<68; ++i) for (j=0; j<24; ++j) rr[i+j*68] = *cs++;
-  rr=w38;
-  for (i=0, cs=w50; i<204; ++i) *rr++ = *cs++;
-  for (i=0, cs=w62; i<1632; ++i) *rr++ = *cs++;
-  for (i=0, rr=w63, cs=w38; i<27; ++i) for (j=0; j<68; ++j) rr[i+j*27] = *cs++;
-  for (rr=w64, cs=w63+0; cs!=w63+81; cs+=1) *rr++ = *cs;
-  for (rr=w65, cs=w63+540; cs!=w63+648; cs+=1) *rr++ = *cs;
-  for (rr=w66, cs=w63+756; cs!=w63+864; cs+=1) *rr++ = *cs;
-  for (rr=w67, cs=w63+972; cs!=w63+1080; cs+=1) *rr++ = *cs;
-  for (rr=w68, cs=w63+1188; cs!=w63+1296; cs+=1) *rr++ = *cs;
-  for (rr=w69, cs=w63+1404; cs!=w63+1512; cs+=1) *rr++ = *cs;
-  for (rr=w70, cs=w63+1620; cs!=w63+1728; cs+=1) *rr++ = *cs;
-  for (rr=w71, cs=w63+81; cs!=w63+162; cs+=1) *rr++ = *cs;
-  for (rr=w72, cs=w63+648; cs!=w63+756; cs+=1) *rr++ = *cs;
-  for (rr=w73, cs=w63+864; cs!=w63+972; cs+=1) *rr++ = *cs;
-  for (rr=w74, cs=w63+1080; cs!=w63+1188; cs+=1) *rr++ = *cs;
-  for (rr=w75, cs=w63+1296; cs!=w63+1404; cs+=1) *rr++ = *cs;
-  for (rr=w76, cs=w63+1512; cs!=w63+1620; cs+=1) *rr++ = *cs;
-  for (rr=w77, cs=w63+1728; cs!=w63+1836; cs+=1) *rr++ = *cs;
-  for (rr=w78, cs=w63+162; cs!=w63+540; cs+=1) *rr++ = *cs;
-  rr=w63;
-  for (i=0, cs=w64; i<81; ++i) *rr++ = *cs++;
+  casadi_densify(w43, casadi_s9, w58, 0);
+  casadi_clear(w59, 1152);
+  casadi_mtimes_dense(w51, 24, 3, w47, 48, w59, 0);
+  for (i=0, rr=w58, cs=w59; i<1152; ++i) (*rr++) -= (*cs++);
+  rr=w60;
+  for (i=0, cs=w50; i<480; ++i) *rr++ = *cs++;
+  for (i=0, cs=w58; i<1152; ++i) *rr++ = *cs++;
+  for (i=0, rr=w61, cs=w60; i<68; ++i) for (j=0; j<24; ++j) rr[i+j*68] = *cs++;
+  rr=w37;
+  for (i=0, cs=w49; i<204; ++i) *rr++ = *cs++;
+  for (i=0, cs=w61; i<1632; ++i) *rr++ = *cs++;
+  for (i=0, rr=w62, cs=w37; i<27; ++i) for (j=0; j<68; ++j) rr[i+j*27] = *cs++;
+  for (rr=w63, cs=w62+0; cs!=w62+81; cs+=1) *rr++ = *cs;
+  for (rr=w64, cs=w62+540; cs!=w62+648; cs+=1) *rr++ = *cs;
+  for (rr=w65, cs=w62+756; cs!=w62+864; cs+=1) *rr++ = *cs;
+  for (rr=w66, cs=w62+972; cs!=w62+1080; cs+=1) *rr++ = *cs;
+  for (rr=w67, cs=w62+1188; cs!=w62+1296; cs+=1) *rr++ = *cs;
+  for (rr=w68, cs=w62+1404; cs!=w62+1512; cs+=1) *rr++ = *cs;
+  for (rr=w69, cs=w62+1620; cs!=w62+1728; cs+=1) *rr++ = *cs;
+  for (rr=w70, cs=w62+81; cs!=w62+162; cs+=1) *rr++ = *cs;
+  for (rr=w71, cs=w62+648; cs!=w62+756; cs+=1) *rr++ = *cs;
+  for (rr=w72, cs=w62+864; cs!=w62+972; cs+=1) *rr++ = *cs;
+  for (rr=w73, cs=w62+1080; cs!=w62+1188; cs+=1) *rr++ = *cs;
+  for (rr=w74, cs=w62+1296; cs!=w62+1404; cs+=1) *rr++ = *cs;
+  for (rr=w75, cs=w62+1512; cs!=w62+1620; cs+=1) *rr++ = *cs;
+  for (rr=w76, cs=w62+1728; cs!=w62+1836; cs+=1) *rr++ = *cs;
+  for (rr=w77, cs=w62+162; cs!=w62+540; cs+=1) *rr++ = *cs;
+  rr=w62;
+  for (i=0, cs=w63; i<81; ++i) *rr++ = *cs++;
+  for (i=0, cs=w64; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w65; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w66; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w67; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w68; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w69; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w70; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w71; i<81; ++i) *rr++ = *cs++;
+  for (i=0, cs=w70; i<81; ++i) *rr++ = *cs++;
+  for (i=0, cs=w71; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w72; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w73; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w74; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w75; i<108; ++i) *rr++ = *cs++;
   for (i=0, cs=w76; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w77; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w78; i<378; ++i) *rr++ = *cs++;
-  for (i=0, rr=w38, cs=w63; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
-  rr=w79;
-  for (i=0, cs=w39; i<1836; ++i) *rr++ = *cs++;
+  for (i=0, cs=w77; i<378; ++i) *rr++ = *cs++;
+  for (i=0, rr=w37, cs=w62; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
+  rr=w78;
   for (i=0, cs=w38; i<1836; ++i) *rr++ = *cs++;
-  for (i=0, rr=w80, cs=w79; i<54; ++i) for (j=0; j<68; ++j) rr[i+j*54] = *cs++;
-  for (rr=w81, cs=w80+0; cs!=w80+2916; cs+=1) *rr++ = *cs;
-  casadi_copy(w81, 2916, res[0]);
-  for (rr=w82, cs=w80+2916; cs!=w80+3672; cs+=1) *rr++ = *cs;
-  casadi_copy(w82, 756, res[2]);
+  for (i=0, cs=w37; i<1836; ++i) *rr++ = *cs++;
+  for (i=0, rr=w79, cs=w78; i<54; ++i) for (j=0; j<68; ++j) rr[i+j*54] = *cs++;
+  for (rr=w80, cs=w79+0; cs!=w79+2916; cs+=1) *rr++ = *cs;
+  casadi_copy(w80, 2916, res[0]);
+  for (rr=w81, cs=w79+2916; cs!=w79+3672; cs+=1) *rr++ = *cs;
+  casadi_copy(w81, 756, res[2]);
   casadi_copy(w26, 3, res[3]);
-  if (res[3]) casadi_copy(w15, 24, res[3]+3);
+  if (res[3]) casadi_copy(w16, 24, res[3]+3);
   casadi_copy(w27, 3, res[4]);
-  for (i=0, rr=w16, cs=w16; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[4]) casadi_copy(w16, 24, res[4]+3);
+  for (i=0, rr=w17, cs=w17; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[4]) casadi_copy(w17, 24, res[4]+3);
   return 0;
 }
 
@@ -22032,21 +21952,21 @@ const char* modi_deploying_cm_shiftoff_casadi_jac_name_out(casadi_int i) {
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jac_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s4;
-    case 1: return casadi_s5;
-    case 2: return casadi_s6;
-    case 3: return casadi_s7;
+    case 0: return casadi_s10;
+    case 1: return casadi_s11;
+    case 2: return casadi_s12;
+    case 3: return casadi_s13;
     default: return 0;
   }
 }
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jac_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s8;
-    case 1: return casadi_s9;
-    case 2: return casadi_s10;
-    case 3: return casadi_s11;
-    case 4: return casadi_s11;
+    case 0: return casadi_s14;
+    case 1: return casadi_s15;
+    case 2: return casadi_s16;
+    case 3: return casadi_s17;
+    case 4: return casadi_s17;
     default: return 0;
   }
 }
@@ -22055,7 +21975,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work(casadi_int *sz_arg, casadi_int* s
   if (sz_arg) *sz_arg = 20;
   if (sz_res) *sz_res = 19;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 30279;
+  if (sz_w) *sz_w = 30216;
   return 0;
 }
 
@@ -22063,7 +21983,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_arg) *sz_arg = 20*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 19*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 30279*sizeof(casadi_real);
+  if (sz_w) *sz_w = 30216*sizeof(casadi_real);
   return 0;
 }
 

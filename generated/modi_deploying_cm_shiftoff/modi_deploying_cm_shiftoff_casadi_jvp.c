@@ -39,6 +39,8 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
+#define casadi_c0 CASADI_PREFIX(c0)
+#define casadi_c1 CASADI_PREFIX(c1)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
 #define casadi_densify CASADI_PREFIX(densify)
@@ -48,8 +50,6 @@ extern "C" {
 #define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f12 CASADI_PREFIX(f12)
 #define casadi_f13 CASADI_PREFIX(f13)
-#define casadi_f14 CASADI_PREFIX(f14)
-#define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -59,15 +59,20 @@ extern "C" {
 #define casadi_f8 CASADI_PREFIX(f8)
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
-#define casadi_fill CASADI_PREFIX(fill)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_mtimes_dense CASADI_PREFIX(mtimes_dense)
+#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
+#define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
+#define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 #define casadi_zeros CASADI_PREFIX(zeros)
@@ -112,30 +117,44 @@ static void casadi_clear(casadi_real* x, casadi_int n) {
   }
 }
 
-static void casadi_fill(casadi_real* x, casadi_int n, casadi_real alpha) {
-  casadi_int i;
-  if (x) {
-    for (i=0; i<n; ++i) *x++ = alpha;
-  }
-}
-
-static void casadi_mtimes_dense(const casadi_real* x, casadi_int nrow_x, casadi_int ncol_x,
-    const casadi_real* y, casadi_int ncol_y, casadi_real* z, casadi_int tr) {
-  casadi_int i, j, k;
+static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
+  casadi_int ncol_x, ncol_y, ncol_z, cc;
+  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
+  ncol_x = sp_x[1];
+  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
+  ncol_y = sp_y[1];
+  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
+  ncol_z = sp_z[1];
+  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
   if (tr) {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<ncol_x; ++j) {
-        for (k=0; k<nrow_x; ++k) {
-          z[j + i*ncol_x] += x[k + j*nrow_x] * y[k + i*nrow_x];
+    for (cc=0; cc<ncol_z; ++cc) {
+      casadi_int kk;
+      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
+        w[row_y[kk]] = y[kk];
+      }
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        casadi_int kk1;
+        casadi_int rr = row_z[kk];
+        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
+          z[kk] += x[kk1] * w[row_x[kk1]];
         }
       }
     }
   } else {
-    for (i=0; i<ncol_y; ++i) {
-      for (j=0; j<nrow_x; ++j) {
-        for (k=0; k<ncol_x; ++k) {
-          z[j + i*nrow_x] += x[j + k*nrow_x] * y[k + i*ncol_x];
+    for (cc=0; cc<ncol_y; ++cc) {
+      casadi_int kk;
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        w[row_z[kk]] = z[kk];
+      }
+      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
+        casadi_int kk1;
+        casadi_int rr = row_y[kk];
+        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
+          w[row_x[kk1]] += x[kk1]*y[kk];
         }
+      }
+      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
+        z[kk] = w[row_z[kk]];
       }
     }
   }
@@ -176,7 +195,45 @@ void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* mino
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[75] = 
+static const casadi_int casadi_s0[13] = 
+  {9, 1, 0, 9, 0, 1, 2, 3,
+  4, 5, 6, 7, 8};
+static const casadi_int casadi_s1[58] = 
+  {54, 1, 0, 54, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17, 18, 19,
+  20, 21, 22, 23, 24, 25, 26, 27,
+  28, 29, 30, 31, 32, 33, 34, 35,
+  36, 37, 38, 39, 40, 41, 42, 43,
+  44, 45, 46, 47, 48, 49, 50, 51,
+  52, 53};
+static const casadi_int casadi_s2[111] = 
+  {9, 54, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 25, 26, 27, 28, 29,
+  30, 31, 32, 33, 34, 35, 36, 37,
+  38, 39, 40, 41, 42, 43, 44, 45,
+  46, 47, 48, 49, 50, 51, 52, 53,
+  54, 4, 5, 3, 7, 8, 6, 1,
+  2, 0, 4, 5, 3, 7, 8, 6,
+  1, 2, 0, 8, 6, 7, 2, 0,
+  1, 5, 3, 4, 8, 6, 7, 2,
+  0, 1, 5, 3, 4, 0, 1, 2,
+  3, 4, 5, 6, 7, 8, 0, 1,
+  2, 3, 4, 5, 6, 7, 8};
+static const casadi_int casadi_s3[7] = {3, 1, 0, 3, 0, 1, 2};
+static const casadi_int casadi_s4[22] = 
+  {18, 1, 0, 18, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17};
+static const casadi_int casadi_s5[39] = 
+  {3, 18, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 1, 2, 0,
+  1, 2, 0, 2, 0, 1, 2, 0,
+  1, 0, 1, 2, 0, 1, 2};
+static const casadi_int casadi_s6[75] = 
   {4, 24, 0, 2, 4, 6, 8, 10,
   12, 14, 16, 18, 20, 22, 24, 26,
   28, 30, 32, 34, 36, 38, 40, 42,
@@ -187,11 +244,24 @@ static const casadi_int casadi_s0[75] =
   3, 2, 3, 0, 1, 0, 1, 2,
   3, 2, 3, 0, 1, 0, 1, 2,
   3, 2, 3};
-static const casadi_int casadi_s1[3] = {1, 1, 1};
-static const casadi_int casadi_s2[3] = {54, 1, 1};
-static const casadi_int casadi_s3[3] = {0, 1, 1};
-static const casadi_int casadi_s4[3] = {14, 1, 1};
-static const casadi_int casadi_s5[3] = {27, 1, 1};
+static const casadi_int casadi_s7[3] = {1, 1, 1};
+static const casadi_int casadi_s8[3] = {54, 1, 1};
+static const casadi_int casadi_s9[3] = {0, 1, 1};
+static const casadi_int casadi_s10[3] = {14, 1, 1};
+static const casadi_int casadi_s11[3] = {27, 1, 1};
+
+static const casadi_real casadi_c0[54] = 
+  {1., 1., 1., 1., 1., 1., 1., 1.,
+  1., 1., -1., 1., -1., 1., -1., 1.,
+  -1., 1., 1., 1., 1., 1., 1., 1.,
+  1., 1., 1., 1., -1., 1., -1., 1.,
+  -1., 1., -1., 1., 1., 1., 1., 1.,
+  1., 1., 1., 1., 1., 1., -1., 1.,
+  -1., 1., -1., 1., -1., 1.};
+static const casadi_real casadi_c1[18] = 
+  {1., 1., 1., -1., 1., -1., 1., 1.,
+  1., -1., 1., -1., 1., 1., 1., -1.,
+  1., -1.};
 
 static const casadi_real casadi_zeros[54] = 
   {0.};
@@ -7411,320 +7481,142 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_gather_B:(t,x[54],u[0],p[14])->(B_0[3x18]) */
+/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x3],b[3],C[3x3])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
   w[2]=arg[1]? arg[1][1] : 0;
   w[3]=cos(w[2]);
   w[4]=(w[1]*w[3]);
-  if (res[0]!=0) res[0][0]=w[4];
+  w[5]=arg[4]? arg[4][4] : 0;
+  w[6]=(w[4]*w[5]);
+  w[2]=sin(w[2]);
+  w[7]=arg[4]? arg[4][3] : 0;
+  w[8]=(w[2]*w[7]);
+  w[6]=(w[6]-w[8]);
   w[0]=cos(w[0]);
   w[3]=(w[0]*w[3]);
-  if (res[0]!=0) res[0][1]=w[3];
-  w[2]=sin(w[2]);
-  w[5]=(-w[2]);
-  if (res[0]!=0) res[0][2]=w[5];
-  if (res[0]!=0) res[0][3]=w[0];
-  w[6]=(-w[1]);
-  if (res[0]!=0) res[0][4]=w[6];
-  w[7]=0.;
-  if (res[0]!=0) res[0][5]=w[7];
-  if (res[0]!=0) res[0][6]=w[7];
-  if (res[0]!=0) res[0][7]=w[7];
-  w[8]=1.;
-  if (res[0]!=0) res[0][8]=w[8];
-  w[9]=(-w[4]);
-  if (res[0]!=0) res[0][9]=w[9];
-  if (res[0]!=0) res[0][10]=w[3];
-  if (res[0]!=0) res[0][11]=w[2];
-  w[10]=(-w[0]);
-  if (res[0]!=0) res[0][12]=w[10];
-  if (res[0]!=0) res[0][13]=w[6];
-  if (res[0]!=0) res[0][14]=w[7];
-  if (res[0]!=0) res[0][15]=w[7];
-  if (res[0]!=0) res[0][16]=w[7];
-  w[11]=-1.;
-  if (res[0]!=0) res[0][17]=w[11];
-  if (res[0]!=0) res[0][18]=w[3];
-  if (res[0]!=0) res[0][19]=w[5];
-  if (res[0]!=0) res[0][20]=w[4];
-  if (res[0]!=0) res[0][21]=w[6];
-  if (res[0]!=0) res[0][22]=w[7];
-  if (res[0]!=0) res[0][23]=w[0];
-  if (res[0]!=0) res[0][24]=w[7];
-  if (res[0]!=0) res[0][25]=w[8];
-  if (res[0]!=0) res[0][26]=w[7];
-  w[12]=(-w[3]);
-  if (res[0]!=0) res[0][27]=w[12];
-  if (res[0]!=0) res[0][28]=w[5];
-  if (res[0]!=0) res[0][29]=w[9];
-  if (res[0]!=0) res[0][30]=w[1];
-  if (res[0]!=0) res[0][31]=w[7];
-  if (res[0]!=0) res[0][32]=w[10];
-  if (res[0]!=0) res[0][33]=w[7];
-  if (res[0]!=0) res[0][34]=w[8];
-  if (res[0]!=0) res[0][35]=w[7];
-  if (res[0]!=0) res[0][36]=w[5];
-  if (res[0]!=0) res[0][37]=w[4];
-  if (res[0]!=0) res[0][38]=w[3];
-  if (res[0]!=0) res[0][39]=w[7];
-  if (res[0]!=0) res[0][40]=w[0];
-  if (res[0]!=0) res[0][41]=w[6];
-  if (res[0]!=0) res[0][42]=w[8];
-  if (res[0]!=0) res[0][43]=w[7];
-  if (res[0]!=0) res[0][44]=w[7];
-  if (res[0]!=0) res[0][45]=w[2];
-  if (res[0]!=0) res[0][46]=w[4];
-  if (res[0]!=0) res[0][47]=w[12];
-  if (res[0]!=0) res[0][48]=w[7];
-  if (res[0]!=0) res[0][49]=w[0];
-  if (res[0]!=0) res[0][50]=w[1];
-  if (res[0]!=0) res[0][51]=w[11];
-  if (res[0]!=0) res[0][52]=w[7];
-  if (res[0]!=0) res[0][53]=w[7];
-  return 0;
-}
-
-/* modi_deploying_cm_shiftoff_casadi_lift0:(A[3x3],b[3],C[3x3],B[3x3])->(BtAB[3x3],Btb[3],diag_BtCB[3]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[3]? arg[3][0] : 0;
-  w[1]=arg[0]? arg[0][0] : 0;
-  w[2]=(w[0]*w[1]);
-  w[3]=arg[3]? arg[3][1] : 0;
-  w[4]=arg[0]? arg[0][1] : 0;
-  w[5]=(w[3]*w[4]);
-  w[2]=(w[2]+w[5]);
-  w[5]=arg[3]? arg[3][2] : 0;
-  w[6]=arg[0]? arg[0][2] : 0;
-  w[7]=(w[5]*w[6]);
-  w[2]=(w[2]+w[7]);
-  w[7]=(w[2]*w[0]);
-  w[8]=arg[0]? arg[0][3] : 0;
-  w[9]=(w[0]*w[8]);
-  w[10]=arg[0]? arg[0][4] : 0;
-  w[11]=(w[3]*w[10]);
-  w[9]=(w[9]+w[11]);
-  w[11]=arg[0]? arg[0][5] : 0;
-  w[12]=(w[5]*w[11]);
-  w[9]=(w[9]+w[12]);
-  w[12]=(w[9]*w[3]);
-  w[7]=(w[7]+w[12]);
-  w[12]=arg[0]? arg[0][6] : 0;
-  w[13]=(w[0]*w[12]);
-  w[14]=arg[0]? arg[0][7] : 0;
-  w[15]=(w[3]*w[14]);
-  w[13]=(w[13]+w[15]);
-  w[15]=arg[0]? arg[0][8] : 0;
-  w[16]=(w[5]*w[15]);
-  w[13]=(w[13]+w[16]);
-  w[16]=(w[13]*w[5]);
-  w[7]=(w[7]+w[16]);
-  if (res[0]!=0) res[0][0]=w[7];
-  w[7]=arg[3]? arg[3][3] : 0;
-  w[16]=(w[7]*w[1]);
-  w[17]=arg[3]? arg[3][4] : 0;
-  w[18]=(w[17]*w[4]);
-  w[16]=(w[16]+w[18]);
-  w[18]=arg[3]? arg[3][5] : 0;
-  w[19]=(w[18]*w[6]);
-  w[16]=(w[16]+w[19]);
-  w[19]=(w[16]*w[0]);
-  w[20]=(w[7]*w[8]);
-  w[21]=(w[17]*w[10]);
-  w[20]=(w[20]+w[21]);
-  w[21]=(w[18]*w[11]);
-  w[20]=(w[20]+w[21]);
-  w[21]=(w[20]*w[3]);
-  w[19]=(w[19]+w[21]);
-  w[21]=(w[7]*w[12]);
-  w[22]=(w[17]*w[14]);
-  w[21]=(w[21]+w[22]);
-  w[22]=(w[18]*w[15]);
-  w[21]=(w[21]+w[22]);
-  w[22]=(w[21]*w[5]);
-  w[19]=(w[19]+w[22]);
-  if (res[0]!=0) res[0][1]=w[19];
-  w[19]=arg[3]? arg[3][6] : 0;
-  w[1]=(w[19]*w[1]);
-  w[22]=arg[3]? arg[3][7] : 0;
-  w[4]=(w[22]*w[4]);
-  w[1]=(w[1]+w[4]);
-  w[4]=arg[3]? arg[3][8] : 0;
-  w[6]=(w[4]*w[6]);
-  w[1]=(w[1]+w[6]);
-  w[6]=(w[1]*w[0]);
-  w[8]=(w[19]*w[8]);
-  w[10]=(w[22]*w[10]);
-  w[8]=(w[8]+w[10]);
-  w[11]=(w[4]*w[11]);
-  w[8]=(w[8]+w[11]);
-  w[11]=(w[8]*w[3]);
-  w[6]=(w[6]+w[11]);
-  w[12]=(w[19]*w[12]);
-  w[14]=(w[22]*w[14]);
-  w[12]=(w[12]+w[14]);
-  w[15]=(w[4]*w[15]);
-  w[12]=(w[12]+w[15]);
-  w[15]=(w[12]*w[5]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][2]=w[6];
-  w[6]=(w[2]*w[7]);
-  w[15]=(w[9]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[13]*w[18]);
-  w[6]=(w[6]+w[15]);
+  w[8]=arg[4]? arg[4][5] : 0;
+  w[9]=(w[3]*w[8]);
+  w[6]=(w[6]+w[9]);
+  w[9]=(w[6]*w[4]);
+  w[10]=arg[4]? arg[4][1] : 0;
+  w[11]=(w[4]*w[10]);
+  w[12]=arg[4]? arg[4][0] : 0;
+  w[13]=(w[2]*w[12]);
+  w[11]=(w[11]-w[13]);
+  w[13]=arg[4]? arg[4][2] : 0;
+  w[14]=(w[3]*w[13]);
+  w[11]=(w[11]+w[14]);
+  w[14]=(w[11]*w[2]);
+  w[9]=(w[9]-w[14]);
+  w[14]=arg[4]? arg[4][7] : 0;
+  w[15]=(w[4]*w[14]);
+  w[16]=arg[4]? arg[4][6] : 0;
+  w[17]=(w[2]*w[16]);
+  w[15]=(w[15]-w[17]);
+  w[17]=arg[4]? arg[4][8] : 0;
+  w[18]=(w[3]*w[17]);
+  w[15]=(w[15]+w[18]);
+  w[18]=(w[15]*w[3]);
+  w[9]=(w[9]+w[18]);
+  if (res[0]!=0) res[0][0]=w[9];
+  w[5]=(w[0]*w[5]);
+  w[8]=(w[1]*w[8]);
+  w[5]=(w[5]-w[8]);
+  w[8]=(w[5]*w[4]);
+  w[10]=(w[0]*w[10]);
+  w[13]=(w[1]*w[13]);
+  w[10]=(w[10]-w[13]);
+  w[13]=(w[10]*w[2]);
+  w[8]=(w[8]-w[13]);
+  w[14]=(w[0]*w[14]);
+  w[17]=(w[1]*w[17]);
+  w[14]=(w[14]-w[17]);
+  w[17]=(w[14]*w[3]);
+  w[8]=(w[8]+w[17]);
+  if (res[0]!=0) res[0][1]=w[8];
+  w[8]=(w[7]*w[4]);
+  w[17]=(w[12]*w[2]);
+  w[8]=(w[8]-w[17]);
+  w[17]=(w[16]*w[3]);
+  w[8]=(w[8]+w[17]);
+  if (res[0]!=0) res[0][2]=w[8];
+  w[6]=(w[6]*w[0]);
+  w[15]=(w[15]*w[1]);
+  w[6]=(w[6]-w[15]);
   if (res[0]!=0) res[0][3]=w[6];
-  w[6]=(w[16]*w[7]);
-  w[15]=(w[20]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[21]*w[18]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][4]=w[6];
-  w[6]=(w[1]*w[7]);
-  w[15]=(w[8]*w[17]);
-  w[6]=(w[6]+w[15]);
-  w[15]=(w[12]*w[18]);
-  w[6]=(w[6]+w[15]);
-  if (res[0]!=0) res[0][5]=w[6];
-  w[2]=(w[2]*w[19]);
-  w[9]=(w[9]*w[22]);
-  w[2]=(w[2]+w[9]);
-  w[13]=(w[13]*w[4]);
-  w[2]=(w[2]+w[13]);
-  if (res[0]!=0) res[0][6]=w[2];
-  w[16]=(w[16]*w[19]);
-  w[20]=(w[20]*w[22]);
-  w[16]=(w[16]+w[20]);
-  w[21]=(w[21]*w[4]);
-  w[16]=(w[16]+w[21]);
-  if (res[0]!=0) res[0][7]=w[16];
-  w[1]=(w[1]*w[19]);
-  w[8]=(w[8]*w[22]);
-  w[1]=(w[1]+w[8]);
-  w[12]=(w[12]*w[4]);
-  w[1]=(w[1]+w[12]);
-  if (res[0]!=0) res[0][8]=w[1];
-  w[1]=arg[1]? arg[1][0] : 0;
-  w[12]=(w[0]*w[1]);
-  w[8]=arg[1]? arg[1][1] : 0;
-  w[16]=(w[3]*w[8]);
-  w[12]=(w[12]+w[16]);
-  w[16]=arg[1]? arg[1][2] : 0;
-  w[21]=(w[5]*w[16]);
-  w[12]=(w[12]+w[21]);
-  if (res[1]!=0) res[1][0]=w[12];
-  w[12]=(w[7]*w[1]);
-  w[21]=(w[17]*w[8]);
-  w[12]=(w[12]+w[21]);
-  w[21]=(w[18]*w[16]);
-  w[12]=(w[12]+w[21]);
+  w[5]=(w[5]*w[0]);
+  w[14]=(w[14]*w[1]);
+  w[5]=(w[5]-w[14]);
+  if (res[0]!=0) res[0][4]=w[5];
+  w[7]=(w[7]*w[0]);
+  w[16]=(w[16]*w[1]);
+  w[7]=(w[7]-w[16]);
+  if (res[0]!=0) res[0][5]=w[7];
+  if (res[0]!=0) res[0][6]=w[11];
+  if (res[0]!=0) res[0][7]=w[10];
+  if (res[0]!=0) res[0][8]=w[12];
+  w[12]=arg[5]? arg[5][1] : 0;
+  w[10]=(w[4]*w[12]);
+  w[11]=arg[5]? arg[5][0] : 0;
+  w[7]=(w[2]*w[11]);
+  w[10]=(w[10]-w[7]);
+  w[7]=arg[5]? arg[5][2] : 0;
+  w[16]=(w[3]*w[7]);
+  w[10]=(w[10]+w[16]);
+  if (res[1]!=0) res[1][0]=w[10];
+  w[12]=(w[0]*w[12]);
+  w[7]=(w[1]*w[7]);
+  w[12]=(w[12]-w[7]);
   if (res[1]!=0) res[1][1]=w[12];
-  w[1]=(w[19]*w[1]);
-  w[8]=(w[22]*w[8]);
-  w[1]=(w[1]+w[8]);
-  w[16]=(w[4]*w[16]);
-  w[1]=(w[1]+w[16]);
-  if (res[1]!=0) res[1][2]=w[1];
-  w[1]=arg[2]? arg[2][0] : 0;
-  w[16]=(w[0]*w[1]);
-  w[8]=arg[2]? arg[2][1] : 0;
-  w[12]=(w[3]*w[8]);
-  w[16]=(w[16]+w[12]);
-  w[12]=arg[2]? arg[2][2] : 0;
-  w[21]=(w[5]*w[12]);
-  w[16]=(w[16]+w[21]);
-  w[16]=(w[16]*w[0]);
-  w[21]=arg[2]? arg[2][3] : 0;
-  w[20]=(w[0]*w[21]);
-  w[2]=arg[2]? arg[2][4] : 0;
-  w[13]=(w[3]*w[2]);
-  w[20]=(w[20]+w[13]);
-  w[13]=arg[2]? arg[2][5] : 0;
-  w[9]=(w[5]*w[13]);
-  w[20]=(w[20]+w[9]);
-  w[20]=(w[20]*w[3]);
-  w[16]=(w[16]+w[20]);
-  w[20]=arg[2]? arg[2][6] : 0;
-  w[0]=(w[0]*w[20]);
-  w[9]=arg[2]? arg[2][7] : 0;
-  w[3]=(w[3]*w[9]);
-  w[0]=(w[0]+w[3]);
-  w[3]=arg[2]? arg[2][8] : 0;
-  w[6]=(w[5]*w[3]);
-  w[0]=(w[0]+w[6]);
-  w[0]=(w[0]*w[5]);
-  w[16]=(w[16]+w[0]);
-  if (res[2]!=0) res[2][0]=w[16];
-  w[16]=(w[7]*w[1]);
-  w[0]=(w[17]*w[8]);
-  w[16]=(w[16]+w[0]);
-  w[0]=(w[18]*w[12]);
-  w[16]=(w[16]+w[0]);
-  w[16]=(w[16]*w[7]);
-  w[0]=(w[7]*w[21]);
-  w[5]=(w[17]*w[2]);
-  w[0]=(w[0]+w[5]);
-  w[5]=(w[18]*w[13]);
-  w[0]=(w[0]+w[5]);
-  w[0]=(w[0]*w[17]);
-  w[16]=(w[16]+w[0]);
-  w[7]=(w[7]*w[20]);
-  w[17]=(w[17]*w[9]);
-  w[7]=(w[7]+w[17]);
-  w[17]=(w[18]*w[3]);
-  w[7]=(w[7]+w[17]);
-  w[7]=(w[7]*w[18]);
-  w[16]=(w[16]+w[7]);
-  if (res[2]!=0) res[2][1]=w[16];
-  w[1]=(w[19]*w[1]);
-  w[8]=(w[22]*w[8]);
-  w[1]=(w[1]+w[8]);
-  w[12]=(w[4]*w[12]);
-  w[1]=(w[1]+w[12]);
-  w[1]=(w[1]*w[19]);
-  w[21]=(w[19]*w[21]);
-  w[2]=(w[22]*w[2]);
-  w[21]=(w[21]+w[2]);
-  w[13]=(w[4]*w[13]);
-  w[21]=(w[21]+w[13]);
-  w[21]=(w[21]*w[22]);
-  w[1]=(w[1]+w[21]);
-  w[19]=(w[19]*w[20]);
-  w[22]=(w[22]*w[9]);
-  w[19]=(w[19]+w[22]);
-  w[3]=(w[4]*w[3]);
-  w[19]=(w[19]+w[3]);
-  w[19]=(w[19]*w[4]);
-  w[1]=(w[1]+w[19]);
-  if (res[2]!=0) res[2][2]=w[1];
-  return 0;
-}
-
-/* map6_modi_deploying_cm_shiftoff_casadi_lift0:(A[3x18],b[3x6],C[3x18],B[3x18])->(BtAB[3x18],Btb[3x6],diag_BtCB[3x6]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_int i;
-  casadi_real* *res1;
-  const casadi_real* *arg1;
-  arg1 = arg+4;
-  for (i=0; i<4; ++i) arg1[i]=arg[i];
-  res1 = res+3;
-  for (i=0; i<3; ++i) res1[i]=res[i];
-  for (i=0; i<6; ++i) {
-    if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-    if (arg1[0]) arg1[0]+=9;
-    if (arg1[1]) arg1[1]+=3;
-    if (arg1[2]) arg1[2]+=9;
-    if (arg1[3]) arg1[3]+=9;
-    if (res1[0]) res1[0]+=9;
-    if (res1[1]) res1[1]+=3;
-    if (res1[2]) res1[2]+=3;
-  }
+  if (res[1]!=0) res[1][2]=w[11];
+  w[11]=arg[6]? arg[6][4] : 0;
+  w[12]=(w[4]*w[11]);
+  w[7]=arg[6]? arg[6][3] : 0;
+  w[7]=(w[2]*w[7]);
+  w[12]=(w[12]-w[7]);
+  w[7]=arg[6]? arg[6][5] : 0;
+  w[10]=(w[3]*w[7]);
+  w[12]=(w[12]+w[10]);
+  w[12]=(w[12]*w[4]);
+  w[10]=arg[6]? arg[6][1] : 0;
+  w[10]=(w[4]*w[10]);
+  w[16]=arg[6]? arg[6][0] : 0;
+  w[5]=(w[2]*w[16]);
+  w[10]=(w[10]-w[5]);
+  w[5]=arg[6]? arg[6][2] : 0;
+  w[5]=(w[3]*w[5]);
+  w[10]=(w[10]+w[5]);
+  w[10]=(w[10]*w[2]);
+  w[12]=(w[12]-w[10]);
+  w[10]=arg[6]? arg[6][7] : 0;
+  w[4]=(w[4]*w[10]);
+  w[5]=arg[6]? arg[6][6] : 0;
+  w[2]=(w[2]*w[5]);
+  w[4]=(w[4]-w[2]);
+  w[2]=arg[6]? arg[6][8] : 0;
+  w[5]=(w[3]*w[2]);
+  w[4]=(w[4]+w[5]);
+  w[4]=(w[4]*w[3]);
+  w[12]=(w[12]+w[4]);
+  if (res[2]!=0) res[2][0]=w[12];
+  w[11]=(w[0]*w[11]);
+  w[7]=(w[1]*w[7]);
+  w[11]=(w[11]-w[7]);
+  w[11]=(w[11]*w[0]);
+  w[0]=(w[0]*w[10]);
+  w[2]=(w[1]*w[2]);
+  w[0]=(w[0]-w[2]);
+  w[0]=(w[0]*w[1]);
+  w[11]=(w[11]-w[0]);
+  if (res[2]!=0) res[2][1]=w[11];
+  if (res[2]!=0) res[2][2]=w[16];
   return 0;
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jvp_hub:(t,x[54],u[0],p[14],S_instances[3x3],g_instances[3],diag_instances[3],g_field_0[3x6])->(a_h[3],pivots[3],scale[3],S[3x3],a_w_0[3x6]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=cos(w[0]);
   w[2]=arg[1]? arg[1][2] : 0;
@@ -8555,7 +8447,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jvp_back0:(X[4x4],b[3])->(a_e[4]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[0]? arg[0][12] : 0;
   w[1]=arg[0]? arg[0][0] : 0;
   w[2]=arg[1]? arg[1][0] : 0;
@@ -8607,7 +8499,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_jvp_back0:(X[4x24],b[3x6])->(a_e[4x6]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -8616,7 +8508,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1 = res+1;
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=16;
     if (arg1[1]) arg1[1]+=3;
     if (res1[0]) res1[0]+=4;
@@ -8625,7 +8517,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jvp_gather_alpha:(t,x[54],u[0],p[14],a_h[3],dz[68])->(alpha_0[3x6],d_alpha_0[3x6]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[3]? arg[3][5] : 0;
   w[1]=arg[3]? arg[3][6] : 0;
   w[2]=1.;
@@ -9849,7 +9741,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jvp_finish0:(a_e[4],alpha[3],d_alpha[3],M_ee_inv[4x4],M_we[3x4],M_ww[3x3],f_w0[3],dM_ee[4x4],dM_we[3x4],dM_ww[3x3],df_e0[4],df_w0[3])->(Y[4],Q[3],r_w[3]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[3]? arg[3][0] : 0;
   w[1]=arg[7]? arg[7][0] : 0;
   w[2]=arg[0]? arg[0][0] : 0;
@@ -10196,7 +10088,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_jvp_finish0:(a_e[4x6],alpha[3x6],d_alpha[3x6],M_ee_inv[4x24],M_we[3x24],M_ww[3x18],f_w0[3x6],dM_ee[4x24],dM_we[3x24],dM_ww[3x18],df_e0[4x6],df_w0[3x6])->(Y[4x6],Q[3x6],r_w[3x6]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -10205,7 +10097,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+3;
   for (i=0; i<3; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=4;
     if (arg1[1]) arg1[1]+=3;
     if (arg1[2]) arg1[2]+=3;
@@ -10226,7 +10118,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jvp_hub_jvp:(t,x[54],u[0],p[14],a_h[3],dz[68],S_hub[3x3],Q_0[3x6],r_w_0[3x6],g_field_0[3x6],dg_field_0[3x6])->(da_h[3],dqdot[27],b_0[3x6]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][2] : 0;
   w[1]=sin(w[0]);
   w[2]=arg[1]? arg[1][1] : 0;
@@ -12526,7 +12418,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* modi_deploying_cm_shiftoff_casadi_jvp_back_jvp0:(X[4x4],Y[4],b[3])->(a_e[4]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   w[0]=arg[1]? arg[1][0] : 0;
   w[1]=arg[0]? arg[0][0] : 0;
   w[2]=arg[2]? arg[2][0] : 0;
@@ -12578,7 +12470,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* map6_modi_deploying_cm_shiftoff_casadi_jvp_back_jvp0:(X[4x24],Y[4x6],b[3x6])->(a_e[4x6]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
   const casadi_real* *arg1;
@@ -12587,7 +12479,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1 = res+1;
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
-    if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
+    if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
     if (arg1[0]) arg1[0]+=16;
     if (arg1[1]) arg1[1]+=4;
     if (arg1[2]) arg1[2]+=3;
@@ -12599,11 +12491,11 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 /* modi_deploying_cm_shiftoff_casadi_jvp:(t,x[54],u[0],p[14],dx[54],du[0],dp[14])->(xdot[54],dxdot[54],pivots[27],pivot_scale[27]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
-  casadi_real **res1=res+4, *rr, w00, *w04=w+500, *w06=w+554, *w07=w+622, *w08=w+640, *w09=w+664, *w10=w+688, *w11=w+784, *w12=w+808, *w13=w+826;
-  casadi_real *w14=w+853, *w15=w+1039, *w16=w+1048, *w17=w+1054, *w18=w+1072, *w19=w+1168, *w20=w+1192, *w21=w+1216, *w22=w+1270, *w23=w+1288, *w24=w+1336, *w25=w+1408;
-  casadi_real *w26=w+1426, *w27=w+1474, *w28=w+1546, *w29=w+1600, *w30=w+1624, *w31=w+1642, *w32=w+1660, *w33=w+1714, *w34=w+1768, *w35=w+1771, *w36=w+1774, *w37=w+1777;
-  casadi_real *w38=w+1780, *w39=w+1783, *w40=w+1792, *w41=w+1888;
-  const casadi_real **arg1=arg+7, *cs, *wr01, *wr03, *wr04, *wr05;
+  casadi_real **res1=res+4, *rr, w00, *w06=w+500, *w07=w+568, *w08=w+586, *w09=w+610, *w10=w+634, *w11=w+730, *w12=w+754, *w13=w+772, *w14=w+799;
+  casadi_real *w15=w+985, *w16=w+994, *w17=w+1000, *w18=w+1054, *w19=w+1072, *w20=w+1168, *w21=w+1192, *w22=w+1216, *w23=w+1270, *w24=w+1288, *w25=w+1336, *w26=w+1408;
+  casadi_real *w27=w+1426, *w28=w+1474, *w29=w+1546, *w30=w+1600, *w31=w+1624, *w32=w+1642, *w33=w+1660, *w34=w+1663, *w35=w+1672, *w36=w+1681, *w37=w+1684, *w38=w+1687;
+  casadi_real *w39=w+1690, *w40=w+1693, *w41=w+1789;
+  const casadi_real **arg1=arg+7, *cs, *wr01, *wr03, *wr04, *wr05, *wr07;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -12628,6 +12520,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w13, 27, res[0]);
   casadi_clear(w15, 9);
+  wr04 = casadi_c0;
   for (i=0;i<6;++i) {
     casadi_copy((&w00), 1, w16+ i*1);
   }
@@ -12639,120 +12532,117 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   arg1[5]=w11;
   arg1[6]=w12;
   arg1[7]=w14;
-  res1[0]=w04;
-  res1[1]=w17;
-  res1[2]=w18;
-  res1[3]=w19;
-  res1[4]=w20;
-  res1[5]=w21;
-  res1[6]=w22;
-  res1[7]=w23;
-  res1[8]=w24;
-  res1[9]=w25;
-  res1[10]=w26;
-  res1[11]=w27;
-  res1[12]=w28;
-  res1[13]=w29;
-  res1[14]=w30;
-  res1[15]=w31;
+  res1[0]=w17;
+  res1[1]=w18;
+  res1[2]=w19;
+  res1[3]=w20;
+  res1[4]=w21;
+  res1[5]=w22;
+  res1[6]=w23;
+  res1[7]=w24;
+  res1[8]=w25;
+  res1[9]=w26;
+  res1[10]=w27;
+  res1[11]=w28;
+  res1[12]=w29;
+  res1[13]=w30;
+  res1[14]=w31;
+  res1[15]=w32;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=(&w00);
-  arg1[1]=wr01;
-  arg1[2]=0;
-  arg1[3]=wr03;
-  res1[0]=w32;
-  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w04;
-  arg1[1]=w17;
-  arg1[2]=w21;
-  arg1[3]=w32;
-  res1[0]=w33;
-  res1[1]=w07;
-  res1[2]=w12;
-  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w16, 6, 1.);
-  casadi_mtimes_dense(w33, 9, 6, w16, 1, w15, 0);
-  casadi_clear(w34, 3);
-  casadi_fill(w16, 6, 1.);
-  casadi_mtimes_dense(w07, 3, 6, w16, 1, w34, 0);
-  casadi_clear(w35, 3);
-  casadi_fill(w16, 6, 1.);
-  casadi_mtimes_dense(w12, 3, 6, w16, 1, w35, 0);
+  casadi_mtimes(wr04, casadi_s2, w17, casadi_s1, w15, casadi_s0, w, 0);
+  casadi_clear(w33, 3);
+  wr07 = casadi_c1;
+  casadi_mtimes(wr07, casadi_s5, w18, casadi_s4, w33, casadi_s3, w, 0);
+  casadi_clear(w34, 9);
+  wr04 = casadi_c0;
+  casadi_copy(w22, 54, w17);
+  casadi_mtimes(wr04, casadi_s2, w17, casadi_s1, w34, casadi_s0, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
   arg1[4]=w15;
-  arg1[5]=w34;
-  arg1[6]=w35;
-  arg1[7]=w22;
-  res1[0]=w36;
-  res1[1]=w37;
-  res1[2]=w38;
-  res1[3]=w39;
-  res1[4]=w12;
-  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w36, 3, res[0]+27);
-  arg1[0]=w18;
-  arg1[1]=w12;
+  arg1[5]=w33;
+  arg1[6]=w34;
+  res1[0]=w35;
+  res1[1]=w36;
+  res1[2]=w37;
+  if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w35;
+  arg1[5]=w36;
+  arg1[6]=w37;
+  arg1[7]=w23;
+  res1[0]=w33;
+  res1[1]=w38;
+  res1[2]=w39;
+  res1[3]=w15;
+  res1[4]=w07;
+  if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w33, 3, res[0]+27);
+  arg1[0]=w19;
+  arg1[1]=w07;
   res1[0]=w08;
-  if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
   if (res[0]) casadi_copy(w08, 24, res[0]+30);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w36;
+  arg1[4]=w33;
   arg1[5]=w06;
-  res1[0]=w12;
-  res1[1]=w07;
-  if (casadi_f10(arg1, res1, iw, w, 0)) return 1;
-  casadi_densify(w23, casadi_s0, w10, 0);
-  casadi_densify(w26, casadi_s0, w40, 0);
+  res1[0]=w07;
+  res1[1]=w18;
+  if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
+  casadi_densify(w24, casadi_s6, w10, 0);
+  casadi_densify(w27, casadi_s6, w40, 0);
   arg1[0]=w08;
-  arg1[1]=w12;
-  arg1[2]=w07;
+  arg1[1]=w07;
+  arg1[2]=w18;
   arg1[3]=w10;
-  arg1[4]=w24;
-  arg1[5]=w21;
-  arg1[6]=w25;
+  arg1[4]=w25;
+  arg1[5]=w22;
+  arg1[6]=w26;
   arg1[7]=w40;
-  arg1[8]=w27;
-  arg1[9]=w28;
-  arg1[10]=w29;
-  arg1[11]=w30;
+  arg1[8]=w28;
+  arg1[9]=w29;
+  arg1[10]=w30;
+  arg1[11]=w31;
   res1[0]=w09;
-  res1[1]=w17;
+  res1[1]=w12;
   res1[2]=w41;
-  if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w36;
+  arg1[4]=w33;
   arg1[5]=w06;
-  arg1[6]=w39;
-  arg1[7]=w17;
+  arg1[6]=w15;
+  arg1[7]=w12;
   arg1[8]=w41;
-  arg1[9]=w22;
-  arg1[10]=w31;
-  res1[0]=w34;
+  arg1[9]=w23;
+  arg1[10]=w32;
+  res1[0]=w36;
   res1[1]=w13;
-  res1[2]=w12;
-  if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
+  res1[2]=w07;
+  if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w13, 27, res[1]);
-  if (res[1]) casadi_copy(w34, 3, res[1]+27);
-  arg1[0]=w18;
+  if (res[1]) casadi_copy(w36, 3, res[1]+27);
+  arg1[0]=w19;
   arg1[1]=w09;
-  arg1[2]=w12;
+  arg1[2]=w07;
   res1[0]=w08;
-  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+  if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
   if (res[1]) casadi_copy(w08, 24, res[1]+30);
-  casadi_copy(w37, 3, res[2]);
-  if (res[2]) casadi_copy(w19, 24, res[2]+3);
-  casadi_copy(w38, 3, res[3]);
-  for (i=0, rr=w20, cs=w20; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[3]) casadi_copy(w20, 24, res[3]+3);
+  casadi_copy(w38, 3, res[2]);
+  if (res[2]) casadi_copy(w20, 24, res[2]+3);
+  casadi_copy(w39, 3, res[3]);
+  for (i=0, rr=w21, cs=w21; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[3]) casadi_copy(w21, 24, res[3]+3);
   return 0;
 }
 
@@ -12808,23 +12698,23 @@ const char* modi_deploying_cm_shiftoff_casadi_jvp_name_out(casadi_int i) {
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jvp_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s1;
-    case 1: return casadi_s2;
-    case 2: return casadi_s3;
-    case 3: return casadi_s4;
-    case 4: return casadi_s2;
-    case 5: return casadi_s3;
-    case 6: return casadi_s4;
+    case 0: return casadi_s7;
+    case 1: return casadi_s8;
+    case 2: return casadi_s9;
+    case 3: return casadi_s10;
+    case 4: return casadi_s8;
+    case 5: return casadi_s9;
+    case 6: return casadi_s10;
     default: return 0;
   }
 }
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jvp_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s2;
-    case 1: return casadi_s2;
-    case 2: return casadi_s5;
-    case 3: return casadi_s5;
+    case 0: return casadi_s8;
+    case 1: return casadi_s8;
+    case 2: return casadi_s11;
+    case 3: return casadi_s11;
     default: return 0;
   }
 }
@@ -12833,7 +12723,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work(casadi_int *sz_arg, casadi_int* s
   if (sz_arg) *sz_arg = 31;
   if (sz_res) *sz_res = 36;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 1906;
+  if (sz_w) *sz_w = 1807;
   return 0;
 }
 
@@ -12841,7 +12731,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_arg) *sz_arg = 31*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 36*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 1906*sizeof(casadi_real);
+  if (sz_w) *sz_w = 1807*sizeof(casadi_real);
   return 0;
 }
 

@@ -562,15 +562,66 @@ class Assembly:
         out = [ca.MX(nH, nH), ca.MX(nH, 1), ca.MX(nH, 1)]
         if not nH:
             return out
-        Bm = self._b_matrices(self.std if std is None else std)
+        std = self.std if std is None else std
         for j, (A, b, C) in enumerate(per_type):
             n, nw = len(self.pl.types[j].members), self.locals[j].nw
+            fa = self._frame_axes(j)
+            if fa is not None:     # the sums in the frame's axes, lifted once
+                K, k, _ = fa
+                SA, Sb, SC = self._common(f"frame_lift{j}", lambda full: self._frame_lift(j, full)).call(
+                    [*std, ca.reshape(ca.mtimes(K, ca.vec(A)), nw, nw), ca.mtimes(k, ca.vec(b)),
+                     ca.reshape(ca.mtimes(K, ca.vec(C)), nw, nw)])
+                out = [out[0] + SA, out[1] + Sb, out[2] + SC]
+                continue
             SA, Sb, SC = self._common(f"lift{j}", lambda full: self._per_type(
-                j, self._lift_type(j), "", full)).call([A, b, C, Bm[j]])
+                j, self._lift_type(j), "", full)).call([A, b, C, self._b_matrices(std)[j]])
             out[0] = out[0] + ca.reshape(ca.sum2(ca.reshape(SA, nH * nH, n)), nH, nH)
             out[1] = out[1] + ca.sum2(Sb)
             out[2] = out[2] + ca.sum2(SC)
         return out
+
+    def _frame_axes(self, j):
+        """``(K, k, E)`` when every instance of type j has ``B = Ch^T E`` with
+        one ``E`` (its frame's rates over the hub unknowns, in the frame's
+        axes) and numeric axes ``Ch = diag(C, ...)`` for which the constant
+        maps ``K vec(A) = vec(sum Ch A Ch^T)``, ``k b = sum Ch b`` take fewer
+        operations than the mapped lift (signed permutations, as Modi's
+        +-x, +-y, +-z beams: a few additions per instance); None otherwise.
+        ``sum B^T A B = E^T (sum Ch A Ch^T) E`` is then lifted once."""
+        cache = self.__dict__.setdefault("_faxes", {})
+        if j not in cache:
+            cache[j] = self._find_frame_axes(j)
+        return cache[j]
+
+    def _find_frame_axes(self, j):
+        nw, members = self.locals[j].nw, self.pl.types[j].members
+        Chs, Es = [], []
+        for inst, B in zip(members, self.B[j]):
+            C = ca.SX(inst.C)
+            if B is None or not C.is_constant():
+                return None
+            Ch = np.kron(np.eye(nw // 3), np.array(ca.DM(C)))
+            if not np.allclose(Ch @ Ch.T, np.eye(nw), rtol=0, atol=1e-14):
+                return None
+            Chs.append(Ch)
+            Es.append(ca.sparsify(ca.SX(ca.mtimes(ca.DM(Ch), ca.SX(B)))))       # Ch B = Ch Ch^T E = E
+        E = Es[0]
+        if any(Ek.sparsity() != E.sparsity() or not ca.is_equal(ca.simplify(Ek - E), ca.SX.zeros(E.sparsity()), 4)
+               for Ek in Es[1:]):
+            return None
+        K = ca.sparsify(ca.DM(np.hstack([np.kron(Ch, Ch) for Ch in Chs])))
+        k = ca.sparsify(ca.DM(np.hstack(Chs)))
+        if 2 * (2 * K.nnz() + k.nnz()) >= len(members) * self._lift_type(j).n_instructions():
+            return None
+        return K, k, E
+
+    def _frame_lift(self, j, full):
+        """(t, x, u, p, A, b, C) -> E^T A E, E^T b, diag(E^T C E) in the hub unknowns (:meth:`_frame_axes`)."""
+        nw, E = self.locals[j].nw, self._frame_axes(j)[2]
+        As, bs, Cs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw)
+        return self._sx("", [As, bs, Cs], [ca.densify(ca.mtimes([E.T, As, E])), ca.densify(ca.mtimes(E.T, bs)),
+                                            ca.densify(ca.diag(ca.mtimes([E.T, Cs, E])))],
+                        ["A", "b", "C"], ["EtAE", "Etb", "diag_EtCE"], full)
 
     def _lift_type(self, j):
         """(A, b, C, B) -> B^T A B, B^T b, diag(B^T C B) for one instance of type j."""
