@@ -148,8 +148,8 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1663;
-  psc = work + 1693;
+  piv = work + 1655;
+  psc = work + 1685;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1723];
+  double work[1715];
   return modi_deploying_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 34310;
-  psc = work + 34340;
+  piv = work + 34223;
+  psc = work + 34253;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -264,8 +264,8 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 3609;
-  psc = work + 3639;
+  piv = work + 3582;
+  psc = work + 3612;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(dx, 54) || !modi_deploying_finite_(du, 0) || !modi_deploying_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -343,7 +343,7 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[3669];
+  double work[3642];
   return modi_deploying_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -506,7 +506,7 @@ int modi_deploying_forcing_w(double t, const double *x, const double *u, const d
 
 int modi_deploying_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[897];
+  double work[896];
   return modi_deploying_forcing_w(t, x, u, p, f, work);
 }
 
@@ -602,8 +602,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 34310;
-  psc = work + 34340;
+  piv = work + 34223;
+  psc = work + 34253;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

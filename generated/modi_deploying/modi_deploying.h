@@ -195,7 +195,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_MODEL_HASH "a4cdfa4cc70695de2d7627ff01d047423c74760b56e6aa2ce3628c90250b4f3a"  /* sha256 of modi_deploying.json */
+#define MODI_DEPLOYING_MODEL_HASH "d60382027507d26fce9daef5fed8b5ca7899da415035046fb2e860f9398f8b21"  /* sha256 of modi_deploying.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_NX 54  /* states: coordinates then speeds */
@@ -213,7 +213,7 @@ enum flexgen_status {
    augmented matrix is positive definite exactly when M is; the pivot test
    covers its NV + 3 pivots. */
 /* doubles of work for every *_w function */
-#define MODI_DEPLOYING_WORK_SIZE 34370
+#define MODI_DEPLOYING_WORK_SIZE 34283
 #define MODI_DEPLOYING_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -279,7 +279,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_jac: it needs 34370 doubles of work, more than the
+/* No plain modi_deploying_jac: it needs 34283 doubles of work, more than the
    4096-double stack bound; call modi_deploying_jac_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work);
 
@@ -449,7 +449,7 @@ int modi_deploying_outputs_w(double t, const double *x, const double *u, const d
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_linearize: it needs 34370 doubles of work, more than the
+/* No plain modi_deploying_linearize: it needs 34283 doubles of work, more than the
    4096-double stack bound; call modi_deploying_linearize_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 

@@ -72,7 +72,7 @@ int modi_deploying_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define modi_deploying_casadi_forcing_SZ_ARG 18
 #define modi_deploying_casadi_forcing_SZ_RES 11
 #define modi_deploying_casadi_forcing_SZ_IW 0
-#define modi_deploying_casadi_forcing_SZ_W 828
+#define modi_deploying_casadi_forcing_SZ_W 827
 int modi_deploying_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_mass_matrix_checkout(void);
 void modi_deploying_casadi_mass_matrix_release(int mem);
@@ -162,7 +162,7 @@ int modi_deploying_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_rhs_SZ_ARG 18
 #define modi_deploying_casadi_rhs_SZ_RES 17
 #define modi_deploying_casadi_rhs_SZ_IW 0
-#define modi_deploying_casadi_rhs_SZ_W 1378
+#define modi_deploying_casadi_rhs_SZ_W 1370
 void modi_deploying_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi__casadi_int_size(void);
 int modi_deploying_casadi__casadi_real_size(void);
@@ -198,7 +198,7 @@ int modi_deploying_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_jac_SZ_ARG 22
 #define modi_deploying_casadi_jac_SZ_RES 19
 #define modi_deploying_casadi_jac_SZ_IW 0
-#define modi_deploying_casadi_jac_SZ_W 34241
+#define modi_deploying_casadi_jac_SZ_W 34154
 void modi_deploying_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jac__casadi_int_size(void);
 int modi_deploying_casadi_jac__casadi_real_size(void);
@@ -234,7 +234,7 @@ int modi_deploying_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_jvp_SZ_ARG 31
 #define modi_deploying_casadi_jvp_SZ_RES 36
 #define modi_deploying_casadi_jvp_SZ_IW 0
-#define modi_deploying_casadi_jvp_SZ_W 3472
+#define modi_deploying_casadi_jvp_SZ_W 3445
 void modi_deploying_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jvp__casadi_int_size(void);
 int modi_deploying_casadi_jvp__casadi_real_size(void);

@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 962;
-  psc = work + 989;
+  piv = work + 964;
+  psc = work + 991;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1016];
+  double work[1018];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30231;
-  psc = work + 30258;
+  piv = work + 30233;
+  psc = work + 30260;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -262,8 +262,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1944;
-  psc = work + 1971;
+  piv = work + 1949;
+  psc = work + 1976;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -341,7 +341,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[1998];
+  double work[2003];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -501,7 +501,7 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
 
 int modi_deploying_cm_shiftoff_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[544];
+  double work[548];
   return modi_deploying_cm_shiftoff_forcing_w(t, x, u, p, f, work);
 }
 
@@ -597,8 +597,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30231;
-  psc = work + 30258;
+  piv = work + 30233;
+  psc = work + 30260;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

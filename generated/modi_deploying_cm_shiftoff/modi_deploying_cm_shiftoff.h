@@ -195,7 +195,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_CM_SHIFTOFF_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "aada165b107b1b9db4a6da96548fe2cc1512202375fcf754a100777cf6eddb41"  /* sha256 of modi_deploying_cm_shiftoff.json */
+#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "489148a1a9df4ec696d979412d64c84be13adb28cd0275416a77ab8d1b6bdcdd"  /* sha256 of modi_deploying_cm_shiftoff.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NX 54  /* states: coordinates then speeds */
@@ -208,7 +208,7 @@ enum flexgen_status {
 #define MODI_DEPLOYING_CM_SHIFTOFF_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 30285
+#define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 30287
 #define MODI_DEPLOYING_CM_SHIFTOFF_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */
@@ -274,7 +274,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_jac: it needs 30285 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_jac: it needs 30287 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_jac_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work);
 
@@ -444,7 +444,7 @@ int modi_deploying_cm_shiftoff_outputs_w(double t, const double *x, const double
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_linearize: it needs 30285 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_linearize: it needs 30287 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_linearize_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 

@@ -72,7 +72,7 @@ int modi_deploying_cm_shiftoff_casadi_forcing_work_bytes(casadi_int *sz_arg, cas
 #define modi_deploying_cm_shiftoff_casadi_forcing_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_forcing_SZ_RES 8
 #define modi_deploying_cm_shiftoff_casadi_forcing_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_forcing_SZ_W 475
+#define modi_deploying_cm_shiftoff_casadi_forcing_SZ_W 479
 int modi_deploying_cm_shiftoff_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_mass_matrix_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_mass_matrix_release(int mem);
@@ -162,7 +162,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_RES 17
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 839
+#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 841
 void modi_deploying_cm_shiftoff_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi__casadi_real_size(void);
@@ -198,7 +198,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_ARG 20
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_RES 19
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 30216
+#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 30218
 void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void);
@@ -234,7 +234,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_ARG 31
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_RES 36
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1807
+#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1812
 void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_real_size(void);

@@ -87,18 +87,22 @@ class Local:
         self.args = [self.sym[k] for k in LOCAL]
         self._T, self._V, self._R = T, V, R
         zd = ca.vertcat(w, etad)
-        p_z = _cse(ca.gradient(T, zd))                 # the momenta (H, p_e)
-        Mz = ca.jacobian(p_z, zd)
+        Mz = ca.jacobian(_cse(ca.gradient(T, zd)), zd)          # d/dz of the momenta (H, p_e)
         self.Mww, self.Mwe, self.Mee = Mz[:nw, :nw], Mz[:nw, nw:], Mz[nw:, nw:]
-        H, pe = p_z[:nw], p_z[nw:]
         # d/dt|_a: along the coordinates, time and the time-varying arguments
         self.pi_dot = ca.SX.zeros(loc.pi.numel()) if loc.pi_dot is None else ca.SX(loc.pi_dot)
         along, rate = ca.vertcat(eta, t, loc.pi), ca.vertcat(etad, 1, self.pi_dot)
         alpha = self.sym["alpha"]
-        self.fe0 = ca.gradient(T - V, eta) - ca.jtimes(pe, along, rate) - ca.gradient(R, etad) \
-            + self.sym["q_e"]
-        ep = ca.cross(w3, H[:3])                   # Euler-Poincare on the rotation only
-        self.fw0 = -ca.vertcat(ep, ca.SX.zeros(nw - 3)) - ca.jtimes(H, along, rate) - ca.gradient(R, w)
+        # (f_w, f_e) at zero accelerations as minus the gradient in lambda of
+        # lambda . (d/dt|_a p + dR/dz) + H . (lambda_w x w) - lambda_e . dL/deta
+        # (Euler-Poincare on the rotation only): one reverse sweep over a
+        # scalar costs fewer operations than d/dt|_a of the momenta (12 %)
+        lam = ca.SX.sym("lambda", nw + ne)
+        lp = _cse(ca.jtimes(T, zd, lam))
+        phi = ca.jtimes(lp, along, rate) + ca.jtimes(T, w3, ca.cross(lam[:3], w3)) \
+            - ca.jtimes(T - V, eta, lam[nw:]) + ca.jtimes(R, zd, lam)
+        f0 = -ca.gradient(_cse(phi), lam)
+        self.fw0, self.fe0 = f0[:nw], f0[nw:] + self.sym["q_e"]
         self.fe = self.fe0 - ca.mtimes(self.Mwe.T, alpha)
         self.fw = self.fw0 - ca.mtimes(self.Mww, alpha)
         self.fac = linalg.ldl(self.Mee)
@@ -208,7 +212,7 @@ class Local:
         # r is linear in q_e (-I on r_e) and alpha (M_ew, M_ww): those columns in closed form
         nw, nf = self.nw, self.nf
         # one sweep over r_e, r_w and g (merged first: they share most of their graph)
-        J = ca.jacobian(_cse(ca.vertcat(self.r_e, self.r_w, *([self.g] if nf else []))), y)
+        J = _smaller_jacobian(_cse(ca.vertcat(self.r_e, self.r_w, *([self.g] if nf else []))), y, self.args + [self.a_e])
         Je = ca.horzcat(J[:ne, :], -ca.SX.eye(ne), self.Mwe.T)
         Jw = ca.horzcat(J[ne:ne + nw, :], ca.SX.zeros(nw, ne), self.Mww)
         P = linalg.ldl_solve(self.fac, -Je)
@@ -256,6 +260,20 @@ class Local:
 def _cse(e):
     """``e`` (SX) with its repeated subexpressions merged."""
     return ca.cse(ca.SX(e))
+
+
+def _smaller_jacobian(e, y, ins):
+    """de/dy by CasADi's choice or by one reverse sweep per row of ``e``,
+    whichever takes fewer operations as a function of ``ins`` (the choice is
+    made for forward mode on the number of columns alone)."""
+    J = ca.jacobian(e, y)
+    # on the structural pattern of de/dy (reverse mode's own pattern is wider)
+    Jr = ca.project(ca.jtimes(e, y, ca.DM.eye(e.numel()), True).T, J.sparsity())
+    return J if _ops(ins, J) <= _ops(ins, Jr) else Jr
+
+
+def _ops(ins, e):
+    return ca.Function("ops", ins, ca.cse([ca.SX(e)])).n_instructions()
 
 
 def coupling(m, inst, H):
@@ -426,6 +444,10 @@ class Assembly:
         """``sum_k B_k^T v_k`` (SX), ``vecs[j]`` an nw x n matrix per type."""
         out = ca.SX.zeros(self.nHe)
         for j in range(len(self.pl.types)):
+            fa = self._frame_axes(j)
+            if fa is not None:     # E^T sum C_k v_k: the frame's E (and its derivatives) once
+                out = out + ca.mtimes(fa[2].T, ca.mtimes(ca.SX(fa[1]), ca.vec(vecs[j])))
+                continue
             for c, B in enumerate(self.B[j]):
                 if B is not None:
                     out = out + ca.mtimes(B.T, vecs[j][:, c])
