@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of CANTILEVER_PLATE_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most CANTILEVER_PLATE_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -134,7 +137,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define CANTILEVER_PLATE_GENERATOR_VERSION "0.1.0"
-#define CANTILEVER_PLATE_MODEL_HASH "7be6390a11bb50ac5943584799ec58a40874218db6078879ab70f915a7ee5168"  /* sha256 of cantilever_plate.json */
+#define CANTILEVER_PLATE_MODEL_HASH "a65e320245e637ca8c0ce63071db895e4f07d40367b6cf0a695c034e4786c99f"  /* sha256 of cantilever_plate.json */
 
 /* Sizes */
 #define CANTILEVER_PLATE_NX 32  /* states: coordinates then speeds */
@@ -148,6 +151,8 @@ enum flexgen_status {
 #define CANTILEVER_PLATE_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define CANTILEVER_PLATE_WORK_SIZE 857
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define CANTILEVER_PLATE_STACK_DOUBLES 681
 #define CANTILEVER_PLATE_HAS_MOMENTUM 0
 
 /* Jacobian layout: compressed-column (sparse) */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of DOUBLE_PENDULUM_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most DOUBLE_PENDULUM_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -104,7 +107,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define DOUBLE_PENDULUM_GENERATOR_VERSION "0.1.0"
-#define DOUBLE_PENDULUM_MODEL_HASH "00e0ee046548f98769e86fe10e7d4f1de45ca11e8c66c5ee70a4046f165e7f9b"  /* sha256 of double_pendulum.json */
+#define DOUBLE_PENDULUM_MODEL_HASH "38ea8f67105b2953bbf44744ff9cc8cc5dd3d62ca34652620a6b952dc00bfbd8"  /* sha256 of double_pendulum.json */
 
 /* Sizes */
 #define DOUBLE_PENDULUM_NX 4  /* states: coordinates then speeds */
@@ -118,6 +121,8 @@ enum flexgen_status {
 #define DOUBLE_PENDULUM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define DOUBLE_PENDULUM_WORK_SIZE 134
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define DOUBLE_PENDULUM_STACK_DOUBLES 130
 #define DOUBLE_PENDULUM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of DUAL_SPIN_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most DUAL_SPIN_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -129,7 +132,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define DUAL_SPIN_GENERATOR_VERSION "0.1.0"
-#define DUAL_SPIN_MODEL_HASH "ffa9307799b85123cb98206121f97b1435a3c907abca55ef4d09868d828601a8"  /* sha256 of dual_spin.json */
+#define DUAL_SPIN_MODEL_HASH "b39c24102e55f0fd079f602c643ef47708f7278ab53127705248a48d89fb634e"  /* sha256 of dual_spin.json */
 
 /* Sizes */
 #define DUAL_SPIN_NX 8  /* states: coordinates then speeds */
@@ -143,6 +146,8 @@ enum flexgen_status {
 #define DUAL_SPIN_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define DUAL_SPIN_WORK_SIZE 58
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define DUAL_SPIN_STACK_DOUBLES 50
 #define DUAL_SPIN_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -151,7 +154,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_GENERATOR_VERSION "0.1.0"
-#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_MODEL_HASH "cb12f55ec8800c02d4fae3b5b5e90e66892e1f69d909394d645179d6bbcd4e20"  /* sha256 of dual_spin_damperplatform_fuelrotor.json */
+#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_MODEL_HASH "4d3751e10e0c48f6f943605c736f8a1d371e22728887469ee753c655e5b28103"  /* sha256 of dual_spin_damperplatform_fuelrotor.json */
 
 /* Sizes */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_NX 18  /* states: coordinates then speeds */
@@ -165,6 +168,8 @@ enum flexgen_status {
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_WORK_SIZE 540
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_STACK_DOUBLES 522
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -171,7 +174,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_GENERATOR_VERSION "0.1.0"
-#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_MODEL_HASH "60c28776e5d3848cfb7a0c88ae6cc55cfb71bde66eab0496d3a1e9ad1126b385"  /* sha256 of dual_spin_damperplatform_fuelrotor_arrays2.json */
+#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_MODEL_HASH "d9e03600a755b506809c8f3058c35159211dd6859a1fbe70cba2462d69e58dc5"  /* sha256 of dual_spin_damperplatform_fuelrotor_arrays2.json */
 
 /* Sizes */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_NX 34  /* states: coordinates then speeds */
@@ -185,6 +188,8 @@ enum flexgen_status {
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_WORK_SIZE 1275
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_STACK_DOUBLES 741
 #define DUAL_SPIN_DAMPERPLATFORM_FUELROTOR_ARRAYS2_HAS_MOMENTUM 1
 
 /* Jacobian layout: compressed-column (sparse) */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of FE_SPINNING_BEAM_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most FE_SPINNING_BEAM_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -113,7 +116,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define FE_SPINNING_BEAM_GENERATOR_VERSION "0.1.0"
-#define FE_SPINNING_BEAM_MODEL_HASH "486a8a01e09dfc285bd0ed29be78cb086b34e61651682dd9d000eb5eab0b172d"  /* sha256 of fe_spinning_beam.json */
+#define FE_SPINNING_BEAM_MODEL_HASH "796ac711bded0320658a99168e545203926894d6a074016fd02fcd5bad105d14"  /* sha256 of fe_spinning_beam.json */
 
 /* Sizes */
 #define FE_SPINNING_BEAM_NX 16  /* states: coordinates then speeds */
@@ -127,6 +130,8 @@ enum flexgen_status {
 #define FE_SPINNING_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define FE_SPINNING_BEAM_WORK_SIZE 153
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define FE_SPINNING_BEAM_STACK_DOUBLES 137
 #define FE_SPINNING_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of GYROSTAT_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most GYROSTAT_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -132,7 +135,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define GYROSTAT_GENERATOR_VERSION "0.1.0"
-#define GYROSTAT_MODEL_HASH "a6f0f1a9f06a63dd2e1df4886c761a86af3eaaaaaa512c13ad3ab2215ea1df94"  /* sha256 of gyrostat.json */
+#define GYROSTAT_MODEL_HASH "91e2dceb1d67d0db9da717f37f7ee0acf8260656327f71fbb2a287df37af19ef"  /* sha256 of gyrostat.json */
 
 /* Sizes */
 #define GYROSTAT_NX 8  /* states: coordinates then speeds */
@@ -146,6 +149,8 @@ enum flexgen_status {
 #define GYROSTAT_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define GYROSTAT_WORK_SIZE 48
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define GYROSTAT_STACK_DOUBLES 40
 #define GYROSTAT_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of HUB_HINGED_PANELS_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most HUB_HINGED_PANELS_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -178,7 +181,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define HUB_HINGED_PANELS_GENERATOR_VERSION "0.1.0"
-#define HUB_HINGED_PANELS_MODEL_HASH "4ae7b2ac9efee4901b6d7a9d1f78ff530a6c1631912dff526422d11ce40a2e4c"  /* sha256 of hub_hinged_panels.json */
+#define HUB_HINGED_PANELS_MODEL_HASH "13488469a2b647d8c3b69d3f9009efd25970c9bcbedb01e0b641fd9b2f480fdd"  /* sha256 of hub_hinged_panels.json */
 
 /* Sizes */
 #define HUB_HINGED_PANELS_NX 11  /* states: coordinates then speeds */
@@ -192,6 +195,8 @@ enum flexgen_status {
 #define HUB_HINGED_PANELS_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define HUB_HINGED_PANELS_WORK_SIZE 760
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define HUB_HINGED_PANELS_STACK_DOUBLES 750
 #define HUB_HINGED_PANELS_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of HUB_SPINNING_BODY_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most HUB_SPINNING_BODY_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -172,7 +175,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define HUB_SPINNING_BODY_GENERATOR_VERSION "0.1.0"
-#define HUB_SPINNING_BODY_MODEL_HASH "f284a9e024292508875e98e616bc931cf8864f44716596f627d0a313784f6dd8"  /* sha256 of hub_spinning_body.json */
+#define HUB_SPINNING_BODY_MODEL_HASH "8d899d76e9a7afc30e1b35e73df83dc0e3b8057d7b5e31a4280b36de24e59307"  /* sha256 of hub_spinning_body.json */
 
 /* Sizes */
 #define HUB_SPINNING_BODY_NX 9  /* states: coordinates then speeds */
@@ -186,6 +189,8 @@ enum flexgen_status {
 #define HUB_SPINNING_BODY_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define HUB_SPINNING_BODY_WORK_SIZE 501
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define HUB_SPINNING_BODY_STACK_DOUBLES 493
 #define HUB_SPINNING_BODY_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of HYBRID_BEAM_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most HYBRID_BEAM_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -109,7 +112,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define HYBRID_BEAM_GENERATOR_VERSION "0.1.0"
-#define HYBRID_BEAM_MODEL_HASH "07e17a0bc0dbe023ed9779d08927147ff62e72a32159a23187ba7a889bf83d77"  /* sha256 of hybrid_beam.json */
+#define HYBRID_BEAM_MODEL_HASH "e7aa13e08f98ddc366f9aa54702953f6998ee90a134f18e19920e0a3611a9ce0"  /* sha256 of hybrid_beam.json */
 
 /* Sizes */
 #define HYBRID_BEAM_NX 10  /* states: coordinates then speeds */
@@ -123,6 +126,8 @@ enum flexgen_status {
 #define HYBRID_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define HYBRID_BEAM_WORK_SIZE 316
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define HYBRID_BEAM_STACK_DOUBLES 306
 #define HYBRID_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of MODI_DEPLOYING_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most MODI_DEPLOYING_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -195,7 +198,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_MODEL_HASH "d60382027507d26fce9daef5fed8b5ca7899da415035046fb2e860f9398f8b21"  /* sha256 of modi_deploying.json */
+#define MODI_DEPLOYING_MODEL_HASH "2851f41c9d8eecd70f5ef0704b6206fcd7561849b181c597044d652037918228"  /* sha256 of modi_deploying.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_NX 54  /* states: coordinates then speeds */
@@ -214,6 +217,8 @@ enum flexgen_status {
    covers its NV + 3 pivots. */
 /* doubles of work for every *_w function */
 #define MODI_DEPLOYING_WORK_SIZE 34283
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define MODI_DEPLOYING_STACK_DOUBLES 678
 #define MODI_DEPLOYING_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -36,7 +36,7 @@ int modi_deploying_casadi_conditions_work_bytes(casadi_int *sz_arg, casadi_int* 
 #define modi_deploying_casadi_conditions_SZ_ARG 1
 #define modi_deploying_casadi_conditions_SZ_RES 1
 #define modi_deploying_casadi_conditions_SZ_IW 0
-#define modi_deploying_casadi_conditions_SZ_W 4
+#define modi_deploying_casadi_conditions_SZ_W 0
 int modi_deploying_casadi_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_energy_checkout(void);
 void modi_deploying_casadi_energy_release(int mem);
@@ -108,7 +108,7 @@ int modi_deploying_casadi_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz
 #define modi_deploying_casadi_momentum_SZ_ARG 3
 #define modi_deploying_casadi_momentum_SZ_RES 1
 #define modi_deploying_casadi_momentum_SZ_IW 0
-#define modi_deploying_casadi_momentum_SZ_W 157
+#define modi_deploying_casadi_momentum_SZ_W 0
 int modi_deploying_casadi_operating_point(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_operating_point_checkout(void);
 void modi_deploying_casadi_operating_point_release(int mem);
@@ -126,7 +126,7 @@ int modi_deploying_casadi_operating_point_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_casadi_operating_point_SZ_ARG 1
 #define modi_deploying_casadi_operating_point_SZ_RES 2
 #define modi_deploying_casadi_operating_point_SZ_IW 0
-#define modi_deploying_casadi_operating_point_SZ_W 1
+#define modi_deploying_casadi_operating_point_SZ_W 0
 int modi_deploying_casadi_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_outputs_checkout(void);
 void modi_deploying_casadi_outputs_release(int mem);
@@ -144,7 +144,7 @@ int modi_deploying_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define modi_deploying_casadi_outputs_SZ_ARG 4
 #define modi_deploying_casadi_outputs_SZ_RES 1
 #define modi_deploying_casadi_outputs_SZ_IW 0
-#define modi_deploying_casadi_outputs_SZ_W 98
+#define modi_deploying_casadi_outputs_SZ_W 0
 int modi_deploying_casadi_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_rhs_checkout(void);
 void modi_deploying_casadi_rhs_release(int mem);

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most MODI_DEPLOYING_CM_SHIFTOFF_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -195,7 +198,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_CM_SHIFTOFF_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "489148a1a9df4ec696d979412d64c84be13adb28cd0275416a77ab8d1b6bdcdd"  /* sha256 of modi_deploying_cm_shiftoff.json */
+#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "0d93730bcfbe4eafb68579030ed6903950abad23692e4159d3b274b25859c9f2"  /* sha256 of modi_deploying_cm_shiftoff.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NX 54  /* states: coordinates then speeds */
@@ -209,6 +212,8 @@ enum flexgen_status {
 #define MODI_DEPLOYING_CM_SHIFTOFF_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 30287
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define MODI_DEPLOYING_CM_SHIFTOFF_STACK_DOUBLES 612
 #define MODI_DEPLOYING_CM_SHIFTOFF_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

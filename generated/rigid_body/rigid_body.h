@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of RIGID_BODY_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most RIGID_BODY_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -122,7 +125,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define RIGID_BODY_GENERATOR_VERSION "0.1.0"
-#define RIGID_BODY_MODEL_HASH "81d44d430fab01dfb9612b3b8e67f4c36d212a722ef4256233be403ab7a01185"  /* sha256 of rigid_body.json */
+#define RIGID_BODY_MODEL_HASH "4a4cd69763fb26420529b99915fed883162d4881ff0003104d19f288c6b7983c"  /* sha256 of rigid_body.json */
 
 /* Sizes */
 #define RIGID_BODY_NX 6  /* states: coordinates then speeds */
@@ -136,6 +139,8 @@ enum flexgen_status {
 #define RIGID_BODY_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define RIGID_BODY_WORK_SIZE 40
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define RIGID_BODY_STACK_DOUBLES 34
 #define RIGID_BODY_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

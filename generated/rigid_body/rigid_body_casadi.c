@@ -85,18 +85,19 @@ static const casadi_int casadi_s5[3] = {0, 1, 1};
 
 /* rigid_body_casadi_conditions:(p[4])->(g[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[0]? arg[0][0] : 0;
-  w[1]=arg[0]? arg[0][1] : 0;
-  w[2]=(w[0]+w[1]);
-  w[3]=arg[0]? arg[0][2] : 0;
-  w[2]=(w[2]-w[3]);
-  if (res[0]!=0) res[0][0]=w[2];
-  w[2]=(w[1]+w[3]);
-  w[2]=(w[2]-w[0]);
-  if (res[0]!=0) res[0][1]=w[2];
-  w[3]=(w[3]+w[0]);
-  w[3]=(w[3]-w[1]);
-  if (res[0]!=0) res[0][2]=w[3];
+  casadi_real a0, a1, a2, a3;
+  a0=arg[0]? arg[0][0] : 0;
+  a1=arg[0]? arg[0][1] : 0;
+  a2=(a0+a1);
+  a3=arg[0]? arg[0][2] : 0;
+  a2=(a2-a3);
+  if (res[0]!=0) res[0][0]=a2;
+  a2=(a1+a3);
+  a2=(a2-a0);
+  if (res[0]!=0) res[0][1]=a2;
+  a3=(a3+a0);
+  a3=(a3-a1);
+  if (res[0]!=0) res[0][2]=a3;
   return 0;
 }
 
@@ -159,7 +160,7 @@ int rigid_body_casadi_conditions_work(casadi_int *sz_arg, casadi_int* sz_res, ca
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 4;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -167,48 +168,49 @@ int rigid_body_casadi_conditions_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 4*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* rigid_body_casadi_energy:(t,x[6],p[4])->(e[4]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=5.0000000000000000e-01;
-  w[1]=arg[2]? arg[2][0] : 0;
-  w[2]=arg[1]? arg[1][3] : 0;
-  w[3]=casadi_sq(w[2]);
-  w[3]=(w[1]*w[3]);
-  w[4]=arg[2]? arg[2][1] : 0;
-  w[5]=arg[1]? arg[1][4] : 0;
-  w[6]=casadi_sq(w[5]);
-  w[6]=(w[4]*w[6]);
-  w[3]=(w[3]+w[6]);
-  w[6]=arg[2]? arg[2][2] : 0;
-  w[7]=arg[1]? arg[1][5] : 0;
-  w[8]=casadi_sq(w[7]);
-  w[8]=(w[6]*w[8]);
-  w[3]=(w[3]+w[8]);
-  w[3]=(w[0]*w[3]);
-  if (res[0]!=0) res[0][0]=w[3];
-  w[8]=0.;
-  if (res[0]!=0) res[0][1]=w[8];
-  if (res[0]!=0) res[0][2]=w[3];
-  w[8]=(2.*w[2]);
-  w[1]=(w[0]*w[1]);
-  w[8]=(w[8]*w[1]);
-  w[8]=(w[8]*w[2]);
-  w[2]=(2.*w[5]);
-  w[4]=(w[0]*w[4]);
-  w[2]=(w[2]*w[4]);
-  w[2]=(w[2]*w[5]);
-  w[8]=(w[8]+w[2]);
-  w[2]=(2.*w[7]);
-  w[0]=(w[0]*w[6]);
-  w[2]=(w[2]*w[0]);
-  w[2]=(w[2]*w[7]);
-  w[8]=(w[8]+w[2]);
-  w[8]=(w[8]-w[3]);
-  if (res[0]!=0) res[0][3]=w[8];
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  a0=5.0000000000000000e-01;
+  a1=arg[2]? arg[2][0] : 0;
+  a2=arg[1]? arg[1][3] : 0;
+  a3=casadi_sq(a2);
+  a3=(a1*a3);
+  a4=arg[2]? arg[2][1] : 0;
+  a5=arg[1]? arg[1][4] : 0;
+  a6=casadi_sq(a5);
+  a6=(a4*a6);
+  a3=(a3+a6);
+  a6=arg[2]? arg[2][2] : 0;
+  a7=arg[1]? arg[1][5] : 0;
+  a8=casadi_sq(a7);
+  a8=(a6*a8);
+  a3=(a3+a8);
+  a3=(a0*a3);
+  if (res[0]!=0) res[0][0]=a3;
+  a8=0.;
+  if (res[0]!=0) res[0][1]=a8;
+  if (res[0]!=0) res[0][2]=a3;
+  a8=(2.*a2);
+  a1=(a0*a1);
+  a8=(a8*a1);
+  a8=(a8*a2);
+  a2=(2.*a5);
+  a4=(a0*a4);
+  a2=(a2*a4);
+  a2=(a2*a5);
+  a8=(a8+a2);
+  a2=(2.*a7);
+  a0=(a0*a6);
+  a2=(a2*a0);
+  a2=(a2*a7);
+  a8=(a8+a2);
+  a8=(a8-a3);
+  if (res[0]!=0) res[0][3]=a8;
   return 0;
 }
 
@@ -275,7 +277,7 @@ int rigid_body_casadi_energy_work(casadi_int *sz_arg, casadi_int* sz_res, casadi
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 9;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -283,46 +285,47 @@ int rigid_body_casadi_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 9*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* rigid_body_casadi_forcing:(t,x[6],u[3],p[4])->(f[3]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[2]? arg[2][0] : 0;
-  w[1]=arg[1]? arg[1][4] : 0;
-  w[2]=arg[1]? arg[1][5] : 0;
-  w[3]=(2.*w[2]);
-  w[4]=5.0000000000000000e-01;
-  w[5]=arg[3]? arg[3][2] : 0;
-  w[5]=(w[4]*w[5]);
-  w[3]=(w[3]*w[5]);
-  w[5]=(w[1]*w[3]);
-  w[6]=(2.*w[1]);
-  w[7]=arg[3]? arg[3][1] : 0;
-  w[7]=(w[4]*w[7]);
-  w[6]=(w[6]*w[7]);
-  w[7]=(w[2]*w[6]);
-  w[5]=(w[5]-w[7]);
-  w[0]=(w[0]-w[5]);
-  if (res[0]!=0) res[0][0]=w[0];
-  w[0]=arg[2]? arg[2][1] : 0;
-  w[5]=arg[1]? arg[1][3] : 0;
-  w[7]=(2.*w[5]);
-  w[8]=arg[3]? arg[3][0] : 0;
-  w[4]=(w[4]*w[8]);
-  w[7]=(w[7]*w[4]);
-  w[2]=(w[2]*w[7]);
-  w[3]=(w[5]*w[3]);
-  w[2]=(w[2]-w[3]);
-  w[0]=(w[0]-w[2]);
-  if (res[0]!=0) res[0][1]=w[0];
-  w[0]=arg[2]? arg[2][2] : 0;
-  w[5]=(w[5]*w[6]);
-  w[1]=(w[1]*w[7]);
-  w[5]=(w[5]-w[1]);
-  w[0]=(w[0]-w[5]);
-  if (res[0]!=0) res[0][2]=w[0];
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][4] : 0;
+  a2=arg[1]? arg[1][5] : 0;
+  a3=(2.*a2);
+  a4=5.0000000000000000e-01;
+  a5=arg[3]? arg[3][2] : 0;
+  a5=(a4*a5);
+  a3=(a3*a5);
+  a5=(a1*a3);
+  a6=(2.*a1);
+  a7=arg[3]? arg[3][1] : 0;
+  a7=(a4*a7);
+  a6=(a6*a7);
+  a7=(a2*a6);
+  a5=(a5-a7);
+  a0=(a0-a5);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[2]? arg[2][1] : 0;
+  a5=arg[1]? arg[1][3] : 0;
+  a7=(2.*a5);
+  a8=arg[3]? arg[3][0] : 0;
+  a4=(a4*a8);
+  a7=(a7*a4);
+  a2=(a2*a7);
+  a3=(a5*a3);
+  a2=(a2-a3);
+  a0=(a0-a2);
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[2]? arg[2][2] : 0;
+  a5=(a5*a6);
+  a1=(a1*a7);
+  a5=(a5-a1);
+  a0=(a0-a5);
+  if (res[0]!=0) res[0][2]=a0;
   return 0;
 }
 
@@ -391,7 +394,7 @@ int rigid_body_casadi_forcing_work(casadi_int *sz_arg, casadi_int* sz_res, casad
   if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 9;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -399,34 +402,35 @@ int rigid_body_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 9*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* rigid_body_casadi_mass_matrix:(t,x[6],p[4])->(M[3x3],pivots[3],pivot_scale[3]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[2]? arg[2][0] : 0;
-  if (res[0]!=0) res[0][0]=w[0];
-  w[1]=0.;
-  if (res[0]!=0) res[0][1]=w[1];
-  if (res[0]!=0) res[0][2]=w[1];
-  if (res[0]!=0) res[0][3]=w[1];
-  w[2]=arg[2]? arg[2][1] : 0;
-  if (res[0]!=0) res[0][4]=w[2];
-  if (res[0]!=0) res[0][5]=w[1];
-  if (res[0]!=0) res[0][6]=w[1];
-  if (res[0]!=0) res[0][7]=w[1];
-  w[1]=arg[2]? arg[2][2] : 0;
-  if (res[0]!=0) res[0][8]=w[1];
-  if (res[1]!=0) res[1][0]=w[0];
-  if (res[1]!=0) res[1][1]=w[2];
-  if (res[1]!=0) res[1][2]=w[1];
-  w[0]=casadi_fabs(w[0]);
-  if (res[2]!=0) res[2][0]=w[0];
-  w[2]=casadi_fabs(w[2]);
-  if (res[2]!=0) res[2][1]=w[2];
-  w[1]=casadi_fabs(w[1]);
-  if (res[2]!=0) res[2][2]=w[1];
+  casadi_real a0, a1, a2;
+  a0=arg[2]? arg[2][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a1;
+  a2=arg[2]? arg[2][1] : 0;
+  if (res[0]!=0) res[0][4]=a2;
+  if (res[0]!=0) res[0][5]=a1;
+  if (res[0]!=0) res[0][6]=a1;
+  if (res[0]!=0) res[0][7]=a1;
+  a1=arg[2]? arg[2][2] : 0;
+  if (res[0]!=0) res[0][8]=a1;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[1]!=0) res[1][1]=a2;
+  if (res[1]!=0) res[1][2]=a1;
+  a0=casadi_fabs(a0);
+  if (res[2]!=0) res[2][0]=a0;
+  a2=casadi_fabs(a2);
+  if (res[2]!=0) res[2][1]=a2;
+  a1=casadi_fabs(a1);
+  if (res[2]!=0) res[2][2]=a1;
   return 0;
 }
 
@@ -497,7 +501,7 @@ int rigid_body_casadi_mass_matrix_work(casadi_int *sz_arg, casadi_int* sz_res, c
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 3;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -505,73 +509,75 @@ int rigid_body_casadi_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int* sz_
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 3*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* rigid_body_casadi_momentum:(t,x[6],p[4])->(h_inertial[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[1]? arg[1][1] : 0;
-  w[1]=cos(w[0]);
-  w[2]=arg[1]? arg[1][0] : 0;
-  w[3]=cos(w[2]);
-  w[4]=(w[1]*w[3]);
-  w[5]=arg[1]? arg[1][3] : 0;
-  w[5]=(2.*w[5]);
-  w[6]=5.0000000000000000e-01;
-  w[7]=arg[2]? arg[2][0] : 0;
-  w[7]=(w[6]*w[7]);
-  w[5]=(w[5]*w[7]);
-  w[4]=(w[4]*w[5]);
-  w[7]=arg[1]? arg[1][2] : 0;
-  w[8]=sin(w[7]);
-  w[0]=sin(w[0]);
-  w[9]=(w[8]*w[0]);
-  w[10]=(w[9]*w[3]);
-  w[7]=cos(w[7]);
-  w[2]=sin(w[2]);
-  w[11]=(w[7]*w[2]);
-  w[10]=(w[10]-w[11]);
-  w[11]=arg[1]? arg[1][4] : 0;
-  w[11]=(2.*w[11]);
-  w[12]=arg[2]? arg[2][1] : 0;
-  w[12]=(w[6]*w[12]);
-  w[11]=(w[11]*w[12]);
-  w[10]=(w[10]*w[11]);
-  w[4]=(w[4]+w[10]);
-  w[10]=(w[7]*w[0]);
-  w[12]=(w[10]*w[3]);
-  w[13]=(w[8]*w[2]);
-  w[12]=(w[12]+w[13]);
-  w[13]=arg[1]? arg[1][5] : 0;
-  w[13]=(2.*w[13]);
-  w[14]=arg[2]? arg[2][2] : 0;
-  w[6]=(w[6]*w[14]);
-  w[13]=(w[13]*w[6]);
-  w[12]=(w[12]*w[13]);
-  w[4]=(w[4]+w[12]);
-  if (res[0]!=0) res[0][0]=w[4];
-  w[4]=(w[1]*w[2]);
-  w[4]=(w[4]*w[5]);
-  w[9]=(w[9]*w[2]);
-  w[12]=(w[7]*w[3]);
-  w[9]=(w[9]+w[12]);
-  w[9]=(w[9]*w[11]);
-  w[4]=(w[4]+w[9]);
-  w[10]=(w[10]*w[2]);
-  w[3]=(w[8]*w[3]);
-  w[10]=(w[10]-w[3]);
-  w[10]=(w[10]*w[13]);
-  w[4]=(w[4]+w[10]);
-  if (res[0]!=0) res[0][1]=w[4];
-  w[8]=(w[8]*w[1]);
-  w[8]=(w[8]*w[11]);
-  w[0]=(w[0]*w[5]);
-  w[8]=(w[8]-w[0]);
-  w[7]=(w[7]*w[1]);
-  w[7]=(w[7]*w[13]);
-  w[8]=(w[8]+w[7]);
-  if (res[0]!=0) res[0][2]=w[8];
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14;
+  a00=arg[1]? arg[1][1] : 0;
+  a01=cos(a00);
+  a02=arg[1]? arg[1][0] : 0;
+  a03=cos(a02);
+  a04=(a01*a03);
+  a05=arg[1]? arg[1][3] : 0;
+  a05=(2.*a05);
+  a06=5.0000000000000000e-01;
+  a07=arg[2]? arg[2][0] : 0;
+  a07=(a06*a07);
+  a05=(a05*a07);
+  a04=(a04*a05);
+  a07=arg[1]? arg[1][2] : 0;
+  a08=sin(a07);
+  a00=sin(a00);
+  a09=(a08*a00);
+  a10=(a09*a03);
+  a07=cos(a07);
+  a02=sin(a02);
+  a11=(a07*a02);
+  a10=(a10-a11);
+  a11=arg[1]? arg[1][4] : 0;
+  a11=(2.*a11);
+  a12=arg[2]? arg[2][1] : 0;
+  a12=(a06*a12);
+  a11=(a11*a12);
+  a10=(a10*a11);
+  a04=(a04+a10);
+  a10=(a07*a00);
+  a12=(a10*a03);
+  a13=(a08*a02);
+  a12=(a12+a13);
+  a13=arg[1]? arg[1][5] : 0;
+  a13=(2.*a13);
+  a14=arg[2]? arg[2][2] : 0;
+  a06=(a06*a14);
+  a13=(a13*a06);
+  a12=(a12*a13);
+  a04=(a04+a12);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=(a01*a02);
+  a04=(a04*a05);
+  a09=(a09*a02);
+  a12=(a07*a03);
+  a09=(a09+a12);
+  a09=(a09*a11);
+  a04=(a04+a09);
+  a10=(a10*a02);
+  a03=(a08*a03);
+  a10=(a10-a03);
+  a10=(a10*a13);
+  a04=(a04+a10);
+  if (res[0]!=0) res[0][1]=a04;
+  a08=(a08*a01);
+  a08=(a08*a11);
+  a00=(a00*a05);
+  a08=(a08-a00);
+  a07=(a07*a01);
+  a07=(a07*a13);
+  a08=(a08+a07);
+  if (res[0]!=0) res[0][2]=a08;
   return 0;
 }
 
@@ -638,7 +644,7 @@ int rigid_body_casadi_momentum_work(casadi_int *sz_arg, casadi_int* sz_res, casa
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 15;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -646,23 +652,24 @@ int rigid_body_casadi_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 15*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* rigid_body_casadi_operating_point:(p[4])->(x0[6],u0[3]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=0.;
-  if (res[0]!=0) res[0][0]=w[0];
-  if (res[0]!=0) res[0][1]=w[0];
-  if (res[0]!=0) res[0][2]=w[0];
-  if (res[0]!=0) res[0][3]=w[0];
-  if (res[0]!=0) res[0][4]=w[0];
-  w[1]=arg[0]? arg[0][3] : 0;
-  if (res[0]!=0) res[0][5]=w[1];
-  if (res[1]!=0) res[1][0]=w[0];
-  if (res[1]!=0) res[1][1]=w[0];
-  if (res[1]!=0) res[1][2]=w[0];
+  casadi_real a0, a1;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a0;
+  if (res[0]!=0) res[0][4]=a0;
+  a1=arg[0]? arg[0][3] : 0;
+  if (res[0]!=0) res[0][5]=a1;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[1]!=0) res[1][1]=a0;
+  if (res[1]!=0) res[1][2]=a0;
   return 0;
 }
 
@@ -727,7 +734,7 @@ int rigid_body_casadi_operating_point_work(casadi_int *sz_arg, casadi_int* sz_re
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 2;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -735,7 +742,7 @@ int rigid_body_casadi_operating_point_work_bytes(casadi_int *sz_arg, casadi_int*
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 2*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
@@ -823,77 +830,78 @@ int rigid_body_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 
 /* rigid_body_casadi_rhs:(t,x[6],u[3],p[4])->(xdot[6],pivots[3],pivot_scale[3]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  w[0]=arg[1]? arg[1][2] : 0;
-  w[1]=sin(w[0]);
-  w[2]=arg[1]? arg[1][1] : 0;
-  w[3]=cos(w[2]);
-  w[4]=(w[1]/w[3]);
-  w[5]=arg[1]? arg[1][4] : 0;
-  w[4]=(w[4]*w[5]);
-  w[0]=cos(w[0]);
-  w[6]=(w[0]/w[3]);
-  w[7]=arg[1]? arg[1][5] : 0;
-  w[6]=(w[6]*w[7]);
-  w[4]=(w[4]+w[6]);
-  if (res[0]!=0) res[0][0]=w[4];
-  w[4]=(w[0]*w[5]);
-  w[6]=(w[1]*w[7]);
-  w[4]=(w[4]-w[6]);
-  if (res[0]!=0) res[0][1]=w[4];
-  w[4]=arg[1]? arg[1][3] : 0;
-  w[2]=sin(w[2]);
-  w[1]=(w[1]*w[2]);
-  w[1]=(w[1]/w[3]);
-  w[1]=(w[1]*w[5]);
-  w[1]=(w[4]+w[1]);
-  w[0]=(w[0]*w[2]);
-  w[0]=(w[0]/w[3]);
-  w[0]=(w[0]*w[7]);
-  w[1]=(w[1]+w[0]);
-  if (res[0]!=0) res[0][2]=w[1];
-  w[1]=arg[2]? arg[2][0] : 0;
-  w[0]=(2.*w[7]);
-  w[3]=5.0000000000000000e-01;
-  w[2]=arg[3]? arg[3][2] : 0;
-  w[6]=(w[3]*w[2]);
-  w[0]=(w[0]*w[6]);
-  w[6]=(w[5]*w[0]);
-  w[8]=(2.*w[5]);
-  w[9]=arg[3]? arg[3][1] : 0;
-  w[10]=(w[3]*w[9]);
-  w[8]=(w[8]*w[10]);
-  w[10]=(w[7]*w[8]);
-  w[6]=(w[6]-w[10]);
-  w[1]=(w[1]-w[6]);
-  w[6]=arg[3]? arg[3][0] : 0;
-  w[1]=(w[1]/w[6]);
-  if (res[0]!=0) res[0][3]=w[1];
-  w[1]=arg[2]? arg[2][1] : 0;
-  w[10]=(2.*w[4]);
-  w[3]=(w[3]*w[6]);
-  w[10]=(w[10]*w[3]);
-  w[7]=(w[7]*w[10]);
-  w[0]=(w[4]*w[0]);
-  w[7]=(w[7]-w[0]);
-  w[1]=(w[1]-w[7]);
-  w[1]=(w[1]/w[9]);
-  if (res[0]!=0) res[0][4]=w[1];
-  w[1]=arg[2]? arg[2][2] : 0;
-  w[4]=(w[4]*w[8]);
-  w[5]=(w[5]*w[10]);
-  w[4]=(w[4]-w[5]);
-  w[1]=(w[1]-w[4]);
-  w[1]=(w[1]/w[2]);
-  if (res[0]!=0) res[0][5]=w[1];
-  if (res[1]!=0) res[1][0]=w[6];
-  if (res[1]!=0) res[1][1]=w[9];
-  if (res[1]!=0) res[1][2]=w[2];
-  w[6]=casadi_fabs(w[6]);
-  if (res[2]!=0) res[2][0]=w[6];
-  w[9]=casadi_fabs(w[9]);
-  if (res[2]!=0) res[2][1]=w[9];
-  w[2]=casadi_fabs(w[2]);
-  if (res[2]!=0) res[2][2]=w[2];
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  a00=arg[1]? arg[1][2] : 0;
+  a01=sin(a00);
+  a02=arg[1]? arg[1][1] : 0;
+  a03=cos(a02);
+  a04=(a01/a03);
+  a05=arg[1]? arg[1][4] : 0;
+  a04=(a04*a05);
+  a00=cos(a00);
+  a06=(a00/a03);
+  a07=arg[1]? arg[1][5] : 0;
+  a06=(a06*a07);
+  a04=(a04+a06);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=(a00*a05);
+  a06=(a01*a07);
+  a04=(a04-a06);
+  if (res[0]!=0) res[0][1]=a04;
+  a04=arg[1]? arg[1][3] : 0;
+  a02=sin(a02);
+  a01=(a01*a02);
+  a01=(a01/a03);
+  a01=(a01*a05);
+  a01=(a04+a01);
+  a00=(a00*a02);
+  a00=(a00/a03);
+  a00=(a00*a07);
+  a01=(a01+a00);
+  if (res[0]!=0) res[0][2]=a01;
+  a01=arg[2]? arg[2][0] : 0;
+  a00=(2.*a07);
+  a03=5.0000000000000000e-01;
+  a02=arg[3]? arg[3][2] : 0;
+  a06=(a03*a02);
+  a00=(a00*a06);
+  a06=(a05*a00);
+  a08=(2.*a05);
+  a09=arg[3]? arg[3][1] : 0;
+  a10=(a03*a09);
+  a08=(a08*a10);
+  a10=(a07*a08);
+  a06=(a06-a10);
+  a01=(a01-a06);
+  a06=arg[3]? arg[3][0] : 0;
+  a01=(a01/a06);
+  if (res[0]!=0) res[0][3]=a01;
+  a01=arg[2]? arg[2][1] : 0;
+  a10=(2.*a04);
+  a03=(a03*a06);
+  a10=(a10*a03);
+  a07=(a07*a10);
+  a00=(a04*a00);
+  a07=(a07-a00);
+  a01=(a01-a07);
+  a01=(a01/a09);
+  if (res[0]!=0) res[0][4]=a01;
+  a01=arg[2]? arg[2][2] : 0;
+  a04=(a04*a08);
+  a05=(a05*a10);
+  a04=(a04-a05);
+  a01=(a01-a04);
+  a01=(a01/a02);
+  if (res[0]!=0) res[0][5]=a01;
+  if (res[1]!=0) res[1][0]=a06;
+  if (res[1]!=0) res[1][1]=a09;
+  if (res[1]!=0) res[1][2]=a02;
+  a06=casadi_fabs(a06);
+  if (res[2]!=0) res[2][0]=a06;
+  a09=casadi_fabs(a09);
+  if (res[2]!=0) res[2][1]=a09;
+  a02=casadi_fabs(a02);
+  if (res[2]!=0) res[2][2]=a02;
   return 0;
 }
 
@@ -966,7 +974,7 @@ int rigid_body_casadi_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
   if (sz_arg) *sz_arg = 4;
   if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 11;
+  if (sz_w) *sz_w = 0;
   return 0;
 }
 
@@ -974,7 +982,7 @@ int rigid_body_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
   if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 11*sizeof(casadi_real);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of RIGID_LIBRATION_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most RIGID_LIBRATION_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -116,7 +119,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define RIGID_LIBRATION_GENERATOR_VERSION "0.1.0"
-#define RIGID_LIBRATION_MODEL_HASH "8bc188a542da392e81750f25ec274f1a4833a1c3d2c2dab6f387249a0b86b407"  /* sha256 of rigid_libration.json */
+#define RIGID_LIBRATION_MODEL_HASH "8b9dd3b8d2b9574082fdd14b055c46298eca4d17fba2c57a810d2109a90863d2"  /* sha256 of rigid_libration.json */
 
 /* Sizes */
 #define RIGID_LIBRATION_NX 6  /* states: coordinates then speeds */
@@ -130,6 +133,8 @@ enum flexgen_status {
 #define RIGID_LIBRATION_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define RIGID_LIBRATION_WORK_SIZE 320
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define RIGID_LIBRATION_STACK_DOUBLES 314
 #define RIGID_LIBRATION_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

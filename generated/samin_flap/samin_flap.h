@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_FLAP_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_FLAP_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -129,7 +132,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_FLAP_GENERATOR_VERSION "0.1.0"
-#define SAMIN_FLAP_MODEL_HASH "8c710917222c79dd0df28fbf2e99ba0ef64eaef3035be1a6d1bf9193f8c33522"  /* sha256 of samin_flap.json */
+#define SAMIN_FLAP_MODEL_HASH "6c326625e5cd686826c347e421cdad73f96fa30f60c112d323d2d07319107410"  /* sha256 of samin_flap.json */
 
 /* Sizes */
 #define SAMIN_FLAP_NX 10  /* states: coordinates then speeds */
@@ -143,6 +146,8 @@ enum flexgen_status {
 #define SAMIN_FLAP_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_FLAP_WORK_SIZE 327
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_FLAP_STACK_DOUBLES 317
 #define SAMIN_FLAP_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_FLAP_MEAN_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_FLAP_MEAN_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -146,7 +149,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_FLAP_MEAN_GENERATOR_VERSION "0.1.0"
-#define SAMIN_FLAP_MEAN_MODEL_HASH "ddee52f794a9d0ac49415db0a31d7f08bf335a6b47e4c8a792877cefde12dd9b"  /* sha256 of samin_flap_mean.json */
+#define SAMIN_FLAP_MEAN_MODEL_HASH "924bc0b02dfda67db10f8964f9ddfb0c02743ede14f8ee097c882d4a138c2573"  /* sha256 of samin_flap_mean.json */
 
 /* Sizes */
 #define SAMIN_FLAP_MEAN_NX 16  /* states: coordinates then speeds */
@@ -160,6 +163,8 @@ enum flexgen_status {
 #define SAMIN_FLAP_MEAN_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_FLAP_MEAN_WORK_SIZE 671
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_FLAP_MEAN_STACK_DOUBLES 649
 #define SAMIN_FLAP_MEAN_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

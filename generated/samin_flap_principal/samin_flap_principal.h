@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_FLAP_PRINCIPAL_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_FLAP_PRINCIPAL_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -146,7 +149,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_FLAP_PRINCIPAL_GENERATOR_VERSION "0.1.0"
-#define SAMIN_FLAP_PRINCIPAL_MODEL_HASH "e837635bd8e8caf7acf2083a450bc37e9a2dba13652447bfbd8f8e119bb16a5a"  /* sha256 of samin_flap_principal.json */
+#define SAMIN_FLAP_PRINCIPAL_MODEL_HASH "1201d56f9fdc15c700d106d7fcc851ddbbb44a30d633eb74df807970f05d99bf"  /* sha256 of samin_flap_principal.json */
 
 /* Sizes */
 #define SAMIN_FLAP_PRINCIPAL_NX 16  /* states: coordinates then speeds */
@@ -160,6 +163,8 @@ enum flexgen_status {
 #define SAMIN_FLAP_PRINCIPAL_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_FLAP_PRINCIPAL_WORK_SIZE 1439
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_FLAP_PRINCIPAL_STACK_DOUBLES 1417
 #define SAMIN_FLAP_PRINCIPAL_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

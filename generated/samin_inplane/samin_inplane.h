@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_INPLANE_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_INPLANE_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -129,7 +132,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_INPLANE_GENERATOR_VERSION "0.1.0"
-#define SAMIN_INPLANE_MODEL_HASH "80bcd631d84e04e19d92108c2f2cdd01cb795b52e5bbc214eaf4dc7da5469219"  /* sha256 of samin_inplane.json */
+#define SAMIN_INPLANE_MODEL_HASH "07b189a0e3df7108a3902122f7586b6c3345cbe3da414f704ef0bda2897a048e"  /* sha256 of samin_inplane.json */
 
 /* Sizes */
 #define SAMIN_INPLANE_NX 10  /* states: coordinates then speeds */
@@ -143,6 +146,8 @@ enum flexgen_status {
 #define SAMIN_INPLANE_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_INPLANE_WORK_SIZE 327
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_INPLANE_STACK_DOUBLES 317
 #define SAMIN_INPLANE_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_INPLANE_PRINCIPAL3_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_INPLANE_PRINCIPAL3_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -146,7 +149,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_INPLANE_PRINCIPAL3_GENERATOR_VERSION "0.1.0"
-#define SAMIN_INPLANE_PRINCIPAL3_MODEL_HASH "f0485a27d5bb7c8197a435a1ddf3d14653d865641c83bef183c1e7aeb40ea1ec"  /* sha256 of samin_inplane_principal3.json */
+#define SAMIN_INPLANE_PRINCIPAL3_MODEL_HASH "977d4860bb436b4228edd68ddb535f37cd71d3a63aee8d8228898054c3b29714"  /* sha256 of samin_inplane_principal3.json */
 
 /* Sizes */
 #define SAMIN_INPLANE_PRINCIPAL3_NX 16  /* states: coordinates then speeds */
@@ -160,6 +163,8 @@ enum flexgen_status {
 #define SAMIN_INPLANE_PRINCIPAL3_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_INPLANE_PRINCIPAL3_WORK_SIZE 1105
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_INPLANE_PRINCIPAL3_STACK_DOUBLES 1083
 #define SAMIN_INPLANE_PRINCIPAL3_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

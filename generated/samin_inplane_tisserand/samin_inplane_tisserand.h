@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_INPLANE_TISSERAND_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_INPLANE_TISSERAND_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -146,7 +149,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_INPLANE_TISSERAND_GENERATOR_VERSION "0.1.0"
-#define SAMIN_INPLANE_TISSERAND_MODEL_HASH "90d1965cf75abba79c7989094d86033cbfb31c43be45df65a20875e0387d8845"  /* sha256 of samin_inplane_tisserand.json */
+#define SAMIN_INPLANE_TISSERAND_MODEL_HASH "a2d87ac6b0989c125f8ac4bb4f576b37cba4d32303e64ea5ce1e3d61dd3eb997"  /* sha256 of samin_inplane_tisserand.json */
 
 /* Sizes */
 #define SAMIN_INPLANE_TISSERAND_NX 16  /* states: coordinates then speeds */
@@ -160,6 +163,8 @@ enum flexgen_status {
 #define SAMIN_INPLANE_TISSERAND_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_INPLANE_TISSERAND_WORK_SIZE 1037
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_INPLANE_TISSERAND_STACK_DOUBLES 1015
 #define SAMIN_INPLANE_TISSERAND_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_SLIDER_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_SLIDER_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -128,7 +131,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_SLIDER_GENERATOR_VERSION "0.1.0"
-#define SAMIN_SLIDER_MODEL_HASH "4bb91bb4d89ce94e4738896ecf95b37e110cac0f8ad1e0624d37114a0f685ada"  /* sha256 of samin_slider.json */
+#define SAMIN_SLIDER_MODEL_HASH "e874775ac978544f08ad19304b60aab99cb31f57936f521e972f2885e8001e24"  /* sha256 of samin_slider.json */
 
 /* Sizes */
 #define SAMIN_SLIDER_NX 10  /* states: coordinates then speeds */
@@ -142,6 +145,8 @@ enum flexgen_status {
 #define SAMIN_SLIDER_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_SLIDER_WORK_SIZE 131
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_SLIDER_STACK_DOUBLES 121
 #define SAMIN_SLIDER_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SAMIN_SLIDER_PRINCIPAL3_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SAMIN_SLIDER_PRINCIPAL3_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -145,7 +148,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SAMIN_SLIDER_PRINCIPAL3_GENERATOR_VERSION "0.1.0"
-#define SAMIN_SLIDER_PRINCIPAL3_MODEL_HASH "20b3fd61c16963b340fc9db681bec72a963bda1014cc89b90c365ca9ff5b3dde"  /* sha256 of samin_slider_principal3.json */
+#define SAMIN_SLIDER_PRINCIPAL3_MODEL_HASH "59656a05519c09c3b270bb34f2767dca9a0e594b5c27d6bc80d98c814caaad0f"  /* sha256 of samin_slider_principal3.json */
 
 /* Sizes */
 #define SAMIN_SLIDER_PRINCIPAL3_NX 16  /* states: coordinates then speeds */
@@ -159,6 +162,8 @@ enum flexgen_status {
 #define SAMIN_SLIDER_PRINCIPAL3_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SAMIN_SLIDER_PRINCIPAL3_WORK_SIZE 802
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SAMIN_SLIDER_PRINCIPAL3_STACK_DOUBLES 780
 #define SAMIN_SLIDER_PRINCIPAL3_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -49,7 +49,7 @@ build/samin_slider_tisserand_casadi.o: samin_slider_tisserand_casadi.c samin_sli
 
 build/samin_slider_tisserand_casadi_jac.o: samin_slider_tisserand_casadi_jac.c samin_slider_tisserand_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ samin_slider_tisserand_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ samin_slider_tisserand_casadi_jac.c
 
 build/samin_slider_tisserand_casadi_jvp.o: samin_slider_tisserand_casadi_jvp.c samin_slider_tisserand_casadi.h
 	@mkdir -p build
@@ -88,7 +88,7 @@ build/ext/samin_slider_tisserand_casadi.o: samin_slider_tisserand_casadi.c samin
 
 build/ext/samin_slider_tisserand_casadi_jac.o: samin_slider_tisserand_casadi_jac.c samin_slider_tisserand_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_tisserand_casadi_jac.c
 
 build/ext/samin_slider_tisserand_casadi_jvp.o: samin_slider_tisserand_casadi_jvp.c samin_slider_tisserand_casadi.h
 	@mkdir -p build/ext

@@ -36,7 +36,7 @@ int samin_slider_tisserand_casadi_conditions_work_bytes(casadi_int *sz_arg, casa
 #define samin_slider_tisserand_casadi_conditions_SZ_ARG 1
 #define samin_slider_tisserand_casadi_conditions_SZ_RES 1
 #define samin_slider_tisserand_casadi_conditions_SZ_IW 0
-#define samin_slider_tisserand_casadi_conditions_SZ_W 4
+#define samin_slider_tisserand_casadi_conditions_SZ_W 0
 int samin_slider_tisserand_casadi_constraints(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_constraints_checkout(void);
 void samin_slider_tisserand_casadi_constraints_release(int mem);
@@ -54,7 +54,7 @@ int samin_slider_tisserand_casadi_constraints_work_bytes(casadi_int *sz_arg, cas
 #define samin_slider_tisserand_casadi_constraints_SZ_ARG 3
 #define samin_slider_tisserand_casadi_constraints_SZ_RES 1
 #define samin_slider_tisserand_casadi_constraints_SZ_IW 0
-#define samin_slider_tisserand_casadi_constraints_SZ_W 17
+#define samin_slider_tisserand_casadi_constraints_SZ_W 0
 int samin_slider_tisserand_casadi_dae_residual(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_dae_residual_checkout(void);
 void samin_slider_tisserand_casadi_dae_residual_release(int mem);
@@ -72,7 +72,7 @@ int samin_slider_tisserand_casadi_dae_residual_work_bytes(casadi_int *sz_arg, ca
 #define samin_slider_tisserand_casadi_dae_residual_SZ_ARG 6
 #define samin_slider_tisserand_casadi_dae_residual_SZ_RES 1
 #define samin_slider_tisserand_casadi_dae_residual_SZ_IW 0
-#define samin_slider_tisserand_casadi_dae_residual_SZ_W 94
+#define samin_slider_tisserand_casadi_dae_residual_SZ_W 0
 int samin_slider_tisserand_casadi_energy(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_energy_checkout(void);
 void samin_slider_tisserand_casadi_energy_release(int mem);
@@ -90,7 +90,7 @@ int samin_slider_tisserand_casadi_energy_work_bytes(casadi_int *sz_arg, casadi_i
 #define samin_slider_tisserand_casadi_energy_SZ_ARG 3
 #define samin_slider_tisserand_casadi_energy_SZ_RES 1
 #define samin_slider_tisserand_casadi_energy_SZ_IW 0
-#define samin_slider_tisserand_casadi_energy_SZ_W 49
+#define samin_slider_tisserand_casadi_energy_SZ_W 0
 int samin_slider_tisserand_casadi_forcing(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_forcing_checkout(void);
 void samin_slider_tisserand_casadi_forcing_release(int mem);
@@ -108,7 +108,7 @@ int samin_slider_tisserand_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_
 #define samin_slider_tisserand_casadi_forcing_SZ_ARG 4
 #define samin_slider_tisserand_casadi_forcing_SZ_RES 1
 #define samin_slider_tisserand_casadi_forcing_SZ_IW 0
-#define samin_slider_tisserand_casadi_forcing_SZ_W 63
+#define samin_slider_tisserand_casadi_forcing_SZ_W 0
 int samin_slider_tisserand_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_mass_matrix_checkout(void);
 void samin_slider_tisserand_casadi_mass_matrix_release(int mem);
@@ -126,7 +126,7 @@ int samin_slider_tisserand_casadi_mass_matrix_work_bytes(casadi_int *sz_arg, cas
 #define samin_slider_tisserand_casadi_mass_matrix_SZ_ARG 3
 #define samin_slider_tisserand_casadi_mass_matrix_SZ_RES 3
 #define samin_slider_tisserand_casadi_mass_matrix_SZ_IW 0
-#define samin_slider_tisserand_casadi_mass_matrix_SZ_W 40
+#define samin_slider_tisserand_casadi_mass_matrix_SZ_W 0
 int samin_slider_tisserand_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_momentum_checkout(void);
 void samin_slider_tisserand_casadi_momentum_release(int mem);
@@ -144,7 +144,7 @@ int samin_slider_tisserand_casadi_momentum_work_bytes(casadi_int *sz_arg, casadi
 #define samin_slider_tisserand_casadi_momentum_SZ_ARG 3
 #define samin_slider_tisserand_casadi_momentum_SZ_RES 1
 #define samin_slider_tisserand_casadi_momentum_SZ_IW 0
-#define samin_slider_tisserand_casadi_momentum_SZ_W 32
+#define samin_slider_tisserand_casadi_momentum_SZ_W 0
 int samin_slider_tisserand_casadi_operating_point(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_operating_point_checkout(void);
 void samin_slider_tisserand_casadi_operating_point_release(int mem);
@@ -162,7 +162,7 @@ int samin_slider_tisserand_casadi_operating_point_work_bytes(casadi_int *sz_arg,
 #define samin_slider_tisserand_casadi_operating_point_SZ_ARG 1
 #define samin_slider_tisserand_casadi_operating_point_SZ_RES 2
 #define samin_slider_tisserand_casadi_operating_point_SZ_IW 0
-#define samin_slider_tisserand_casadi_operating_point_SZ_W 1
+#define samin_slider_tisserand_casadi_operating_point_SZ_W 0
 int samin_slider_tisserand_casadi_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_outputs_checkout(void);
 void samin_slider_tisserand_casadi_outputs_release(int mem);
@@ -180,7 +180,7 @@ int samin_slider_tisserand_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_
 #define samin_slider_tisserand_casadi_outputs_SZ_ARG 4
 #define samin_slider_tisserand_casadi_outputs_SZ_RES 1
 #define samin_slider_tisserand_casadi_outputs_SZ_IW 0
-#define samin_slider_tisserand_casadi_outputs_SZ_W 1
+#define samin_slider_tisserand_casadi_outputs_SZ_W 0
 int samin_slider_tisserand_casadi_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int samin_slider_tisserand_casadi_rhs_checkout(void);
 void samin_slider_tisserand_casadi_rhs_release(int mem);
@@ -198,7 +198,7 @@ int samin_slider_tisserand_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int*
 #define samin_slider_tisserand_casadi_rhs_SZ_ARG 4
 #define samin_slider_tisserand_casadi_rhs_SZ_RES 4
 #define samin_slider_tisserand_casadi_rhs_SZ_IW 0
-#define samin_slider_tisserand_casadi_rhs_SZ_W 97
+#define samin_slider_tisserand_casadi_rhs_SZ_W 0
 void samin_slider_tisserand_casadi__casadi_version(int* major, int* minor, int* patch);
 int samin_slider_tisserand_casadi__casadi_int_size(void);
 int samin_slider_tisserand_casadi__casadi_real_size(void);
@@ -234,7 +234,7 @@ int samin_slider_tisserand_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int*
 #define samin_slider_tisserand_casadi_jac_SZ_ARG 4
 #define samin_slider_tisserand_casadi_jac_SZ_RES 5
 #define samin_slider_tisserand_casadi_jac_SZ_IW 0
-#define samin_slider_tisserand_casadi_jac_SZ_W 517
+#define samin_slider_tisserand_casadi_jac_SZ_W 0
 void samin_slider_tisserand_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int samin_slider_tisserand_casadi_jac__casadi_int_size(void);
 int samin_slider_tisserand_casadi_jac__casadi_real_size(void);
@@ -270,7 +270,7 @@ int samin_slider_tisserand_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int*
 #define samin_slider_tisserand_casadi_jvp_SZ_ARG 7
 #define samin_slider_tisserand_casadi_jvp_SZ_RES 4
 #define samin_slider_tisserand_casadi_jvp_SZ_IW 0
-#define samin_slider_tisserand_casadi_jvp_SZ_W 358
+#define samin_slider_tisserand_casadi_jvp_SZ_W 0
 void samin_slider_tisserand_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int samin_slider_tisserand_casadi_jvp__casadi_int_size(void);
 int samin_slider_tisserand_casadi_jvp__casadi_real_size(void);
@@ -306,7 +306,7 @@ int samin_slider_tisserand_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int*
 #define samin_slider_tisserand_casadi_vjp_SZ_ARG 5
 #define samin_slider_tisserand_casadi_vjp_SZ_RES 5
 #define samin_slider_tisserand_casadi_vjp_SZ_IW 0
-#define samin_slider_tisserand_casadi_vjp_SZ_W 501
+#define samin_slider_tisserand_casadi_vjp_SZ_W 0
 void samin_slider_tisserand_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
 int samin_slider_tisserand_casadi_vjp__casadi_int_size(void);
 int samin_slider_tisserand_casadi_vjp__casadi_real_size(void);

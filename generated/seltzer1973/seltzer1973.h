@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SELTZER1973_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SELTZER1973_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -159,7 +162,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SELTZER1973_GENERATOR_VERSION "0.1.0"
-#define SELTZER1973_MODEL_HASH "f924b012365baeedcb34d801abd92f1dbb37907aa4f8f9130d11b5e7d41a676c"  /* sha256 of seltzer1973.json */
+#define SELTZER1973_MODEL_HASH "b69e71ca9ce4ba53f6d8501674a4b0a6c2816d0adefa34a391042153e519a8fc"  /* sha256 of seltzer1973.json */
 
 /* Sizes */
 #define SELTZER1973_NX 18  /* states: coordinates then speeds */
@@ -173,6 +176,8 @@ enum flexgen_status {
 #define SELTZER1973_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SELTZER1973_WORK_SIZE 286
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SELTZER1973_STACK_DOUBLES 268
 #define SELTZER1973_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SELTZER1973_ANGLE_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SELTZER1973_ANGLE_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -151,7 +154,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SELTZER1973_ANGLE_GENERATOR_VERSION "0.1.0"
-#define SELTZER1973_ANGLE_MODEL_HASH "1089f48de1668b42345d6ad42d6bac083bb6456afefbaabdec41ea2ba4c773be"  /* sha256 of seltzer1973_angle.json */
+#define SELTZER1973_ANGLE_MODEL_HASH "4683a2977eaad22f608d87f5a13b79973af9133009b235277a6b7784e47252bd"  /* sha256 of seltzer1973_angle.json */
 
 /* Sizes */
 #define SELTZER1973_ANGLE_NX 18  /* states: coordinates then speeds */
@@ -165,6 +168,8 @@ enum flexgen_status {
 #define SELTZER1973_ANGLE_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SELTZER1973_ANGLE_WORK_SIZE 393
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SELTZER1973_ANGLE_STACK_DOUBLES 375
 #define SELTZER1973_ANGLE_HAS_MOMENTUM 1
 
 /* Jacobian layout: dense, column-major */

@@ -28,7 +28,10 @@
  *     keeps its work array on the stack (at most 4096 doubles) and f_w(..., work)
  *     takes a caller-supplied array of SPINNING_BEAM_WORK_SIZE doubles, for large models
  *     and small stacks.  A function whose work would exceed the stack bound
- *     has only the _w form; this is said where it is declared.  The work
+ *     has only the _w form; this is said where it is declared.  Beyond that
+ *     array, the scalar temporaries of CasADi's functions are local variables:
+ *     at most SPINNING_BEAM_STACK_DOUBLES doubles on the stack per call (a unit whose
+ *     functions would need more than 2048 keeps them in the work).  The work
  *     needs the alignment of double only (any double array or malloc'd
  *     block), need not be initialised (every entry is written before it is
  *     read) and holds nothing useful on return; one array per concurrent call.
@@ -116,7 +119,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SPINNING_BEAM_GENERATOR_VERSION "0.1.0"
-#define SPINNING_BEAM_MODEL_HASH "b2c3e7486505d49a08baf0ba051ca6ec825e92bd7d6830482d4e359bcc57dc7d"  /* sha256 of spinning_beam.json */
+#define SPINNING_BEAM_MODEL_HASH "5ddca6f40e5107aea792e23bcb93b68d9bc33fef859320e886203b205ad1d7a4"  /* sha256 of spinning_beam.json */
 
 /* Sizes */
 #define SPINNING_BEAM_NX 16  /* states: coordinates then speeds */
@@ -130,6 +133,8 @@ enum flexgen_status {
 #define SPINNING_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
 #define SPINNING_BEAM_WORK_SIZE 187
+/* the most doubles of temporaries a call keeps on the stack beyond the work */
+#define SPINNING_BEAM_STACK_DOUBLES 171
 #define SPINNING_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -36,7 +36,7 @@ int spinning_beam_casadi_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_re
 #define spinning_beam_casadi_energy_SZ_ARG 3
 #define spinning_beam_casadi_energy_SZ_RES 1
 #define spinning_beam_casadi_energy_SZ_IW 0
-#define spinning_beam_casadi_energy_SZ_W 61
+#define spinning_beam_casadi_energy_SZ_W 0
 int spinning_beam_casadi_forcing(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_forcing_checkout(void);
 void spinning_beam_casadi_forcing_release(int mem);
@@ -54,7 +54,7 @@ int spinning_beam_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define spinning_beam_casadi_forcing_SZ_ARG 4
 #define spinning_beam_casadi_forcing_SZ_RES 1
 #define spinning_beam_casadi_forcing_SZ_IW 0
-#define spinning_beam_casadi_forcing_SZ_W 57
+#define spinning_beam_casadi_forcing_SZ_W 0
 int spinning_beam_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_mass_matrix_checkout(void);
 void spinning_beam_casadi_mass_matrix_release(int mem);
@@ -72,7 +72,7 @@ int spinning_beam_casadi_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int* 
 #define spinning_beam_casadi_mass_matrix_SZ_ARG 3
 #define spinning_beam_casadi_mass_matrix_SZ_RES 3
 #define spinning_beam_casadi_mass_matrix_SZ_IW 0
-#define spinning_beam_casadi_mass_matrix_SZ_W 11
+#define spinning_beam_casadi_mass_matrix_SZ_W 0
 int spinning_beam_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_momentum_checkout(void);
 void spinning_beam_casadi_momentum_release(int mem);
@@ -90,7 +90,7 @@ int spinning_beam_casadi_momentum_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define spinning_beam_casadi_momentum_SZ_ARG 3
 #define spinning_beam_casadi_momentum_SZ_RES 1
 #define spinning_beam_casadi_momentum_SZ_IW 0
-#define spinning_beam_casadi_momentum_SZ_W 1
+#define spinning_beam_casadi_momentum_SZ_W 0
 int spinning_beam_casadi_operating_point(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_operating_point_checkout(void);
 void spinning_beam_casadi_operating_point_release(int mem);
@@ -108,7 +108,7 @@ int spinning_beam_casadi_operating_point_work_bytes(casadi_int *sz_arg, casadi_i
 #define spinning_beam_casadi_operating_point_SZ_ARG 1
 #define spinning_beam_casadi_operating_point_SZ_RES 2
 #define spinning_beam_casadi_operating_point_SZ_IW 0
-#define spinning_beam_casadi_operating_point_SZ_W 1
+#define spinning_beam_casadi_operating_point_SZ_W 0
 int spinning_beam_casadi_outputs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_outputs_checkout(void);
 void spinning_beam_casadi_outputs_release(int mem);
@@ -126,7 +126,7 @@ int spinning_beam_casadi_outputs_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define spinning_beam_casadi_outputs_SZ_ARG 4
 #define spinning_beam_casadi_outputs_SZ_RES 1
 #define spinning_beam_casadi_outputs_SZ_IW 0
-#define spinning_beam_casadi_outputs_SZ_W 3
+#define spinning_beam_casadi_outputs_SZ_W 0
 int spinning_beam_casadi_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int spinning_beam_casadi_rhs_checkout(void);
 void spinning_beam_casadi_rhs_release(int mem);
@@ -144,7 +144,7 @@ int spinning_beam_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 #define spinning_beam_casadi_rhs_SZ_ARG 4
 #define spinning_beam_casadi_rhs_SZ_RES 3
 #define spinning_beam_casadi_rhs_SZ_IW 0
-#define spinning_beam_casadi_rhs_SZ_W 68
+#define spinning_beam_casadi_rhs_SZ_W 0
 void spinning_beam_casadi__casadi_version(int* major, int* minor, int* patch);
 int spinning_beam_casadi__casadi_int_size(void);
 int spinning_beam_casadi__casadi_real_size(void);
@@ -180,7 +180,7 @@ int spinning_beam_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 #define spinning_beam_casadi_jac_SZ_ARG 4
 #define spinning_beam_casadi_jac_SZ_RES 5
 #define spinning_beam_casadi_jac_SZ_IW 0
-#define spinning_beam_casadi_jac_SZ_W 165
+#define spinning_beam_casadi_jac_SZ_W 0
 void spinning_beam_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int spinning_beam_casadi_jac__casadi_int_size(void);
 int spinning_beam_casadi_jac__casadi_real_size(void);
@@ -216,7 +216,7 @@ int spinning_beam_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 #define spinning_beam_casadi_jvp_SZ_ARG 7
 #define spinning_beam_casadi_jvp_SZ_RES 4
 #define spinning_beam_casadi_jvp_SZ_IW 0
-#define spinning_beam_casadi_jvp_SZ_W 163
+#define spinning_beam_casadi_jvp_SZ_W 0
 void spinning_beam_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int spinning_beam_casadi_jvp__casadi_int_size(void);
 int spinning_beam_casadi_jvp__casadi_real_size(void);
@@ -252,7 +252,7 @@ int spinning_beam_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, 
 #define spinning_beam_casadi_vjp_SZ_ARG 5
 #define spinning_beam_casadi_vjp_SZ_RES 5
 #define spinning_beam_casadi_vjp_SZ_IW 0
-#define spinning_beam_casadi_vjp_SZ_W 171
+#define spinning_beam_casadi_vjp_SZ_W 0
 void spinning_beam_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
 int spinning_beam_casadi_vjp__casadi_int_size(void);
 int spinning_beam_casadi_vjp__casadi_real_size(void);

@@ -35,6 +35,12 @@ _PRAGMA_OFF = """#if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
 """
+#: CasADi's scalar temporaries are local variables of each generated SX
+#: function (registers and the stack: 25 % faster and 13 % smaller code on
+#: modi_deploying) in a unit whose SX functions need at most this many;
+#: above it they live in the caller's work (CasADi's ``avoid_stack``).  The
+#: catalogue's largest need 1417 (samin_flap_principal's jac, 11 KB).
+STACK_TEMPORARIES = 2048
 #: ``#define casadi_xxx CASADI_PREFIX(xxx)``: a runtime helper of the unit.
 _HELPER = re.compile(r"^#define (casadi_\w+) CASADI_PREFIX\(\w+\)$", re.M)
 
@@ -56,19 +62,31 @@ def make_helpers_static(c):
     return pat.sub(lambda m_: "static " + m_.group(1) + m_.group(2) + "(", c)
 
 
+def temporaries(funs):
+    """The most scalar temporaries (doubles) that any SX function among
+    ``funs`` or the functions they call needs."""
+    return max([0] + [g.sz_w() for f in funs for g in [f] + list(f.find_functions()) if g.is_a("SXFunction")])
+
+
+def on_stack(funs):
+    """Whether the unit of ``funs`` keeps its temporaries on the stack (:data:`STACK_TEMPORARIES`)."""
+    return temporaries(funs) <= STACK_TEMPORARIES
+
+
 def codegen(name, funs, casadi_int="int"):
     """CasADi's CodeGenerator output ``(c, h)`` for ``funs`` under ``name``.
 
     Options: ``with_header`` (declarations for the public unit),
     ``with_export`` off (no DLL decoration: the public API is the interface),
-    ``prefix`` ``name_`` for CasADi's internal helpers, ``avoid_stack`` so
-    that all intermediate values live in the caller's ``work`` and
+    ``prefix`` ``name_`` for CasADi's internal helpers, ``avoid_stack``
+    (intermediate values in the caller's ``work``) only when the unit's SX
+    temporaries exceed :data:`STACK_TEMPORARIES` (:func:`on_stack`), and
     ``casadi_int`` (default ``int``; the units say ``#ifndef casadi_int``, so
     ``-Dcasadi_int="long long int"`` builds them for ``casadi.external``).
     Runtime helpers are made static (:func:`make_helpers_static`).
     """
     cg = ca.CodeGenerator(name, {"with_header": True, "with_export": False, "prefix": name + "_",
-                                 "casadi_int": casadi_int, "avoid_stack": True, "verbose": False})
+                                 "casadi_int": casadi_int, "avoid_stack": not on_stack(funs), "verbose": False})
     for f in funs:
         cg.add(f)
     with tempfile.TemporaryDirectory(prefix="flexgen-cg-") as d:
@@ -83,6 +101,22 @@ def codegen(name, funs, casadi_int="int"):
     return c[:k] + _PRAGMA_ON + c[k:tail] + _PRAGMA_OFF + c[tail:], h
 
 
+def units(v, funs):
+    """Unit name -> its functions: ``<v>_casadi`` and ``<v>_casadi_<key>``
+    (:data:`DERIVATIVE_UNITS`) for the function table ``funs``."""
+    base = f"{v}_casadi"
+    out = {base: [funs[k] for k in sorted(funs) if k not in DERIVATIVE_UNITS]}
+    for key in DERIVATIVE_UNITS:
+        out[f"{base}_{key}"] = [funs[key]]
+    return out
+
+
+def stack_doubles(v, funs):
+    """The most doubles of temporaries a CasADi function of the variant
+    keeps on the stack (those of the units that keep them there; 0 if none)."""
+    return max([0] + [t for t in (temporaries(fs) for fs in units(v, funs).values()) if t <= STACK_TEMPORARIES])
+
+
 def casadi_sources(info):
     """File name -> text of CasADi's part of the variant: the units
     ``<v>_casadi.c`` and ``<v>_casadi_<key>.c`` (:data:`DERIVATIVE_UNITS`) and
@@ -90,11 +124,8 @@ def casadi_sources(info):
     named ``<v>_casadi_<what>``."""
     v = info.v
     base = f"{v}_casadi"
-    units = {base: [info.funs[k] for k in sorted(info.funs) if k not in DERIVATIVE_UNITS]}
-    for key in DERIVATIVE_UNITS:
-        units[f"{base}_{key}"] = [info.funs[key]]
     out, decls = {}, []
-    for name, funs in units.items():
+    for name, funs in units(v, info.funs).items():
         c, h = codegen(name, funs)
         out[name + ".c"] = c
         decls.append(h if name == base else h[after_banner(h):])

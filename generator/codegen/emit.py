@@ -25,7 +25,7 @@ from ..core import metadata
 from ..core.metadata import constraint_row_names
 from ..core.version import __version__
 from .build import c_headers, c_sources, is_large_unit
-from .casadi_units import casadi_sources
+from .casadi_units import STACK_TEMPORARIES, casadi_sources, stack_doubles
 from . import conventions, external
 
 TEMPLATES = os.path.join(os.path.dirname(__file__), "templates")
@@ -108,6 +108,8 @@ class CodegenInfo:
     cp_slots: dict = field(default_factory=dict)   # work layout of check_params
     time_dependent: bool = False   # xdot depends on t explicitly
     naux: int = 0       # auxiliary velocities the factorization adds (a mass-centre coupling)
+    stack_doubles: int = 0   # the most temporaries a CasADi function keeps on the stack (casadi_units)
+    stack_temporaries: int = STACK_TEMPORARIES
 
 
 #: The demo's (and the Co-Simulation FMU's) default RK4 step: at most
@@ -192,7 +194,8 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
         ncond=len(model.conditions), demo_step=step, demo_every=max(1, int(round(0.1 / step))),
         attitudes=conventions.attitude_docs(model), momentum_doc=conventions.momentum_doc(model, eq),
         cp_slots=next(f.slots for f in api.fns if f.name == "check_params"),
-        time_dependent=bool(ca.depends_on(eq.xdot, eq.t)), naux=api.npiv - api.nv - api.nc)
+        time_dependent=bool(ca.depends_on(eq.xdot, eq.t)), naux=api.npiv - api.nv - api.nc,
+        stack_doubles=stack_doubles(variant, funs))
 
 
 def casadi_functions(eq, v, mode):
@@ -570,6 +573,7 @@ def c_api_metadata(info):
         "files": c_headers(info.v) + c_sources(info.v),
         "work_size": info.work_size,
         "stack_limit_doubles": STACK_LIMIT_DOUBLES,
+        "stack_temporaries_doubles": info.stack_doubles,
         "plain_forms": [f.name for f in info.fns if f.plain],
         "jacobian": info.mode,
         "jacobian_nnz": info.nnz,
