@@ -206,8 +206,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 34223;
-  psc = work + 34253;
+  piv = work + 33875;
+  psc = work + 33905;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -264,8 +264,8 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 3582;
-  psc = work + 3612;
+  piv = work + 3930;
+  psc = work + 3960;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(dx, 54) || !modi_deploying_finite_(du, 0) || !modi_deploying_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -343,7 +343,7 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[3642];
+  double work[3990];
   return modi_deploying_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -423,8 +423,8 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 7772;
-  psc = work + 7802;
+  piv = work + 7752;
+  psc = work + 7782;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -602,8 +602,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 34223;
-  psc = work + 34253;
+  piv = work + 33875;
+  psc = work + 33905;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

@@ -262,8 +262,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1949;
-  psc = work + 1976;
+  piv = work + 2135;
+  psc = work + 2162;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -341,7 +341,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2003];
+  double work[2189];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -464,7 +464,7 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
 int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work)
 {
   const double *cs_arg[18];
-  double *cs_res[8];
+  double *cs_res[7];
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -492,7 +492,6 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
   cs_res[4] = 0;
   cs_res[5] = 0;
   cs_res[6] = 0;
-  cs_res[7] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_forcing(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_finite_(f, 27)) return FLEXGEN_NONFINITE;

@@ -503,13 +503,76 @@ class Assembly:
         the auxiliary velocity (``hub`` over the hub unknowns)."""
         return ca.vertcat(self._stack(self._hub(hub), per_type), hub[:self.na])
 
-    def _gather(self):
-        """(t, x, u, p) -> the local arguments per type (:data:`VARYING`,
-        alpha_0 for alpha) and qdot: shared by the rhs and the forcing."""
+    def _direct(self, j):
+        """Type j's arguments that need no gathering: ``eta`` and ``eta_dot``
+        when its instances' coordinates (speeds) are one run of x in order
+        (their offset), ``q_e`` when the applied forces on its speeds are
+        structurally zero (None)."""
+        members, nq, out = self.pl.types[j].members, self.eq.q.numel(), {}
+        for k, idx in (("eta", [i for inst in members for i in inst.coords]),
+                       ("eta_dot", [nq + i for inst in members for i in inst.speeds])):
+            if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+                out[k] = idx[0]
+        if all(ca.SX(self.Qa[i]).is_zero() for inst in members for i in inst.speeds):
+            out["q_e"] = None
+        return out
+
+    def _gathered(self, std, keys=VARYING):
+        """MX per type its local arguments ``keys`` (a prefix of
+        :data:`VARYING`; alpha is alpha_0) at ``std`` = (t, x, u, p), and,
+        for all of them, qdot: one SX function shared by the rhs, the
+        forcing (``gather``) and the functions of the position (``gather_x``)
+        for what :meth:`_direct` does not take from x."""
         eq, T = self.eq, self.pl.types
-        names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
-        return self._common("gather", lambda full: self._sx(
-            "", [], sum(self._columns(), []) + [eq.qdot], [], names + ["qdot"], full))
+        direct = [self._direct(j) for j in range(len(T))]
+        full = len(keys) == len(VARYING)
+
+        def make(name):
+            outs, names = [], []
+            for j, cs in enumerate(self._columns()):
+                for k, c in zip(keys, cs):
+                    if k not in direct[j]:
+                        outs.append(c)
+                        names.append(f"{k}_{j}")
+            return self._sx("", [], outs + ([eq.qdot] if full else []), [], names + (["qdot"] if full else []), name)
+        res = iter(self._common("gather" if full else "gather_x", make).call(std))
+        cols = []
+        for j, ty in enumerate(T):
+            ne, n = self.locals[j].ne, len(ty.members)
+            cols.append([next(res) if k not in direct[j] else ca.MX.zeros(ne, n) if direct[j][k] is None
+                         else ca.reshape(std[1][direct[j][k]:direct[j][k] + ne * n], ne, n) for k in keys])
+        return cols, (next(res) if full else None)
+
+    def _gathered_tangent(self, dz):
+        """As :meth:`_gathered` at (t, x, u, p), with per type the tangent
+        ``dl`` (rows: VARYING but alpha) in the MX direction ``dz`` of (x, u, p)."""
+        eq, T = self.eq, self.pl.types
+        z = ca.vertcat(eq.x, eq.u, eq.p)
+        dzs = ca.SX.sym("dz", z.numel())
+        direct = [self._direct(j) for j in range(len(T))]
+        vals, tans, names, tnames = [], [], [], []
+        for j, cs in enumerate(self._columns()):
+            for i, (k, c) in enumerate(zip(VARYING, cs)):
+                if k not in direct[j]:
+                    vals.append(c)
+                    names.append(f"{k}_{j}")
+                    if i < 5:
+                        tans.append(ca.densify(ca.reshape(ca.jtimes(ca.vec(c), z, dzs), c.size1(), c.size2())))
+                        tnames.append(f"d{k}_{j}")
+        G = self._sx("gather_t", [dzs], vals + [eq.qdot] + tans, ["dz"], names + ["qdot"] + tnames)(*self.std, dz)
+        val, qdot, tan = iter(G[:len(vals)]), G[len(vals)], iter(G[len(vals) + 1:])
+        cols, dl = [], []
+        for j, ty in enumerate(T):
+            ne, n = self.locals[j].ne, len(ty.members)
+
+            def take(k, src, it):
+                if k not in direct[j]:
+                    return next(it)
+                off = direct[j][k]
+                return ca.MX.zeros(ne, n) if off is None else ca.reshape(src[off:off + ne * n], ne, n)
+            cols.append([take(k, self.x, val) for k in VARYING])
+            dl.append(ca.vertcat(*[take(k, dz, tan) for k in VARYING[:5]]))
+        return cols, qdot, dl
 
     # ----- the public functions' graphs -----------------------------------
     def rhs(self, dz=None):
@@ -521,24 +584,14 @@ class Assembly:
             return self._rhs
         eq, m, T = self.eq, self.m, self.pl.types
         if dz is None:
-            G = self._gather()(*self.std)
+            cols, qdot = self._gathered(self.std)
         else:
-            cols0 = sum(self._columns(), [])
-            names = [f"{k}_{j}" for j in range(len(T)) for k in VARYING]
-            z, dzs = ca.vertcat(eq.x, eq.u, eq.p), ca.SX.sym("dz", eq.x.numel() + eq.u.numel() + eq.p.numel())
-            dcols = [ca.densify(ca.vertcat(*[ca.reshape(ca.jtimes(ca.vec(c), z, dzs), c.size1(), c.size2())
-                                             for c in cols0[6 * j:6 * j + 5]])) for j in range(len(T))]
-            gather = self._sx("gather_t", [dzs], cols0 + [eq.qdot] + dcols, ["dz"],
-                              names + ["qdot"] + [f"dl_{j}" for j in range(len(T))])
-            G = gather(*self.std, dz)
-        cols = [G[6 * j:6 * j + 6] for j in range(len(T))]
+            cols, qdot, dl = self._gathered_tangent(dz)
         if dz is None:
             outs = [self._call_type(j, L.eliminate(), "type", cols[j]) for j, L in enumerate(self.locals)]
         else:
-            nG = 6 * len(T) + 1
-            outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], G[nG + j])
+            outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], dl[j])
                     for j, L in enumerate(self.locals)]
-            G = G[:nG]
         nH = self.nHe
         sums = self._lifted([(o[0], o[1], o[5]) for o in outs])     # sum B^T S B, sum B^T g, diag sum B^T M_ww B
         Si, gi, di = ca.SX.sym("S_i", nH, nH), ca.SX.sym("g_i", nH), ca.SX.sym("d_i", nH)
@@ -557,7 +610,7 @@ class Assembly:
         Hout = list(Hout[:3]) + list(Hout[4:]) + [Hout[3]]
         a_h = Hout[0]
         a_e = [self._back(j, "back", outs[j][2], None, Hout[3 + j]) for j in range(len(T))]
-        xdot = ca.vertcat(G[-1], self._stack(self._hub(a_h), a_e))
+        xdot = ca.vertcat(qdot, self._stack(self._hub(a_h), a_e))
         pivots = self._stack_aux(Hout[1], [o[3] for o in outs])
         scale = self._stack_aux(Hout[2], [ca.fabs(o[4]) for o in outs])
         self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
@@ -779,9 +832,9 @@ class Assembly:
         each instance's block through its own columns, the hub's coupling of
         rank dim(a_h) through dense products.  With a coupling, the gathered
         arguments ``g = (u, lambda)`` depend on every instance's own columns:
-        their rows of ``dl/dz`` keep only the shared columns, and the rest is
-        the rank-6 term ``[B^T Q; P] C_g dg/dz_own`` (``C_g``: the instance's
-        axes, ``g`` in the hub's)."""
+        their rows of ``dl/dz`` are left out, and their part is the rank-6
+        term ``[B^T Q; P] C_g dg/dz`` (``C_g``: the instance's axes, ``g`` in
+        the hub's; ``dg/dz`` once, not per instance)."""
         eq, m, T = self.eq, self.m, self.pl.types
         r = self.rhs()
         full = self._full_columns(r)
@@ -820,7 +873,8 @@ class Assembly:
         # the shared columns of every instance in one sweep: the hub's terms
         # they all hold (alpha_0, the gathered u) are differentiated once
         flat = [lk for lj in ls for lk in lj]
-        G_all = ca.jacobian(ca.vertcat(*flat), z_sh)
+        ng = 0 if self.cp is None else self.gathered.numel()      # and those of the gathered (u, lambda)
+        G_all = ca.jacobian(ca.vertcat(*flat, *([self.gathered] if ng else [])), z_sh)
         offs = np.cumsum([0] + [lk.numel() for lk in flat])
         gs, go, bs, chains = [], [], [], []
         k_own, k_inst = 0, 0
@@ -830,12 +884,12 @@ class Assembly:
             keep = [i for i in range(nl) if i not in set(grows[j])]
             sel = ca.DM(ca.Sparsity.triplet(nl, nl, keep, keep), 1.0)
             for c, inst in enumerate(ty.members):
-                lk = ls[j][c]
-                Gs.append(G_all[int(offs[k_inst]):int(offs[k_inst + 1]), :])
+                Gs_k = G_all[int(offs[k_inst]):int(offs[k_inst + 1]), :]
                 k_inst += 1
-                Go_k = ca.jacobian(lk, z_own[k_own:k_own + 2 * len(inst.speeds)])
-                if grows[j]:           # the gathered rows' own columns: in the rank-6 term
-                    Go_k = ca.vertcat(ca.mtimes(sel, Go_k[:nl, :]), Go_k[nl:, :])
+                Go_k = ca.jacobian(ls[j][c], z_own[k_own:k_own + 2 * len(inst.speeds)])
+                if grows[j]:           # the gathered rows: in the rank-6 term, shared and own columns
+                    Gs_k, Go_k = (ca.vertcat(ca.mtimes(sel, G[:nl, :]), G[nl:, :]) for G in (Gs_k, Go_k))
+                Gs.append(Gs_k)
                 Go.append(Go_k)
                 k_own += 2 * len(inst.speeds)
             ps, po = _union(Gs), _union(Go)
@@ -847,10 +901,10 @@ class Assembly:
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
         extra, extra_names = [], []
-        if self.cp is not None:        # dg/dz_own and each coupled instance's C^T
-            extra = [ca.densify(ca.jacobian(self.gathered, z_own))]
+        if self.cp is not None:        # dg/dz_shared, dg/dz_own and each coupled instance's C^T
+            extra = [ca.densify(G_all[G_all.size1() - ng:, :]), ca.densify(ca.jacobian(self.gathered, z_own))]
             extra += [ca.horzcat(*[inst.C.T for inst in ty.members]) for ty, gr in zip(T, grows) if gr]
-            extra_names = ["dg_own"] + [f"C_T_{j}" for j, gr in enumerate(grows) if gr]
+            extra_names = ["dg_shared", "dg_own"] + [f"C_T_{j}" for j, gr in enumerate(grows) if gr]
         hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D_sh, -D_own, Sinv, dq] + gs + go + bs
                        + bps + extra, ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"]
                        + [f"g_field_{j}" for j in self.fj],
@@ -861,7 +915,7 @@ class Assembly:
         nT = len(T)
         k_ex = 4 + 3 * nT + len(self.fj)
         bp_out = dict(zip(self.fj, Ho[4 + 3 * nT:k_ex]))
-        ct_out = dict(zip([j for j, gr in enumerate(grows) if gr], Ho[k_ex + 1:]))
+        ct_out = dict(zip([j for j, gr in enumerate(grows) if gr], Ho[k_ex + 2:]))
         Rsh, Row, Si, dqm = (ca.densify(a) for a in Ho[:4])
         YsT, Yo, UT, Ro, UgT, Vg = [], [], [], [], [], 0
         for j in range(nT):
@@ -887,9 +941,9 @@ class Assembly:
         Row = Row + ca.horzcat(*Ro)
         Yow = ca.densify(ca.diagcat(*Yo))
         if self.cp is not None:
-            Dg = Ho[k_ex]
-            Row = Row + ca.mtimes(Vg, Dg)
-            Yow = Yow + ca.mtimes(ca.horzcat(*UgT).T, Dg)
+            Dg_sh, Dg, Ug = Ho[k_ex], Ho[k_ex + 1], ca.horzcat(*UgT).T
+            Rsh, Row = Rsh + ca.mtimes(Vg, Dg_sh), Row + ca.mtimes(Vg, Dg)
+            Ysh, Yow = Ysh + ca.mtimes(Ug, Dg_sh), Yow + ca.mtimes(Ug, Dg)
         dah_s, dah_o = ca.mtimes(Si, Rsh), ca.mtimes(Si, Row)
         na = self.na
         Jv = ca.vertcat(ca.horzcat(dah_s[na:, :], dah_o[na:, :]),
@@ -937,11 +991,8 @@ class Assembly:
         """A per-type Function of (w, eta, eta_dot, t, pi) over the instances."""
         T = self.pl.types
         if not hasattr(self, "_posG"):
-            g = self._common("gather_x", lambda full: self._sx(
-                "", [], [c for cs in self._columns() for c in cs[:4]], [],
-                [f"{k}_{j}" for j in range(len(T)) for k in VARYING[:4]], full))
-            self._posG = g(*self.std0)
-        w, eta, etad, pi = self._posG[4 * j:4 * j + 4]
+            self._posG = self._gathered(self.std0, VARYING[:4])[0]
+        w, eta, etad, pi = self._posG[j]
         n = len(T[j].members)
         return self._per_type(j, F, F.name()).call([w, eta, etad, ca.repmat(self.t, 1, n), pi])
 
@@ -996,8 +1047,8 @@ class Assembly:
         (``K_uu = mass I``): per instance the rows of
         ``u`` in its mass blocks, times ``C^T f_u / mass``."""
         T = self.pl.types
-        cols = self._gather()(*self.std)
-        outs = [self._call_type(j, L.forcing(), "type_forcing", cols[6 * j:6 * j + 6])
+        cols = self._gathered(self.std)[0]
+        outs = [self._call_type(j, L.forcing(), "type_forcing", cols[j])
                 for j, L in enumerate(self.locals)]
         _, f0 = self._rest()
         fw_in = self._syms("f_w", self._nw)
