@@ -49,7 +49,7 @@ build/cantilever_plate_casadi.o: cantilever_plate_casadi.c cantilever_plate_casa
 
 build/cantilever_plate_casadi_jac.o: cantilever_plate_casadi_jac.c cantilever_plate_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ cantilever_plate_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ cantilever_plate_casadi_jac.c
 
 build/cantilever_plate_casadi_jvp.o: cantilever_plate_casadi_jvp.c cantilever_plate_casadi.h
 	@mkdir -p build
@@ -88,7 +88,7 @@ build/ext/cantilever_plate_casadi.o: cantilever_plate_casadi.c cantilever_plate_
 
 build/ext/cantilever_plate_casadi_jac.o: cantilever_plate_casadi_jac.c cantilever_plate_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ cantilever_plate_casadi_jac.c
 
 build/ext/cantilever_plate_casadi_jvp.o: cantilever_plate_casadi_jvp.c cantilever_plate_casadi.h
 	@mkdir -p build/ext

@@ -68,20 +68,20 @@ static const signed char cantilever_plate_domain_[CANTILEVER_PLATE_NP] = {
 static const int cantilever_plate_cond_param_[2] = { 4, 4 };
 
 const int cantilever_plate_jac_x_colind[CANTILEVER_PLATE_NX + 1] = {
-  0, 8, 16, 24, 32, 40, 48, 56, 64, 72, 80, 88, 96, 104, 112, 120,
-  128, 129, 130, 131, 132, 133, 134, 135, 136, 137, 138, 139, 140, 141, 142, 143,
-  144
+  0, 5, 10, 15, 20, 28, 36, 44, 52, 60, 68, 76, 84, 92, 100, 108,
+  116, 117, 118, 119, 120, 121, 122, 123, 124, 125, 126, 127, 128, 129, 130, 131,
+  132
 };
-const int cantilever_plate_jac_x_row[144] = {
-  16, 17, 18, 19, 24, 25, 26, 27, 16, 17, 18, 19, 24, 25, 26, 27,
-  16, 17, 18, 19, 24, 25, 26, 27, 16, 17, 18, 19, 24, 25, 26, 27,
-  20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23, 28, 29, 30, 31,
-  20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23, 28, 29, 30, 31,
-  16, 17, 18, 19, 24, 25, 26, 27, 16, 17, 18, 19, 24, 25, 26, 27,
-  16, 17, 18, 19, 24, 25, 26, 27, 16, 17, 18, 19, 24, 25, 26, 27,
-  20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23, 28, 29, 30, 31,
-  20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23, 28, 29, 30, 31,
-  0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
+const int cantilever_plate_jac_x_row[132] = {
+  16, 24, 25, 26, 27, 17, 24, 25, 26, 27, 18, 24, 25, 26, 27, 19,
+  24, 25, 26, 27, 20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23,
+  28, 29, 30, 31, 20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23,
+  28, 29, 30, 31, 16, 17, 18, 19, 24, 25, 26, 27, 16, 17, 18, 19,
+  24, 25, 26, 27, 16, 17, 18, 19, 24, 25, 26, 27, 16, 17, 18, 19,
+  24, 25, 26, 27, 20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23,
+  28, 29, 30, 31, 20, 21, 22, 23, 28, 29, 30, 31, 20, 21, 22, 23,
+  28, 29, 30, 31, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15
 };
 const int cantilever_plate_jac_u_colind[CANTILEVER_PLATE_NU + 1] = {
   0
@@ -159,8 +159,8 @@ int cantilever_plate_rhs_w(double t, const double *x, const double *u, const dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 134;
-  psc = work + 150;
+  piv = work + 107;
+  psc = work + 123;
   if (!isfinite(t) || !cantilever_plate_finite_(x, 32) || !cantilever_plate_finite_(u, 0) || !cantilever_plate_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -178,7 +178,7 @@ int cantilever_plate_rhs_w(double t, const double *x, const double *u, const dou
 
 int cantilever_plate_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[166];
+  double work[139];
   return cantilever_plate_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -189,8 +189,8 @@ int cantilever_plate_jac_w(double t, const double *x, const double *u, const dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 681;
-  psc = work + 697;
+  piv = work + 474;
+  psc = work + 490;
   if (!isfinite(t) || !cantilever_plate_finite_(x, 32) || !cantilever_plate_finite_(u, 0) || !cantilever_plate_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -204,13 +204,13 @@ int cantilever_plate_jac_w(double t, const double *x, const double *u, const dou
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (cantilever_plate_casadi_jac(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!cantilever_plate_pivots_ok_(piv, psc, 16)) return FLEXGEN_MASS_NOT_PD;
-  if (!cantilever_plate_finite_(dfdx, 144) || !cantilever_plate_finite_(dfdu, 0) || !cantilever_plate_finite_(dfdp, 96)) return FLEXGEN_NONFINITE;
+  if (!cantilever_plate_finite_(dfdx, 132) || !cantilever_plate_finite_(dfdu, 0) || !cantilever_plate_finite_(dfdp, 96)) return FLEXGEN_NONFINITE;
   return FLEXGEN_OK;
 }
 
 int cantilever_plate_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp)
 {
-  double work[713];
+  double work[506];
   return cantilever_plate_jac_w(t, x, u, p, dfdx, dfdu, dfdp, work);
 }
 
@@ -221,8 +221,8 @@ int cantilever_plate_jvp_w(double t, const double *x, const double *u, const dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 622;
-  psc = work + 638;
+  piv = work + 459;
+  psc = work + 475;
   if (!isfinite(t) || !cantilever_plate_finite_(x, 32) || !cantilever_plate_finite_(u, 0) || !cantilever_plate_finite_(p, 6) || !cantilever_plate_finite_(dx, 32) || !cantilever_plate_finite_(du, 0) || !cantilever_plate_finite_(dp, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -244,7 +244,7 @@ int cantilever_plate_jvp_w(double t, const double *x, const double *u, const dou
 
 int cantilever_plate_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[654];
+  double work[491];
   return cantilever_plate_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -255,8 +255,8 @@ int cantilever_plate_vjp_w(double t, const double *x, const double *u, const dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 665;
-  psc = work + 681;
+  piv = work + 503;
+  psc = work + 519;
   if (!isfinite(t) || !cantilever_plate_finite_(x, 32) || !cantilever_plate_finite_(u, 0) || !cantilever_plate_finite_(p, 6) || !cantilever_plate_finite_(xdot_bar, 32)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -277,7 +277,7 @@ int cantilever_plate_vjp_w(double t, const double *x, const double *u, const dou
 
 int cantilever_plate_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[697];
+  double work[535];
   return cantilever_plate_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -288,8 +288,8 @@ int cantilever_plate_mass_matrix_w(double t, const double *x, const double *p, d
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 49;
-  psc = work + 65;
+  piv = work + 5;
+  psc = work + 21;
   if (!isfinite(t) || !cantilever_plate_finite_(x, 32) || !cantilever_plate_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -306,7 +306,7 @@ int cantilever_plate_mass_matrix_w(double t, const double *x, const double *p, d
 
 int cantilever_plate_mass_matrix(double t, const double *x, const double *p, double *M)
 {
-  double work[81];
+  double work[37];
   return cantilever_plate_mass_matrix_w(t, x, p, M, work);
 }
 
@@ -329,7 +329,7 @@ int cantilever_plate_forcing_w(double t, const double *x, const double *u, const
 
 int cantilever_plate_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[141];
+  double work[105];
   return cantilever_plate_forcing_w(t, x, u, p, f, work);
 }
 
@@ -351,7 +351,7 @@ int cantilever_plate_energy_w(double t, const double *x, const double *p, double
 
 int cantilever_plate_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[96];
+  double work[77];
   return cantilever_plate_energy_w(t, x, p, e, work);
 }
 
@@ -409,10 +409,10 @@ int cantilever_plate_linearize_w(double t, const double *x, const double *u, con
   double *jx;
   double *ju;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 681;
-  psc = work + 697;
-  jx = work + 713;
-  ju = work + 857;
+  piv = work + 474;
+  psc = work + 490;
+  jx = work + 506;
+  ju = work + 638;
   if (!isfinite(t) || !cantilever_plate_finite_(x, 32) || !cantilever_plate_finite_(u, 0) || !cantilever_plate_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -434,7 +434,7 @@ int cantilever_plate_linearize_w(double t, const double *x, const double *u, con
 
 int cantilever_plate_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B)
 {
-  double work[857];
+  double work[638];
   return cantilever_plate_linearize_w(t, x, u, p, A, B, work);
 }
 
@@ -498,7 +498,7 @@ int cantilever_plate_check_params_w(const double *p, int *bad_index, double *wor
 
 int cantilever_plate_check_params(const double *p, int *bad_index)
 {
-  double work[115];
+  double work[71];
   return cantilever_plate_check_params_w(p, bad_index, work);
 }
 
@@ -521,6 +521,6 @@ int cantilever_plate_operating_point_w(const double *p, double *x0, double *u0, 
 
 int cantilever_plate_operating_point(const double *p, double *x0, double *u0)
 {
-  double work[115];
+  double work[71];
   return cantilever_plate_operating_point_w(p, x0, u0, work);
 }

@@ -137,7 +137,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define CANTILEVER_PLATE_GENERATOR_VERSION "0.1.0"
-#define CANTILEVER_PLATE_MODEL_HASH "a65e320245e637ca8c0ce63071db895e4f07d40367b6cf0a695c034e4786c99f"  /* sha256 of cantilever_plate.json */
+#define CANTILEVER_PLATE_MODEL_HASH "1bd6202a2aba2e20595a58a9cc8a64858d5088717f334cbe159ff28100b4c001"  /* sha256 of cantilever_plate.json */
 
 /* Sizes */
 #define CANTILEVER_PLATE_NX 32  /* states: coordinates then speeds */
@@ -150,9 +150,9 @@ enum flexgen_status {
 #define CANTILEVER_PLATE_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define CANTILEVER_PLATE_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define CANTILEVER_PLATE_WORK_SIZE 857
+#define CANTILEVER_PLATE_WORK_SIZE 638
 /* the most doubles of temporaries a call keeps on the stack beyond the work */
-#define CANTILEVER_PLATE_STACK_DOUBLES 681
+#define CANTILEVER_PLATE_STACK_DOUBLES 503
 #define CANTILEVER_PLATE_HAS_MOMENTUM 0
 
 /* Jacobian layout: compressed-column (sparse) */
@@ -160,9 +160,9 @@ enum flexgen_status {
 /* dfdx, dfdu, dfdp hold only the structural non-zeros, column by column:
    column j of dfdw has the entries k = colind[j] .. colind[j+1]-1, in rows
    row[k].  Arrays of size 0 are declared with one unused entry. */
-#define CANTILEVER_PLATE_JAC_X_NNZ 144
+#define CANTILEVER_PLATE_JAC_X_NNZ 132
 extern const int cantilever_plate_jac_x_colind[CANTILEVER_PLATE_NX + 1];
-extern const int cantilever_plate_jac_x_row[144];
+extern const int cantilever_plate_jac_x_row[132];
 #define CANTILEVER_PLATE_JAC_U_NNZ 0
 extern const int cantilever_plate_jac_u_colind[CANTILEVER_PLATE_NU + 1];
 extern const int cantilever_plate_jac_u_row[1];

@@ -608,7 +608,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a142=(a142+a167);
   a167=arg[1]? arg[1][16] : 0;
   a168=(a167*a007);
-  a169=-1.1399793269794067e-01;
+  a169=-1.1399793269794066e-01;
   a170=arg[3]? arg[3][24] : 0;
   a171=(a169*a170);
   a172=(a168*a171);
@@ -774,11 +774,11 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a161=(a234*a166);
   a218=(a218+a161);
   a161=(a167*a037);
-  a236=7.1504827341313526e-17;
+  a236=7.1479839869369524e-17;
   a237=(a175*a037);
   a238=(a236*a237);
   a238=(a161+a238);
-  a239=-1.4531697243094777e-17;
+  a239=-1.3552527156068805e-17;
   a240=(a239*a237);
   a238=(a238+a240);
   a240=(a167*a238);
@@ -794,10 +794,10 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a237=arg[1]? arg[1][33] : 0;
   a242=(a237*a171);
   a218=(a218+a242);
-  a243=4.0232370928684758e-17;
+  a243=4.0470387186863216e-17;
   a244=(a243*a179);
   a244=(a172+a244);
-  a245=8.5855259533695882e-18;
+  a245=9.3376912105314069e-18;
   a246=(a245*a179);
   a244=(a244+a246);
   a246=(a000*a174);
@@ -1575,7 +1575,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a027=casadi_sq(a030);
   a027=(a241*a027);
   a182=(a388-a027);
-  a408=5.6973130098218749e-17;
+  a408=5.7927312713300719e-17;
   a409=(a408*a030);
   a410=(a409-a171);
   a411=casadi_sq(a410);
@@ -1713,7 +1713,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a416=(a416*a414);
   a106=(a106*a416);
   a104=(a104-a106);
-  a106=5.6973130098218737e-17;
+  a106=5.7927312713300706e-17;
   a103=(a106*a411);
   a104=(a104-a103);
   a103=(a410*a104);
@@ -5782,7 +5782,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a676=(a120*a382);
   a679=(a126*a675);
   a676=(a676+a679);
-  a531=4.8817896882054346e-17;
+  a531=4.9808078397394623e-17;
   a545=(a531*a124);
   a676=(a676+a545);
   a406=(a405+a406);
@@ -11888,7 +11888,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a327=(a665*a414);
   a660=(a030*a327);
   a384=(a384+a660);
-  a073=2.8850696906735015e-16;
+  a073=2.9333886673102905e-16;
   a693=(a073*a414);
   a551=(a410*a693);
   a384=(a384+a551);

@@ -101,8 +101,8 @@ int hybrid_beam_rhs_w(double t, const double *x, const double *u, const double *
   double *piv;
   double *psc;
   if (x == 0 || u == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 157;
-  psc = work + 162;
+  piv = work + 124;
+  psc = work + 129;
   if (!isfinite(t) || !hybrid_beam_finite_(x, 10) || !hybrid_beam_finite_(u, 2) || !hybrid_beam_finite_(p, 2)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -120,7 +120,7 @@ int hybrid_beam_rhs_w(double t, const double *x, const double *u, const double *
 
 int hybrid_beam_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[167];
+  double work[134];
   return hybrid_beam_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -131,8 +131,8 @@ int hybrid_beam_jac_w(double t, const double *x, const double *u, const double *
   double *piv;
   double *psc;
   if (x == 0 || u == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 248;
-  psc = work + 253;
+  piv = work + 190;
+  psc = work + 195;
   if (!isfinite(t) || !hybrid_beam_finite_(x, 10) || !hybrid_beam_finite_(u, 2) || !hybrid_beam_finite_(p, 2)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -152,7 +152,7 @@ int hybrid_beam_jac_w(double t, const double *x, const double *u, const double *
 
 int hybrid_beam_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp)
 {
-  double work[258];
+  double work[200];
   return hybrid_beam_jac_w(t, x, u, p, dfdx, dfdu, dfdp, work);
 }
 
@@ -163,8 +163,8 @@ int hybrid_beam_jvp_w(double t, const double *x, const double *u, const double *
   double *piv;
   double *psc;
   if (x == 0 || u == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 299;
-  psc = work + 304;
+  piv = work + 245;
+  psc = work + 250;
   if (!isfinite(t) || !hybrid_beam_finite_(x, 10) || !hybrid_beam_finite_(u, 2) || !hybrid_beam_finite_(p, 2) || !hybrid_beam_finite_(dx, 10) || !hybrid_beam_finite_(du, 2) || !hybrid_beam_finite_(dp, 2)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -186,7 +186,7 @@ int hybrid_beam_jvp_w(double t, const double *x, const double *u, const double *
 
 int hybrid_beam_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[309];
+  double work[255];
   return hybrid_beam_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -197,8 +197,8 @@ int hybrid_beam_vjp_w(double t, const double *x, const double *u, const double *
   double *piv;
   double *psc;
   if (x == 0 || u == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 306;
-  psc = work + 311;
+  piv = work + 221;
+  psc = work + 226;
   if (!isfinite(t) || !hybrid_beam_finite_(x, 10) || !hybrid_beam_finite_(u, 2) || !hybrid_beam_finite_(p, 2) || !hybrid_beam_finite_(xdot_bar, 10)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -219,7 +219,7 @@ int hybrid_beam_vjp_w(double t, const double *x, const double *u, const double *
 
 int hybrid_beam_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[316];
+  double work[231];
   return hybrid_beam_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -271,7 +271,7 @@ int hybrid_beam_forcing_w(double t, const double *x, const double *u, const doub
 
 int hybrid_beam_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[153];
+  double work[122];
   return hybrid_beam_forcing_w(t, x, u, p, f, work);
 }
 
@@ -293,7 +293,7 @@ int hybrid_beam_energy_w(double t, const double *x, const double *p, double *e, 
 
 int hybrid_beam_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[137];
+  double work[127];
   return hybrid_beam_energy_w(t, x, p, e, work);
 }
 
@@ -349,8 +349,8 @@ int hybrid_beam_linearize_w(double t, const double *x, const double *u, const do
   double *piv;
   double *psc;
   if (x == 0 || u == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 248;
-  psc = work + 253;
+  piv = work + 190;
+  psc = work + 195;
   if (!isfinite(t) || !hybrid_beam_finite_(x, 10) || !hybrid_beam_finite_(u, 2) || !hybrid_beam_finite_(p, 2)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -370,7 +370,7 @@ int hybrid_beam_linearize_w(double t, const double *x, const double *u, const do
 
 int hybrid_beam_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B)
 {
-  double work[258];
+  double work[200];
   return hybrid_beam_linearize_w(t, x, u, p, A, B, work);
 }
 

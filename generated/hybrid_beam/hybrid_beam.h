@@ -112,7 +112,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define HYBRID_BEAM_GENERATOR_VERSION "0.1.0"
-#define HYBRID_BEAM_MODEL_HASH "e7aa13e08f98ddc366f9aa54702953f6998ee90a134f18e19920e0a3611a9ce0"  /* sha256 of hybrid_beam.json */
+#define HYBRID_BEAM_MODEL_HASH "396177a4ca439e61326c7ed928aafb790499f99bcb35f8e956e5e9947668af9a"  /* sha256 of hybrid_beam.json */
 
 /* Sizes */
 #define HYBRID_BEAM_NX 10  /* states: coordinates then speeds */
@@ -125,9 +125,9 @@ enum flexgen_status {
 #define HYBRID_BEAM_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define HYBRID_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define HYBRID_BEAM_WORK_SIZE 316
+#define HYBRID_BEAM_WORK_SIZE 255
 /* the most doubles of temporaries a call keeps on the stack beyond the work */
-#define HYBRID_BEAM_STACK_DOUBLES 306
+#define HYBRID_BEAM_STACK_DOUBLES 245
 #define HYBRID_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -148,8 +148,8 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1655;
-  psc = work + 1685;
+  piv = work + 1641;
+  psc = work + 1671;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1715];
+  double work[1701];
   return modi_deploying_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 33875;
-  psc = work + 33905;
+  piv = work + 33817;
+  psc = work + 33847;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -264,8 +264,8 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 3930;
-  psc = work + 3960;
+  piv = work + 3857;
+  psc = work + 3887;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(dx, 54) || !modi_deploying_finite_(du, 0) || !modi_deploying_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -343,7 +343,7 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[3990];
+  double work[3917];
   return modi_deploying_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -354,8 +354,8 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2479;
-  psc = work + 2509;
+  piv = work + 2471;
+  psc = work + 2501;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(xdot_bar, 54)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -412,7 +412,7 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[2539];
+  double work[2531];
   return modi_deploying_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -423,8 +423,8 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 7752;
-  psc = work + 7782;
+  piv = work + 7704;
+  psc = work + 7734;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -506,7 +506,7 @@ int modi_deploying_forcing_w(double t, const double *x, const double *u, const d
 
 int modi_deploying_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[896];
+  double work[892];
   return modi_deploying_forcing_w(t, x, u, p, f, work);
 }
 
@@ -546,7 +546,7 @@ int modi_deploying_energy_w(double t, const double *x, const double *p, double *
 
 int modi_deploying_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[439];
+  double work[438];
   return modi_deploying_energy_w(t, x, p, e, work);
 }
 
@@ -568,7 +568,7 @@ int modi_deploying_momentum_w(double t, const double *x, const double *p, double
 
 int modi_deploying_momentum(double t, const double *x, const double *p, double *h_inertial)
 {
-  double work[157];
+  double work[153];
   return modi_deploying_momentum_w(t, x, p, h_inertial, work);
 }
 
@@ -591,7 +591,7 @@ int modi_deploying_outputs_w(double t, const double *x, const double *u, const d
 
 int modi_deploying_outputs(double t, const double *x, const double *u, const double *p, double *y)
 {
-  double work[98];
+  double work[97];
   return modi_deploying_outputs_w(t, x, u, p, y, work);
 }
 
@@ -602,8 +602,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 33875;
-  psc = work + 33905;
+  piv = work + 33817;
+  psc = work + 33847;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

@@ -54,7 +54,7 @@ int modi_deploying_casadi_energy_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define modi_deploying_casadi_energy_SZ_ARG 13
 #define modi_deploying_casadi_energy_SZ_RES 9
 #define modi_deploying_casadi_energy_SZ_IW 0
-#define modi_deploying_casadi_energy_SZ_W 322
+#define modi_deploying_casadi_energy_SZ_W 321
 int modi_deploying_casadi_forcing(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_forcing_checkout(void);
 void modi_deploying_casadi_forcing_release(int mem);
@@ -72,7 +72,7 @@ int modi_deploying_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define modi_deploying_casadi_forcing_SZ_ARG 18
 #define modi_deploying_casadi_forcing_SZ_RES 11
 #define modi_deploying_casadi_forcing_SZ_IW 0
-#define modi_deploying_casadi_forcing_SZ_W 779
+#define modi_deploying_casadi_forcing_SZ_W 775
 int modi_deploying_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_mass_matrix_checkout(void);
 void modi_deploying_casadi_mass_matrix_release(int mem);
@@ -90,7 +90,7 @@ int modi_deploying_casadi_mass_matrix_work_bytes(casadi_int *sz_arg, casadi_int*
 #define modi_deploying_casadi_mass_matrix_SZ_ARG 13
 #define modi_deploying_casadi_mass_matrix_SZ_RES 17
 #define modi_deploying_casadi_mass_matrix_SZ_IW 0
-#define modi_deploying_casadi_mass_matrix_SZ_W 7418
+#define modi_deploying_casadi_mass_matrix_SZ_W 7370
 int modi_deploying_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_casadi_momentum_checkout(void);
 void modi_deploying_casadi_momentum_release(int mem);
@@ -162,7 +162,7 @@ int modi_deploying_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_rhs_SZ_ARG 18
 #define modi_deploying_casadi_rhs_SZ_RES 17
 #define modi_deploying_casadi_rhs_SZ_IW 0
-#define modi_deploying_casadi_rhs_SZ_W 1346
+#define modi_deploying_casadi_rhs_SZ_W 1332
 void modi_deploying_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi__casadi_int_size(void);
 int modi_deploying_casadi__casadi_real_size(void);
@@ -198,7 +198,7 @@ int modi_deploying_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_jac_SZ_ARG 22
 #define modi_deploying_casadi_jac_SZ_RES 19
 #define modi_deploying_casadi_jac_SZ_IW 0
-#define modi_deploying_casadi_jac_SZ_W 33758
+#define modi_deploying_casadi_jac_SZ_W 33700
 void modi_deploying_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jac__casadi_int_size(void);
 int modi_deploying_casadi_jac__casadi_real_size(void);
@@ -234,7 +234,7 @@ int modi_deploying_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_jvp_SZ_ARG 31
 #define modi_deploying_casadi_jvp_SZ_RES 36
 #define modi_deploying_casadi_jvp_SZ_IW 0
-#define modi_deploying_casadi_jvp_SZ_W 3793
+#define modi_deploying_casadi_jvp_SZ_W 3696
 void modi_deploying_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jvp__casadi_int_size(void);
 int modi_deploying_casadi_jvp__casadi_real_size(void);
@@ -270,7 +270,7 @@ int modi_deploying_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_vjp_SZ_ARG 27
 #define modi_deploying_casadi_vjp_SZ_RES 19
 #define modi_deploying_casadi_vjp_SZ_IW 0
-#define modi_deploying_casadi_vjp_SZ_W 2119
+#define modi_deploying_casadi_vjp_SZ_W 2111
 void modi_deploying_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_vjp__casadi_int_size(void);
 int modi_deploying_casadi_vjp__casadi_real_size(void);

@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 964;
-  psc = work + 991;
+  piv = work + 951;
+  psc = work + 978;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -195,7 +195,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1018];
+  double work[1005];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -206,8 +206,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30233;
-  psc = work + 30260;
+  piv = work + 30170;
+  psc = work + 30197;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -262,8 +262,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2135;
-  psc = work + 2162;
+  piv = work + 2063;
+  psc = work + 2090;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -341,7 +341,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2189];
+  double work[2117];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -352,8 +352,8 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1576;
-  psc = work + 1603;
+  piv = work + 1568;
+  psc = work + 1595;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(xdot_bar, 54)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -410,7 +410,7 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[1630];
+  double work[1622];
   return modi_deploying_cm_shiftoff_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -421,8 +421,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4348;
-  psc = work + 4375;
+  piv = work + 4299;
+  psc = work + 4326;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -500,7 +500,7 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
 
 int modi_deploying_cm_shiftoff_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[548];
+  double work[544];
   return modi_deploying_cm_shiftoff_forcing_w(t, x, u, p, f, work);
 }
 
@@ -540,7 +540,7 @@ int modi_deploying_cm_shiftoff_energy_w(double t, const double *x, const double 
 
 int modi_deploying_cm_shiftoff_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[366];
+  double work[363];
   return modi_deploying_cm_shiftoff_energy_w(t, x, p, e, work);
 }
 
@@ -562,7 +562,7 @@ int modi_deploying_cm_shiftoff_momentum_w(double t, const double *x, const doubl
 
 int modi_deploying_cm_shiftoff_momentum(double t, const double *x, const double *p, double *h_inertial)
 {
-  double work[142];
+  double work[140];
   return modi_deploying_cm_shiftoff_momentum_w(t, x, p, h_inertial, work);
 }
 
@@ -585,7 +585,7 @@ int modi_deploying_cm_shiftoff_outputs_w(double t, const double *x, const double
 
 int modi_deploying_cm_shiftoff_outputs(double t, const double *x, const double *u, const double *p, double *y)
 {
-  double work[65];
+  double work[64];
   return modi_deploying_cm_shiftoff_outputs_w(t, x, u, p, y, work);
 }
 
@@ -596,8 +596,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 30233;
-  psc = work + 30260;
+  piv = work + 30170;
+  psc = work + 30197;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

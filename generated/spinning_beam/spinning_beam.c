@@ -102,8 +102,8 @@ int spinning_beam_rhs_w(double t, const double *x, const double *u, const double
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 68;
-  psc = work + 76;
+  piv = work + 45;
+  psc = work + 53;
   if (!isfinite(t) || !spinning_beam_finite_(x, 16) || !spinning_beam_finite_(u, 0) || !spinning_beam_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -121,7 +121,7 @@ int spinning_beam_rhs_w(double t, const double *x, const double *u, const double
 
 int spinning_beam_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[84];
+  double work[61];
   return spinning_beam_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -132,8 +132,8 @@ int spinning_beam_jac_w(double t, const double *x, const double *u, const double
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 165;
-  psc = work + 173;
+  piv = work + 124;
+  psc = work + 132;
   if (!isfinite(t) || !spinning_beam_finite_(x, 16) || !spinning_beam_finite_(u, 0) || !spinning_beam_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -153,7 +153,7 @@ int spinning_beam_jac_w(double t, const double *x, const double *u, const double
 
 int spinning_beam_jac(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp)
 {
-  double work[181];
+  double work[140];
   return spinning_beam_jac_w(t, x, u, p, dfdx, dfdu, dfdp, work);
 }
 
@@ -164,8 +164,8 @@ int spinning_beam_jvp_w(double t, const double *x, const double *u, const double
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 163;
-  psc = work + 171;
+  piv = work + 131;
+  psc = work + 139;
   if (!isfinite(t) || !spinning_beam_finite_(x, 16) || !spinning_beam_finite_(u, 0) || !spinning_beam_finite_(p, 6) || !spinning_beam_finite_(dx, 16) || !spinning_beam_finite_(du, 0) || !spinning_beam_finite_(dp, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -187,7 +187,7 @@ int spinning_beam_jvp_w(double t, const double *x, const double *u, const double
 
 int spinning_beam_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[179];
+  double work[147];
   return spinning_beam_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -198,8 +198,8 @@ int spinning_beam_vjp_w(double t, const double *x, const double *u, const double
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 171;
-  psc = work + 179;
+  piv = work + 140;
+  psc = work + 148;
   if (!isfinite(t) || !spinning_beam_finite_(x, 16) || !spinning_beam_finite_(u, 0) || !spinning_beam_finite_(p, 6) || !spinning_beam_finite_(xdot_bar, 16)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -220,7 +220,7 @@ int spinning_beam_vjp_w(double t, const double *x, const double *u, const double
 
 int spinning_beam_vjp(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar)
 {
-  double work[187];
+  double work[156];
   return spinning_beam_vjp_w(t, x, u, p, xdot_bar, x_bar, u_bar, p_bar, work);
 }
 
@@ -231,8 +231,8 @@ int spinning_beam_mass_matrix_w(double t, const double *x, const double *p, doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 11;
-  psc = work + 19;
+  piv = work + 5;
+  psc = work + 13;
   if (!isfinite(t) || !spinning_beam_finite_(x, 16) || !spinning_beam_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -249,7 +249,7 @@ int spinning_beam_mass_matrix_w(double t, const double *x, const double *p, doub
 
 int spinning_beam_mass_matrix(double t, const double *x, const double *p, double *M)
 {
-  double work[27];
+  double work[21];
   return spinning_beam_mass_matrix_w(t, x, p, M, work);
 }
 
@@ -272,7 +272,7 @@ int spinning_beam_forcing_w(double t, const double *x, const double *u, const do
 
 int spinning_beam_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[57];
+  double work[44];
   return spinning_beam_forcing_w(t, x, u, p, f, work);
 }
 
@@ -294,7 +294,7 @@ int spinning_beam_energy_w(double t, const double *x, const double *p, double *e
 
 int spinning_beam_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[61];
+  double work[55];
   return spinning_beam_energy_w(t, x, p, e, work);
 }
 
@@ -350,8 +350,8 @@ int spinning_beam_linearize_w(double t, const double *x, const double *u, const 
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 165;
-  psc = work + 173;
+  piv = work + 124;
+  psc = work + 132;
   if (!isfinite(t) || !spinning_beam_finite_(x, 16) || !spinning_beam_finite_(u, 0) || !spinning_beam_finite_(p, 6)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -371,7 +371,7 @@ int spinning_beam_linearize_w(double t, const double *x, const double *u, const 
 
 int spinning_beam_linearize(double t, const double *x, const double *u, const double *p, double *A, double *B)
 {
-  double work[181];
+  double work[140];
   return spinning_beam_linearize_w(t, x, u, p, A, B, work);
 }
 
@@ -419,7 +419,7 @@ int spinning_beam_check_params_w(const double *p, int *bad_index, double *work)
 
 int spinning_beam_check_params(const double *p, int *bad_index)
 {
-  double work[43];
+  double work[37];
   return spinning_beam_check_params_w(p, bad_index, work);
 }
 
@@ -442,6 +442,6 @@ int spinning_beam_operating_point_w(const double *p, double *x0, double *u0, dou
 
 int spinning_beam_operating_point(const double *p, double *x0, double *u0)
 {
-  double work[43];
+  double work[37];
   return spinning_beam_operating_point_w(p, x0, u0, work);
 }

@@ -119,7 +119,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define SPINNING_BEAM_GENERATOR_VERSION "0.1.0"
-#define SPINNING_BEAM_MODEL_HASH "5ddca6f40e5107aea792e23bcb93b68d9bc33fef859320e886203b205ad1d7a4"  /* sha256 of spinning_beam.json */
+#define SPINNING_BEAM_MODEL_HASH "6bc5f8ae8f23c25149f77a522f253dc31d6dcfd3826640ec22a01fb30c509891"  /* sha256 of spinning_beam.json */
 
 /* Sizes */
 #define SPINNING_BEAM_NX 16  /* states: coordinates then speeds */
@@ -132,9 +132,9 @@ enum flexgen_status {
 #define SPINNING_BEAM_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define SPINNING_BEAM_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define SPINNING_BEAM_WORK_SIZE 187
+#define SPINNING_BEAM_WORK_SIZE 156
 /* the most doubles of temporaries a call keeps on the stack beyond the work */
-#define SPINNING_BEAM_STACK_DOUBLES 171
+#define SPINNING_BEAM_STACK_DOUBLES 140
 #define SPINNING_BEAM_HAS_MOMENTUM 0
 
 /* Jacobian layout: dense, column-major */

@@ -508,12 +508,18 @@ def test_deterministic_golden_values():
     math.fsum) involves no libm, BLAS or SIMD-order dependence, so these
     must match on any machine.  A failure means either the algorithm was
     changed on purpose (update the values and say so) or a platform
-    dependence crept in."""
+    dependence crept in.  Changed on purpose in issue 14: entries the
+    quadrature cannot tell from zero (orthogonality: G[0, 1] was 2.7e-17,
+    G[3, 4] 1.3e-17, K[0, 2] 1.9e-16) are exact zeros, so the golden
+    off-diagonal values are now those of the non-orthogonal Grams J^2 and
+    int (1 + x) a_i a_j, recorded from the same pipeline."""
     cf = S.ClampedFree(5)
     G, K = S.gram(cf), S.gram(cf, cf, 2, 2)
-    assert [v.hex() for v in (G[0, 0], G[0, 1], G[3, 4], K[4, 4], K[0, 2])] == [
-        "0x1.0000000000000p+0", "0x1.f24a67a0a0000p-56", "0x1.d502912000000p-57",
-        "0x1.380fa9dedf6f6p+15", "0x1.af197a5000000p-53"]
+    J, W = S.gram(cf, cf, 1, 1), S.gram(cf, weight=[1.0, 1.0])
+    assert [v.hex() for v in (G[0, 0], K[4, 4], J[0, 1], J[3, 4], W[0, 1], W[3, 4])] == [
+        "0x1.0000000000000p+0", "0x1.380fa9dedf6f6p+15", "-0x1.d84fe05cf0790p+2", "-0x1.85c1d305bb910p+5",
+        "-0x1.3a670aaeebaa5p-3", "-0x1.9887e6a2a2900p-3"]
+    assert G[0, 1] == G[3, 4] == K[0, 2] == 0.0          # orthogonal: exact zeros
     x, w = S.gauss_legendre(7)
     assert (x[1].hex(), w[1].hex()) == ("0x1.08ac0c838bc54p-3", "0x1.1e6b1713d8644p-3")
     assert [v.hex() for v in cf.values([0.3], 2).ravel()] == [

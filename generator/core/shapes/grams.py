@@ -106,7 +106,10 @@ def gram_info(fa, fb=None, da=0, db=0, weight=None, n=None, order=None, tol=TOL,
                 rel = np.where(diff == 0, 0.0, diff / np.where(S > 0, S, 1e-300))
             agree = float(rel.max()) if rel.size else 0.0
             if agree <= tol:
-                return G, {"order": m, "agreement": agree}
+                # entries the quadrature cannot tell from zero (below tol
+                # relative to their Cauchy-Schwarz bound) are exact zeros:
+                # orthogonal shapes give a structurally diagonal Gram matrix
+                return np.where(np.abs(G) <= tol * S, 0.0, G), {"order": m, "agreement": agree}
         prev = G
         if m >= max_order:
             raise QuadratureConvergenceError(
