@@ -9,7 +9,7 @@
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
-# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# those over 448 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
 # units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
@@ -49,7 +49,7 @@ build/dual_spin_damperplatform_fuelrotor_arrays2_casadi.o: dual_spin_damperplatf
 
 build/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c
 
 build/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
 	@mkdir -p build
@@ -88,7 +88,7 @@ build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi.o: dual_spin_damperp
 
 build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ dual_spin_damperplatform_fuelrotor_arrays2_casadi_jac.c
 
 build/ext/dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.o: dual_spin_damperplatform_fuelrotor_arrays2_casadi_jvp.c dual_spin_damperplatform_fuelrotor_arrays2_casadi.h
 	@mkdir -p build/ext

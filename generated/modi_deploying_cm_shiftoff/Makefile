@@ -9,7 +9,7 @@
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
-# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# those over 448 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
 # units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
@@ -45,7 +45,7 @@ build/modi_deploying_cm_shiftoff.o: modi_deploying_cm_shiftoff.c $(HDR)
 
 build/modi_deploying_cm_shiftoff_casadi.o: modi_deploying_cm_shiftoff_casadi.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi.c
 
 build/modi_deploying_cm_shiftoff_casadi_jac.o: modi_deploying_cm_shiftoff_casadi_jac.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build
@@ -53,11 +53,11 @@ build/modi_deploying_cm_shiftoff_casadi_jac.o: modi_deploying_cm_shiftoff_casadi
 
 build/modi_deploying_cm_shiftoff_casadi_jvp.o: modi_deploying_cm_shiftoff_casadi_jvp.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_jvp.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_jvp.c
 
 build/modi_deploying_cm_shiftoff_casadi_vjp.o: modi_deploying_cm_shiftoff_casadi_vjp.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_vjp.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_vjp.c
 
 lib: build/libmodi_deploying_cm_shiftoff.a
 
@@ -84,7 +84,7 @@ build/ext/modi_deploying_cm_shiftoff_external.o: modi_deploying_cm_shiftoff_exte
 
 build/ext/modi_deploying_cm_shiftoff_casadi.o: modi_deploying_cm_shiftoff_casadi.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi.c
 
 build/ext/modi_deploying_cm_shiftoff_casadi_jac.o: modi_deploying_cm_shiftoff_casadi_jac.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build/ext
@@ -92,11 +92,11 @@ build/ext/modi_deploying_cm_shiftoff_casadi_jac.o: modi_deploying_cm_shiftoff_ca
 
 build/ext/modi_deploying_cm_shiftoff_casadi_jvp.o: modi_deploying_cm_shiftoff_casadi_jvp.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_jvp.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_jvp.c
 
 build/ext/modi_deploying_cm_shiftoff_casadi_vjp.o: modi_deploying_cm_shiftoff_casadi_vjp.c modi_deploying_cm_shiftoff_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_vjp.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_cm_shiftoff_casadi_vjp.c
 
 clean:
 	rm -rf build

@@ -9,7 +9,7 @@
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
-# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# those over 448 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
 # units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
@@ -57,7 +57,7 @@ build/samin_inplane_principal_casadi_jvp.o: samin_inplane_principal_casadi_jvp.c
 
 build/samin_inplane_principal_casadi_vjp.o: samin_inplane_principal_casadi_vjp.c samin_inplane_principal_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ samin_inplane_principal_casadi_vjp.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ samin_inplane_principal_casadi_vjp.c
 
 lib: build/libsamin_inplane_principal.a
 
@@ -96,7 +96,7 @@ build/ext/samin_inplane_principal_casadi_jvp.o: samin_inplane_principal_casadi_j
 
 build/ext/samin_inplane_principal_casadi_vjp.o: samin_inplane_principal_casadi_vjp.c samin_inplane_principal_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_principal_casadi_vjp.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_inplane_principal_casadi_vjp.c
 
 clean:
 	rm -rf build

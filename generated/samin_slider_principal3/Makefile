@@ -9,7 +9,7 @@
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
-# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# those over 448 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
 # units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic
@@ -49,7 +49,7 @@ build/samin_slider_principal3_casadi.o: samin_slider_principal3_casadi.c samin_s
 
 build/samin_slider_principal3_casadi_jac.o: samin_slider_principal3_casadi_jac.c samin_slider_principal3_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ samin_slider_principal3_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ samin_slider_principal3_casadi_jac.c
 
 build/samin_slider_principal3_casadi_jvp.o: samin_slider_principal3_casadi_jvp.c samin_slider_principal3_casadi.h
 	@mkdir -p build
@@ -88,7 +88,7 @@ build/ext/samin_slider_principal3_casadi.o: samin_slider_principal3_casadi.c sam
 
 build/ext/samin_slider_principal3_casadi_jac.o: samin_slider_principal3_casadi_jac.c samin_slider_principal3_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_principal3_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ samin_slider_principal3_casadi_jac.c
 
 build/ext/samin_slider_principal3_casadi_jvp.o: samin_slider_principal3_casadi_jvp.c samin_slider_principal3_casadi.h
 	@mkdir -p build/ext

@@ -9,7 +9,7 @@
 #   make clean
 #
 # CASADI_CFLAGS compiles the (long, straight-line) CasADi units; LARGE_CFLAGS
-# those over 256 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
+# those over 448 KiB, at -O1 (gcc's -O2 is superlinear on such code).  The
 # units are independent: build with make -j to compile them in parallel.
 CC       ?= cc
 CFLAGS   ?= -std=c99 -O2 -Wall -Wextra -pedantic

@@ -27,9 +27,12 @@ from ..core.status import BY_VALUE
 #: Flags of every unit compiled by :func:`compile_library` (plus an -O level).
 SHARED_FLAGS = ("-std=c99", "-fPIC", "-Wall", "-Wextra", "-pedantic")
 #: A unit larger than this (bytes) is compiled at -O1 by default instead of
-#: -O2: gcc's -O2 is superlinear on CasADi's long straight-line functions
-#: (about 30 s for the 0.9 MB unit of seltzer1973_angle, 14 s at -O1).
-LARGE_UNIT_BYTES = 256 * 1024
+#: -O2: gcc's -O2 is superlinear on CasADi's long straight-line functions.
+#: With the temporaries in local variables (casadi_units.STACK_TEMPORARIES)
+#: the catalogue's units up to this size compile at -O2 in at most 8.3 s and
+#: 190 MB (dual_spin_damperplatform_fuelrotor_arrays2's 428 KB jac unit;
+#: samin_inplane_tisserand's 504 KB one takes 10.5 s, 6 s at -O1).
+LARGE_UNIT_BYTES = 448 * 1024
 #: CasADi functions emitted into their own translation unit
 #: ``<variant>_casadi_<key>.c`` (the derivatives: the longest straight-line
 #: code), so that they compile in parallel and can take their own -O level;
