@@ -28,6 +28,8 @@ import ctiming  # noqa: E402
 import structured_prototype  # noqa: E402
 
 SIZES = (2, 6, 12, 24)
+#: Harness runs per row (the best is reported).
+REPEATS = 3
 OLD_MAX = 6
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PLOT = os.path.join(ROOT, "docs", "img", "structured.png")
@@ -74,7 +76,10 @@ def point(N, structured_path, build=None, label=None):
             exe = os.path.join(d, "bench_harness")
             subprocess.run(cc + ["-std=c99", "-O2", f"-I{d}", "-c", hsrc, "-o", hsrc + ".o"], check=True)
             subprocess.run(cc + ["-o", exe, hsrc + ".o"] + [s + ".o" for s in srcs] + ["-lm"], check=True)
-            calls = ctiming.run_harness(exe)
+            # the best of three runs of the harness (each the best of five loops): the
+            # shared host's timings drift by up to 2x over seconds
+            runs = [ctiming.run_harness(exe) for _ in range(REPEATS)]
+            calls = {k: min(r[k] for r in runs) for k in runs[0]}
     finally:
         structured.MIN_STATES = saved
     return {"N": N if label is None else label, "nx": m.x.numel(),
