@@ -55,6 +55,17 @@ def hub_beams():
     return m
 
 
+def forced_beams():
+    """hub_beams with an input force on the first mode of two beams: applied
+    forces on the instances' own speeds (their q_e), which the structured
+    path gathers (those that are structurally zero it takes as zeros)."""
+    m = hub_beams()
+    terms, _ = m.instances
+    for k, term in enumerate(terms[:2]):
+        m.add_force(m.input(f"f_mode{k}", "N", f"force on the first mode of beam {k}"), term.eta_dot[0])
+    return m
+
+
 def gimbal_beams():
     """A hub on a two-axis gimbal with Lagrange angles (roll phi, then
     pitch theta): w = (phi_dot, theta_dot cos phi, -theta_dot sin phi), so the

@@ -51,10 +51,12 @@ def _rel(a, b):
     return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b))))
 
 
-BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.gimbal_beams, sm.spun_beams, sm.deploying_beams,
-                                           sm.field_beams, sm.libration_beams, sm.shifted_beams, sm.coupled_beams],
-                                 ids=["attitude-rates", "lagrange-angles", "prescribed-spin", "deploying", "field",
-                                      "libration-deploying-field", "mass-centre", "libration-mass-centre-field"])
+BUILDS = pytest.mark.parametrize("build", [sm.hub_beams, sm.forced_beams, sm.gimbal_beams, sm.spun_beams,
+                                           sm.deploying_beams, sm.field_beams, sm.libration_beams, sm.shifted_beams,
+                                           sm.coupled_beams],
+                                 ids=["attitude-rates", "modal-forces", "lagrange-angles", "prescribed-spin",
+                                      "deploying", "field", "libration-deploying-field", "mass-centre",
+                                      "libration-mass-centre-field"])
 
 
 def _structured(m):
@@ -124,7 +126,8 @@ def test_structured_evaluations_equal_the_engine(build):
     ref = {"mass_matrix": ca.Function("g_M", t3, [ca.densify(eq.M), eq.pivots]),
            "forcing": ca.Function("g_f", [eq.t, eq.x, eq.u, eq.p], [eq.f]),
            "energy": ca.Function("g_e", t3, [E]), "momentum": ca.Function("g_h", t3, [eq.h_inertial])}
-    assert ("momentum" in F) == (build in (sm.hub_beams, sm.deploying_beams, sm.field_beams, sm.shifted_beams))
+    assert ("momentum" in F) == (build in (sm.hub_beams, sm.forced_beams, sm.deploying_beams, sm.field_beams,
+                                           sm.shifted_beams))
     for t, x, u, p, _ in _points(m, eq):
         M, piv, _ = F["mass_matrix"](t, x, p)
         M_ref, piv_ref = ref["mass_matrix"](t, x, p)
