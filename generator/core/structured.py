@@ -47,11 +47,11 @@ from .declarations import LocalForm
 #: The structured path is taken by a model with at least this many instance
 #: terms ...
 MIN_INSTANCES = 2
-#: ... and this many states.  Below it the straight-line code is about as
-#: small and up to 2x faster (bench/structured.py on hub + N beams: at 23
-#: states 760 against 867 KB of C, rhs 1.3 against 0.8 us, dense jac 9.7
-#: against 6.1 us; at 55 states 0.86 against 3.0 MB; docs/structured.md,
-#: "Which path").
+#: ... and this many states.  Below it the straight-line code is a little
+#: larger but up to 2x faster (bench/structured.py on hub + N beams, 2026-12-25
+#: late: at 23 states 530 against 680 KB of C, rhs 0.93 against 0.62 us, dense
+#: jac 7.1 against 3.6 us; at 55 states 0.58 against 2.4 MB, rhs 2.1 against
+#: 3.9 us; docs/structured.md, "Which path").
 MIN_STATES = 40
 #: Relative tolerance of the check that a shared local form reproduces its
 #: instance's energies (at one random point; values of order 1).
