@@ -503,19 +503,33 @@ class Assembly:
         the auxiliary velocity (``hub`` over the hub unknowns)."""
         return ca.vertcat(self._stack(self._hub(hub), per_type), hub[:self.na])
 
-    def _direct(self, j):
-        """Type j's arguments that need no gathering: ``eta`` and ``eta_dot``
-        when its instances' coordinates (speeds) are one run of x in order
-        (their offset), ``q_e`` when the applied forces on its speeds are
-        structurally zero (None)."""
-        members, nq, out = self.pl.types[j].members, self.eq.q.numel(), {}
-        for k, idx in (("eta", [i for inst in members for i in inst.coords]),
-                       ("eta_dot", [nq + i for inst in members for i in inst.speeds])):
-            if idx and idx == list(range(idx[0], idx[0] + len(idx))):
-                out[k] = idx[0]
-        if all(ca.SX(self.Qa[i]).is_zero() for inst in members for i in inst.speeds):
-            out["q_e"] = None
-        return out
+    def _direct(self):
+        """Per type, its arguments that need no gathering: ``eta`` and
+        ``eta_dot`` when its instances' coordinates (speeds) are one run of x
+        in order (their offset), ``q_e`` when the applied forces on its speeds
+        are structurally zero (None).  Cached."""
+        if not hasattr(self, "_directs"):
+            nq, self._directs = self.eq.q.numel(), []
+            for ty in self.pl.types:
+                members, out = ty.members, {}
+                for k, idx in (("eta", [i for inst in members for i in inst.coords]),
+                               ("eta_dot", [nq + i for inst in members for i in inst.speeds])):
+                    if idx and idx == list(range(idx[0], idx[0] + len(idx))):
+                        out[k] = idx[0]
+                if all(ca.SX(self.Qa[i]).is_zero() for inst in members for i in inst.speeds):
+                    out["q_e"] = None
+                self._directs.append(out)
+        return self._directs
+
+    def _take(self, j, k, src, gathered):
+        """Type j's argument ``k`` (ne x n): the next of the ``gathered``
+        outputs, or, by :meth:`_direct`, zeros or a run of ``src`` (x or its
+        direction)."""
+        direct, ne, n = self._direct()[j], self.locals[j].ne, len(self.pl.types[j].members)
+        if k not in direct:
+            return next(gathered)
+        off = direct[k]
+        return ca.MX.zeros(ne, n) if off is None else ca.reshape(src[off:off + ne * n], ne, n)
 
     def _gathered(self, std, keys=VARYING):
         """MX per type its local arguments ``keys`` (a prefix of
@@ -524,7 +538,7 @@ class Assembly:
         forcing (``gather``) and the functions of the position (``gather_x``)
         for what :meth:`_direct` does not take from x."""
         eq, T = self.eq, self.pl.types
-        direct = [self._direct(j) for j in range(len(T))]
+        direct = self._direct()
         full = len(keys) == len(VARYING)
 
         def make(name):
@@ -536,11 +550,7 @@ class Assembly:
                         names.append(f"{k}_{j}")
             return self._sx("", [], outs + ([eq.qdot] if full else []), [], names + (["qdot"] if full else []), name)
         res = iter(self._common("gather" if full else "gather_x", make).call(std))
-        cols = []
-        for j, ty in enumerate(T):
-            ne, n = self.locals[j].ne, len(ty.members)
-            cols.append([next(res) if k not in direct[j] else ca.MX.zeros(ne, n) if direct[j][k] is None
-                         else ca.reshape(std[1][direct[j][k]:direct[j][k] + ne * n], ne, n) for k in keys])
+        cols = [[self._take(j, k, std[1], res) for k in keys] for j in range(len(T))]
         return cols, (next(res) if full else None)
 
     def _gathered_tangent(self, dz):
@@ -549,7 +559,7 @@ class Assembly:
         eq, T = self.eq, self.pl.types
         z = ca.vertcat(eq.x, eq.u, eq.p)
         dzs = ca.SX.sym("dz", z.numel())
-        direct = [self._direct(j) for j in range(len(T))]
+        direct = self._direct()
         vals, tans, names, tnames = [], [], [], []
         for j, cs in enumerate(self._columns()):
             for i, (k, c) in enumerate(zip(VARYING, cs)):
@@ -562,16 +572,9 @@ class Assembly:
         G = self._sx("gather_t", [dzs], vals + [eq.qdot] + tans, ["dz"], names + ["qdot"] + tnames)(*self.std, dz)
         val, qdot, tan = iter(G[:len(vals)]), G[len(vals)], iter(G[len(vals) + 1:])
         cols, dl = [], []
-        for j, ty in enumerate(T):
-            ne, n = self.locals[j].ne, len(ty.members)
-
-            def take(k, src, it):
-                if k not in direct[j]:
-                    return next(it)
-                off = direct[j][k]
-                return ca.MX.zeros(ne, n) if off is None else ca.reshape(src[off:off + ne * n], ne, n)
-            cols.append([take(k, self.x, val) for k in VARYING])
-            dl.append(ca.vertcat(*[take(k, dz, tan) for k in VARYING[:5]]))
+        for j in range(len(T)):
+            cols.append([self._take(j, k, self.x, val) for k in VARYING])
+            dl.append(ca.vertcat(*[self._take(j, k, dz, tan) for k in VARYING[:5]]))
         return cols, qdot, dl
 
     # ----- the public functions' graphs -----------------------------------
@@ -681,8 +684,7 @@ class Assembly:
             Chs.append(Ch)
             Es.append(ca.sparsify(ca.SX(ca.mtimes(ca.DM(Ch), ca.SX(B)))))       # Ch B = Ch Ch^T E = E
         E = Es[0]
-        if any(Ek.sparsity() != E.sparsity() or not ca.is_equal(ca.simplify(Ek - E), ca.SX.zeros(E.sparsity()), 4)
-               for Ek in Es[1:]):
+        if any(Ek.sparsity() != E.sparsity() or not ca.simplify(Ek - E).is_zero() for Ek in Es[1:]):
             return None
         K = ca.sparsify(ca.DM(np.hstack([np.kron(Ch, Ch) for Ch in Chs])))
         k = ca.sparsify(ca.DM(np.hstack(Chs)))
@@ -933,10 +935,9 @@ class Assembly:
             if self.cp is not None:
                 if grows[j]:
                     UgT.append(res[5])
-                    ng = self.gathered.numel()
                     Vg = Vg + ca.reshape(ca.sum2(ca.reshape(res[6], nH * ng, n)), nH, ng)
                 else:
-                    UgT.append(ca.MX.zeros(self.gathered.numel(), ne * n))
+                    UgT.append(ca.MX.zeros(ng, ne * n))
         Ysh, Um = ca.horzcat(*YsT).T, ca.horzcat(*UT).T
         Row = Row + ca.horzcat(*Ro)
         Yow = ca.densify(ca.diagcat(*Yo))
