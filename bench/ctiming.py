@@ -17,7 +17,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 from generator.app import export
-from generator.codegen.build import SHARED_FLAGS, c_sources, default_opt, find_compiler
+from generator.codegen.build import SHARED_FLAGS, default_opt, find_compiler, variant_sources
 
 TIMER = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -131,7 +131,7 @@ def run_harness(exe):
 def time_directory(d, variant, kick=0.05, timeout=None):
     """Compile the variant written in ``d`` with the harness and time it.
     On a compile timeout: ``{"timeout": budget}`` plus the sizes."""
-    srcs = [os.path.join(d, n) for n in c_sources(variant)]
+    srcs = [os.path.join(d, n) for n in variant_sources(d)]
     res = {"size_api": os.path.getsize(srcs[0]),
            "size_casadi": sum(os.path.getsize(s) for s in srcs[1:]),
            "opt": "/".join(sorted({default_opt(s) for s in srcs[1:]})),

@@ -65,7 +65,7 @@ def point(N, structured_path, build=None, label=None):
             m = structured_prototype.global_model(N) if build is None else build()
             export.write_variant(m, d, v)
             gen = time.perf_counter() - t0
-            srcs = [os.path.join(d, n) for n in ctiming.c_sources(v)]
+            srcs = [os.path.join(d, n) for n in ctiming.variant_sources(d)]
             units = {}
             for s in srcs:
                 units[os.path.basename(s)] = (os.path.getsize(s),) + _compile(s, d, s + ".o")

@@ -22,8 +22,8 @@ DEMO_ARGS ?=
 CASADI_INT ?= -D'casadi_int=long long int'
 
 HDR := modi_deploying.h modi_deploying_casadi.h
-OBJ := build/modi_deploying.o build/modi_deploying_casadi.o build/modi_deploying_casadi_jac.o build/modi_deploying_casadi_jvp.o build/modi_deploying_casadi_vjp.o
-EXT_OBJ := build/ext/modi_deploying.o build/ext/modi_deploying_casadi.o build/ext/modi_deploying_casadi_jac.o build/ext/modi_deploying_casadi_jvp.o build/ext/modi_deploying_casadi_vjp.o build/ext/modi_deploying_external.o
+OBJ := build/modi_deploying.o build/modi_deploying_casadi.o build/modi_deploying_casadi_jac.o build/modi_deploying_casadi_jvp.o build/modi_deploying_casadi_vjp.o build/modi_deploying_casadi_jac_local.o
+EXT_OBJ := build/ext/modi_deploying.o build/ext/modi_deploying_casadi.o build/ext/modi_deploying_casadi_jac.o build/ext/modi_deploying_casadi_jvp.o build/ext/modi_deploying_casadi_vjp.o build/ext/modi_deploying_casadi_jac_local.o build/ext/modi_deploying_external.o
 
 .PHONY: all demo lib shared casadi clean
 
@@ -49,7 +49,7 @@ build/modi_deploying_casadi.o: modi_deploying_casadi.c modi_deploying_casadi.h
 
 build/modi_deploying_casadi_jac.o: modi_deploying_casadi_jac.c modi_deploying_casadi.h
 	@mkdir -p build
-	$(CC) $(LARGE_CFLAGS) -fPIC -c -o $@ modi_deploying_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ modi_deploying_casadi_jac.c
 
 build/modi_deploying_casadi_jvp.o: modi_deploying_casadi_jvp.c modi_deploying_casadi.h
 	@mkdir -p build
@@ -58,6 +58,10 @@ build/modi_deploying_casadi_jvp.o: modi_deploying_casadi_jvp.c modi_deploying_ca
 build/modi_deploying_casadi_vjp.o: modi_deploying_casadi_vjp.c modi_deploying_casadi.h
 	@mkdir -p build
 	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ modi_deploying_casadi_vjp.c
+
+build/modi_deploying_casadi_jac_local.o: modi_deploying_casadi_jac_local.c modi_deploying_casadi.h
+	@mkdir -p build
+	$(CC) $(CASADI_CFLAGS) -fPIC -c -o $@ modi_deploying_casadi_jac_local.c
 
 lib: build/libmodi_deploying.a
 
@@ -88,7 +92,7 @@ build/ext/modi_deploying_casadi.o: modi_deploying_casadi.c modi_deploying_casadi
 
 build/ext/modi_deploying_casadi_jac.o: modi_deploying_casadi_jac.c modi_deploying_casadi.h
 	@mkdir -p build/ext
-	$(CC) $(LARGE_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_casadi_jac.c
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_casadi_jac.c
 
 build/ext/modi_deploying_casadi_jvp.o: modi_deploying_casadi_jvp.c modi_deploying_casadi.h
 	@mkdir -p build/ext
@@ -97,6 +101,10 @@ build/ext/modi_deploying_casadi_jvp.o: modi_deploying_casadi_jvp.c modi_deployin
 build/ext/modi_deploying_casadi_vjp.o: modi_deploying_casadi_vjp.c modi_deploying_casadi.h
 	@mkdir -p build/ext
 	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_casadi_vjp.c
+
+build/ext/modi_deploying_casadi_jac_local.o: modi_deploying_casadi_jac_local.c modi_deploying_casadi.h
+	@mkdir -p build/ext
+	$(CC) $(CASADI_CFLAGS) $(CASADI_INT) -fPIC -c -o $@ modi_deploying_casadi_jac_local.c
 
 clean:
 	rm -rf build

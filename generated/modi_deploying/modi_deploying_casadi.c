@@ -69,6 +69,7 @@ extern "C" {
 #define casadi_f29 CASADI_PREFIX(f29)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f30 CASADI_PREFIX(f30)
+#define casadi_f31 CASADI_PREFIX(f31)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
@@ -98,6 +99,7 @@ extern "C" {
 #define casadi_s23 CASADI_PREFIX(s23)
 #define casadi_s24 CASADI_PREFIX(s24)
 #define casadi_s25 CASADI_PREFIX(s25)
+#define casadi_s26 CASADI_PREFIX(s26)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
@@ -464,6 +466,69 @@ static const casadi_int casadi_s25[165] =
   3, 0, 1, 2, 3, 0, 1, 2,
   3, 0, 1, 2, 3, 0, 1, 2,
   3, 0, 1, 2, 3};
+static const casadi_int casadi_s26[496] = 
+  {540, 1, 0, 492, 0, 1, 2, 3,
+  4, 5, 6, 7, 8, 9, 10, 11,
+  12, 13, 14, 15, 16, 17, 18, 19,
+  20, 21, 22, 23, 24, 25, 26, 27,
+  28, 29, 30, 31, 32, 33, 34, 35,
+  36, 37, 38, 39, 40, 41, 42, 43,
+  44, 45, 46, 47, 48, 49, 50, 51,
+  52, 53, 54, 55, 56, 57, 58, 59,
+  60, 61, 62, 63, 64, 65, 66, 67,
+  68, 69, 70, 71, 72, 73, 74, 75,
+  76, 77, 78, 79, 80, 81, 82, 83,
+  84, 85, 86, 87, 88, 89, 90, 91,
+  92, 93, 94, 95, 96, 97, 98, 99,
+  100, 101, 102, 103, 104, 105, 106, 107,
+  108, 109, 110, 111, 112, 113, 114, 115,
+  116, 117, 118, 119, 120, 121, 122, 123,
+  124, 125, 126, 127, 128, 129, 130, 131,
+  132, 133, 134, 135, 136, 137, 138, 139,
+  140, 141, 142, 143, 144, 145, 146, 147,
+  148, 149, 150, 151, 152, 153, 154, 155,
+  156, 157, 158, 159, 160, 161, 162, 163,
+  164, 165, 166, 167, 168, 169, 170, 171,
+  172, 173, 174, 175, 176, 177, 178, 179,
+  180, 181, 182, 183, 184, 185, 186, 187,
+  188, 189, 190, 191, 192, 193, 194, 195,
+  196, 197, 198, 199, 200, 201, 202, 203,
+  204, 205, 206, 207, 208, 209, 210, 211,
+  212, 213, 214, 215, 216, 217, 218, 219,
+  220, 221, 222, 223, 224, 225, 226, 227,
+  228, 229, 230, 231, 232, 233, 234, 235,
+  236, 237, 238, 239, 240, 241, 242, 243,
+  244, 245, 246, 247, 248, 249, 250, 251,
+  252, 253, 254, 255, 256, 257, 258, 259,
+  260, 261, 262, 263, 264, 265, 266, 267,
+  268, 269, 270, 271, 272, 273, 274, 275,
+  276, 277, 278, 279, 280, 281, 282, 283,
+  284, 285, 286, 287, 288, 289, 290, 291,
+  292, 293, 294, 295, 296, 297, 298, 299,
+  300, 301, 302, 303, 304, 305, 306, 307,
+  308, 309, 310, 311, 312, 313, 314, 315,
+  316, 317, 318, 319, 320, 321, 322, 323,
+  324, 325, 326, 327, 328, 329, 330, 331,
+  332, 333, 334, 335, 336, 337, 338, 339,
+  340, 341, 342, 343, 344, 345, 346, 347,
+  352, 353, 358, 359, 360, 361, 362, 363,
+  364, 365, 366, 367, 368, 369, 370, 371,
+  372, 373, 374, 375, 380, 381, 386, 387,
+  388, 389, 390, 391, 392, 393, 394, 395,
+  396, 397, 398, 399, 400, 401, 402, 403,
+  408, 409, 414, 415, 416, 417, 418, 419,
+  420, 421, 422, 423, 424, 425, 426, 427,
+  428, 429, 430, 431, 436, 437, 442, 443,
+  444, 445, 446, 447, 448, 449, 450, 451,
+  452, 453, 454, 455, 456, 457, 458, 459,
+  464, 465, 470, 471, 472, 473, 474, 475,
+  476, 477, 478, 479, 480, 481, 482, 483,
+  484, 485, 486, 487, 492, 493, 498, 499,
+  500, 501, 502, 503, 504, 505, 506, 507,
+  508, 509, 510, 511, 512, 513, 514, 515,
+  516, 517, 518, 519, 520, 521, 522, 523,
+  524, 525, 526, 527, 528, 529, 530, 531,
+  532, 533, 534, 535, 536, 537, 538, 539};
 
 static const casadi_real casadi_c0[216] = 
   {1., 1., 1., 1., 1., 1., 1., 1.,
@@ -18252,6 +18317,187 @@ int modi_deploying_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 1332*sizeof(casadi_real);
+  return 0;
+}
+
+/* modi_deploying_casadi_forward:(t,x[54],u[0],p[14])->(fw[540x1,492nz]) */
+static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_int i;
+  casadi_real **res1=res+1, *rr, w00, *w04=w+303, *w06=w+333, *w07=w+369, *w08=w+489, *w11=w+525, *w12=w+531, *w13=w+555, *w14=w+717, *w15=w+753;
+  casadi_real *w16=w+873, *w17=w+897, *w18=w+921, *w19=w+1047, *w20=w+1065, *w21=w+1101, *w22=w+1137, *w23=w+1158, *w24=w+1164, *w25=w+1170, *w26=w+1176, *w27=w+1182;
+  casadi_real *w28=w+1185;
+  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr05, *wr09, *wr10, *wr21;
+  w00 = arg[0] ? arg[0][0] : 0;
+  wr01 = arg[1] ? arg[1] : casadi_zeros;
+  wr03 = arg[3] ? arg[3] : casadi_zeros;
+  casadi_clear(w04, 30);
+  wr05 = casadi_c0;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  res1[0]=w06;
+  res1[1]=w07;
+  res1[2]=w08;
+  res1[3]=0;
+  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  wr09 = wr01+3;
+  wr10 = wr01+30;
+  for (i=0;i<6;++i) {
+    casadi_copy((&w00), 1, w11+ i*1);
+  }
+  casadi_clear(w12, 24);
+  arg1[0]=w06;
+  arg1[1]=wr09;
+  arg1[2]=wr10;
+  arg1[3]=w11;
+  arg1[4]=w07;
+  arg1[5]=w12;
+  arg1[6]=w08;
+  res1[0]=w13;
+  res1[1]=w14;
+  res1[2]=w15;
+  res1[3]=w16;
+  res1[4]=w17;
+  res1[5]=w18;
+  res1[6]=w19;
+  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
+  casadi_mtimes(wr05, casadi_s11, w13, casadi_s14, w04, casadi_s13, w, 0);
+  casadi_densify(w04, casadi_s15, w20, 0);
+  casadi_clear(w11, 6);
+  wr21 = casadi_c1;
+  casadi_mtimes(wr21, casadi_s24, w14, casadi_s23, w11, casadi_s22, w, 0);
+  casadi_clear(w22, 21);
+  wr05 = casadi_c0;
+  casadi_mtimes(wr05, casadi_s11, w18, casadi_s10, w22, casadi_s9, w, 0);
+  casadi_densify(w22, casadi_s12, w21, 0);
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w20;
+  arg1[5]=w11;
+  arg1[6]=w21;
+  res1[0]=w14;
+  res1[1]=w23;
+  res1[2]=w24;
+  if (casadi_f17(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w14;
+  arg1[5]=w23;
+  arg1[6]=w24;
+  arg1[7]=w19;
+  res1[0]=w11;
+  res1[1]=w25;
+  res1[2]=w26;
+  res1[3]=w20;
+  res1[4]=w21;
+  if (casadi_f28(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w11, 6, res[0]);
+  if (res[0]) casadi_copy(w20, 36, res[0]+6);
+  for (rr=w27, cs=w25+3; cs!=w25+6; cs+=1) *rr++ = *cs;
+  if (res[0]) casadi_copy(w27, 3, res[0]+42);
+  if (res[0]) casadi_copy(w16, 24, res[0]+45);
+  for (rr=w27, cs=w25+0; cs!=w25+3; cs+=1) *rr++ = *cs;
+  if (res[0]) casadi_copy(w27, 3, res[0]+69);
+  for (rr=w27, cs=w26+3; cs!=w26+6; cs+=1) *rr++ = *cs;
+  if (res[0]) casadi_copy(w27, 3, res[0]+72);
+  for (i=0, rr=w17, cs=w17; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[0]) casadi_copy(w17, 24, res[0]+75);
+  for (rr=w27, cs=w26+0; cs!=w26+3; cs+=1) *rr++ = *cs;
+  if (res[0]) casadi_copy(w27, 3, res[0]+99);
+  if (res[0]) casadi_copy(w19, 18, res[0]+102);
+  if (res[0]) casadi_copy(w06, 36, res[0]+120);
+  if (res[0]) casadi_copy(w07, 120, res[0]+156);
+  if (res[0]) casadi_copy(w08, 36, res[0]+276);
+  casadi_densify(w15, casadi_s25, w28, 0);
+  arg1[0]=w28;
+  arg1[1]=w21;
+  res1[0]=w17;
+  if (casadi_f29(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w17, 24, res[0]+312);
+  if (res[0]) casadi_copy(w15, 120, res[0]+336);
+  if (res[0]) casadi_copy(w21, 36, res[0]+456);
+  return 0;
+}
+
+int modi_deploying_casadi_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f31(arg, res, iw, w, mem);
+}
+
+int modi_deploying_casadi_forward_checkout(void) {
+  return 0;
+}
+
+void modi_deploying_casadi_forward_release(int mem) {
+}
+
+void modi_deploying_casadi_forward_incref(void) {
+}
+
+void modi_deploying_casadi_forward_decref(void) {
+}
+
+casadi_int modi_deploying_casadi_forward_n_in(void) { return 4;}
+
+casadi_int modi_deploying_casadi_forward_n_out(void) { return 1;}
+
+casadi_real modi_deploying_casadi_forward_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* modi_deploying_casadi_forward_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "t";
+    case 1: return "x";
+    case 2: return "u";
+    case 3: return "p";
+    default: return 0;
+  }
+}
+
+const char* modi_deploying_casadi_forward_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fw";
+    default: return 0;
+  }
+}
+
+const casadi_int* modi_deploying_casadi_forward_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s7;
+    case 3: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* modi_deploying_casadi_forward_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s26;
+    default: return 0;
+  }
+}
+
+int modi_deploying_casadi_forward_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18;
+  if (sz_res) *sz_res = 15;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 1353;
+  return 0;
+}
+
+int modi_deploying_casadi_forward_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 15*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 1353*sizeof(casadi_real);
   return 0;
 }
 

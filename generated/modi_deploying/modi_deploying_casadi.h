@@ -163,6 +163,24 @@ int modi_deploying_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_rhs_SZ_RES 17
 #define modi_deploying_casadi_rhs_SZ_IW 0
 #define modi_deploying_casadi_rhs_SZ_W 1332
+int modi_deploying_casadi_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int modi_deploying_casadi_forward_checkout(void);
+void modi_deploying_casadi_forward_release(int mem);
+void modi_deploying_casadi_forward_incref(void);
+void modi_deploying_casadi_forward_decref(void);
+casadi_int modi_deploying_casadi_forward_n_in(void);
+casadi_int modi_deploying_casadi_forward_n_out(void);
+casadi_real modi_deploying_casadi_forward_default_in(casadi_int i);
+const char* modi_deploying_casadi_forward_name_in(casadi_int i);
+const char* modi_deploying_casadi_forward_name_out(casadi_int i);
+const casadi_int* modi_deploying_casadi_forward_sparsity_in(casadi_int i);
+const casadi_int* modi_deploying_casadi_forward_sparsity_out(casadi_int i);
+int modi_deploying_casadi_forward_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int modi_deploying_casadi_forward_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define modi_deploying_casadi_forward_SZ_ARG 18
+#define modi_deploying_casadi_forward_SZ_RES 15
+#define modi_deploying_casadi_forward_SZ_IW 0
+#define modi_deploying_casadi_forward_SZ_W 1353
 void modi_deploying_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi__casadi_int_size(void);
 int modi_deploying_casadi__casadi_real_size(void);
@@ -195,10 +213,10 @@ const casadi_int* modi_deploying_casadi_jac_sparsity_in(casadi_int i);
 const casadi_int* modi_deploying_casadi_jac_sparsity_out(casadi_int i);
 int modi_deploying_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define modi_deploying_casadi_jac_SZ_ARG 22
+#define modi_deploying_casadi_jac_SZ_ARG 24
 #define modi_deploying_casadi_jac_SZ_RES 19
 #define modi_deploying_casadi_jac_SZ_IW 0
-#define modi_deploying_casadi_jac_SZ_W 33700
+#define modi_deploying_casadi_jac_SZ_W 30408
 void modi_deploying_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jac__casadi_int_size(void);
 int modi_deploying_casadi_jac__casadi_real_size(void);
@@ -267,13 +285,49 @@ const casadi_int* modi_deploying_casadi_vjp_sparsity_in(casadi_int i);
 const casadi_int* modi_deploying_casadi_vjp_sparsity_out(casadi_int i);
 int modi_deploying_casadi_vjp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_casadi_vjp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define modi_deploying_casadi_vjp_SZ_ARG 27
-#define modi_deploying_casadi_vjp_SZ_RES 19
+#define modi_deploying_casadi_vjp_SZ_ARG 28
+#define modi_deploying_casadi_vjp_SZ_RES 9
 #define modi_deploying_casadi_vjp_SZ_IW 0
-#define modi_deploying_casadi_vjp_SZ_W 2111
+#define modi_deploying_casadi_vjp_SZ_W 1313
 void modi_deploying_casadi_vjp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_vjp__casadi_int_size(void);
 int modi_deploying_casadi_vjp__casadi_real_size(void);
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifndef casadi_real
+#define casadi_real double
+#endif
+
+#ifndef casadi_int
+#define casadi_int int
+#endif
+
+int modi_deploying_casadi_jac_local(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int modi_deploying_casadi_jac_local_checkout(void);
+void modi_deploying_casadi_jac_local_release(int mem);
+void modi_deploying_casadi_jac_local_incref(void);
+void modi_deploying_casadi_jac_local_decref(void);
+casadi_int modi_deploying_casadi_jac_local_n_in(void);
+casadi_int modi_deploying_casadi_jac_local_n_out(void);
+casadi_real modi_deploying_casadi_jac_local_default_in(casadi_int i);
+const char* modi_deploying_casadi_jac_local_name_in(casadi_int i);
+const char* modi_deploying_casadi_jac_local_name_out(casadi_int i);
+const casadi_int* modi_deploying_casadi_jac_local_sparsity_in(casadi_int i);
+const casadi_int* modi_deploying_casadi_jac_local_sparsity_out(casadi_int i);
+int modi_deploying_casadi_jac_local_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int modi_deploying_casadi_jac_local_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define modi_deploying_casadi_jac_local_SZ_ARG 21
+#define modi_deploying_casadi_jac_local_SZ_RES 9
+#define modi_deploying_casadi_jac_local_SZ_IW 0
+#define modi_deploying_casadi_jac_local_SZ_W 3170
+void modi_deploying_casadi_jac_local__casadi_version(int* major, int* minor, int* patch);
+int modi_deploying_casadi_jac_local__casadi_int_size(void);
+int modi_deploying_casadi_jac_local__casadi_real_size(void);
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

@@ -65,6 +65,7 @@ extern "C" {
 #define casadi_f25 CASADI_PREFIX(f25)
 #define casadi_f26 CASADI_PREFIX(f26)
 #define casadi_f27 CASADI_PREFIX(f27)
+#define casadi_f28 CASADI_PREFIX(f28)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -84,6 +85,7 @@ extern "C" {
 #define casadi_s14 CASADI_PREFIX(s14)
 #define casadi_s15 CASADI_PREFIX(s15)
 #define casadi_s16 CASADI_PREFIX(s16)
+#define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -270,6 +272,7 @@ static const casadi_int casadi_s16[39] =
   14, 15, 16, 17, 18, 1, 2, 0,
   1, 2, 0, 2, 0, 1, 2, 0,
   1, 0, 1, 2, 0, 1, 2};
+static const casadi_int casadi_s17[3] = {354, 1, 1};
 
 static const casadi_real casadi_c0[54] = 
   {1., 1., 1., 1., 1., 1., 1., 1.,
@@ -13302,6 +13305,177 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 804*sizeof(casadi_real);
+  return 0;
+}
+
+/* modi_deploying_cm_shiftoff_casadi_forward:(t,x[54],u[0],p[14])->(fw[354]) */
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_int i;
+  casadi_real **res1=res+1, *rr, w00, *w04=w+261, *w06=w+270, *w07=w+288, *w08=w+384, *w11=w+402, *w12=w+408, *w13=w+432, *w14=w+486, *w15=w+504;
+  casadi_real *w16=w+600, *w17=w+624, *w18=w+648, *w19=w+702, *w20=w+720, *w21=w+723, *w22=w+741, *w23=w+750, *w24=w+759, *w25=w+762, *w26=w+765, *w27=w+768;
+  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr05, *wr09, *wr10, *wr21;
+  w00 = arg[0] ? arg[0][0] : 0;
+  wr01 = arg[1] ? arg[1] : casadi_zeros;
+  wr03 = arg[3] ? arg[3] : casadi_zeros;
+  casadi_clear(w04, 9);
+  wr05 = casadi_c0;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  res1[0]=w06;
+  res1[1]=w07;
+  res1[2]=w08;
+  res1[3]=0;
+  if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
+  wr09 = wr01+3;
+  wr10 = wr01+30;
+  for (i=0;i<6;++i) {
+    casadi_copy((&w00), 1, w11+ i*1);
+  }
+  casadi_clear(w12, 24);
+  arg1[0]=w06;
+  arg1[1]=wr09;
+  arg1[2]=wr10;
+  arg1[3]=w11;
+  arg1[4]=w07;
+  arg1[5]=w12;
+  arg1[6]=w08;
+  res1[0]=w13;
+  res1[1]=w14;
+  res1[2]=w15;
+  res1[3]=w16;
+  res1[4]=w17;
+  res1[5]=w18;
+  res1[6]=w19;
+  if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
+  casadi_mtimes(wr05, casadi_s9, w13, casadi_s8, w04, casadi_s7, w, 0);
+  casadi_clear(w20, 3);
+  wr21 = casadi_c1;
+  casadi_mtimes(wr21, casadi_s16, w14, casadi_s15, w20, casadi_s14, w, 0);
+  casadi_clear(w22, 9);
+  wr05 = casadi_c0;
+  casadi_mtimes(wr05, casadi_s9, w18, casadi_s8, w22, casadi_s7, w, 0);
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w04;
+  arg1[5]=w20;
+  arg1[6]=w22;
+  res1[0]=w23;
+  res1[1]=w24;
+  res1[2]=w25;
+  if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
+  arg1[0]=(&w00);
+  arg1[1]=wr01;
+  arg1[2]=0;
+  arg1[3]=wr03;
+  arg1[4]=w23;
+  arg1[5]=w24;
+  arg1[6]=w25;
+  arg1[7]=w19;
+  res1[0]=w20;
+  res1[1]=w26;
+  res1[2]=w27;
+  res1[3]=w04;
+  res1[4]=w21;
+  if (casadi_f25(arg1, res1, iw, w, 0)) return 1;
+  casadi_copy(w20, 3, res[0]);
+  if (res[0]) casadi_copy(w04, 9, res[0]+3);
+  if (res[0]) casadi_copy(w26, 3, res[0]+12);
+  if (res[0]) casadi_copy(w16, 24, res[0]+15);
+  if (res[0]) casadi_copy(w27, 3, res[0]+39);
+  for (i=0, rr=w17, cs=w17; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[0]) casadi_copy(w17, 24, res[0]+42);
+  if (res[0]) casadi_copy(w19, 18, res[0]+66);
+  if (res[0]) casadi_copy(w06, 18, res[0]+84);
+  if (res[0]) casadi_copy(w07, 96, res[0]+102);
+  if (res[0]) casadi_copy(w08, 18, res[0]+198);
+  arg1[0]=w15;
+  arg1[1]=w21;
+  res1[0]=w17;
+  if (casadi_f26(arg1, res1, iw, w, 0)) return 1;
+  if (res[0]) casadi_copy(w17, 24, res[0]+216);
+  if (res[0]) casadi_copy(w15, 96, res[0]+240);
+  if (res[0]) casadi_copy(w21, 18, res[0]+336);
+  return 0;
+}
+
+int modi_deploying_cm_shiftoff_casadi_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f28(arg, res, iw, w, mem);
+}
+
+int modi_deploying_cm_shiftoff_casadi_forward_checkout(void) {
+  return 0;
+}
+
+void modi_deploying_cm_shiftoff_casadi_forward_release(int mem) {
+}
+
+void modi_deploying_cm_shiftoff_casadi_forward_incref(void) {
+}
+
+void modi_deploying_cm_shiftoff_casadi_forward_decref(void) {
+}
+
+casadi_int modi_deploying_cm_shiftoff_casadi_forward_n_in(void) { return 4;}
+
+casadi_int modi_deploying_cm_shiftoff_casadi_forward_n_out(void) { return 1;}
+
+casadi_real modi_deploying_cm_shiftoff_casadi_forward_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* modi_deploying_cm_shiftoff_casadi_forward_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "t";
+    case 1: return "x";
+    case 2: return "u";
+    case 3: return "p";
+    default: return 0;
+  }
+}
+
+const char* modi_deploying_cm_shiftoff_casadi_forward_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "fw";
+    default: return 0;
+  }
+}
+
+const casadi_int* modi_deploying_cm_shiftoff_casadi_forward_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s3;
+    case 2: return casadi_s5;
+    case 3: return casadi_s0;
+    default: return 0;
+  }
+}
+
+const casadi_int* modi_deploying_cm_shiftoff_casadi_forward_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s17;
+    default: return 0;
+  }
+}
+
+int modi_deploying_cm_shiftoff_casadi_forward_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18;
+  if (sz_res) *sz_res = 15;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 771;
+  return 0;
+}
+
+int modi_deploying_cm_shiftoff_casadi_forward_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 15*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 771*sizeof(casadi_real);
   return 0;
 }
 

@@ -40,9 +40,23 @@ LARGE_UNIT_BYTES = 448 * 1024
 DERIVATIVE_UNITS = ("jac", "jvp", "vjp")
 
 
-def c_sources(v):
-    """The C files of variant ``v`` to compile, public API unit first."""
-    return [f"{v}.c", f"{v}_casadi.c"] + [f"{v}_casadi_{k}.c" for k in DERIVATIVE_UNITS]
+#: Units of a staged function's stage that is no public function's
+#: (generator.core.schur.STAGES): the per-type local Jacobians of the
+#: structured jac, present when the variant has them.
+STAGE_UNITS = ("jac_local",)
+
+
+def c_sources(v, stages=()):
+    """The C files of variant ``v`` to compile, public API unit first
+    (``stages``: the variant's staged functions, :data:`STAGE_UNITS`)."""
+    return [f"{v}.c", f"{v}_casadi.c"] + [f"{v}_casadi_{k}.c" for k in DERIVATIVE_UNITS] \
+        + [f"{v}_casadi_{k}.c" for k in STAGE_UNITS if k in stages]
+
+
+def variant_sources(directory):
+    """The C files to compile of the variant written in ``directory``, as its
+    ``<variant>.json`` lists them."""
+    return [n for n in _variant_meta(directory)["c_api"]["files"] if n.endswith(".c")]
 
 
 def c_headers(v):
@@ -413,7 +427,7 @@ def load(directory, build_dir=None, cc=None, flags=SHARED_FLAGS, opt=None, extra
         if library not in _LOADED:
             _LOADED[library] = Library(library, meta)
         return _LOADED[library]
-    sources = c_sources(v)
+    sources = variant_sources(directory)
     names = sources + c_headers(v)
     h = hashlib.sha256()
     cmd = find_compiler(cc)

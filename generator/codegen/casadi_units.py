@@ -18,7 +18,7 @@ import tempfile
 
 import casadi as ca
 
-from .build import DERIVATIVE_UNITS
+from .build import DERIVATIVE_UNITS, STAGE_UNITS
 
 _PRAGMA_ON = """
 /* flexgen: CasADi's calling convention passes (arg, res, iw, w, mem) to every
@@ -101,20 +101,28 @@ def codegen(name, funs, casadi_int="int"):
     return c[:k] + _PRAGMA_ON + c[k:tail] + _PRAGMA_OFF + c[tail:], h
 
 
-def units(v, funs):
+def units(v, funs, stages=None):
     """Unit name -> its functions: ``<v>_casadi`` and ``<v>_casadi_<key>``
-    (:data:`DERIVATIVE_UNITS`) for the function table ``funs``."""
-    base = f"{v}_casadi"
-    out = {base: [funs[k] for k in sorted(funs) if k not in DERIVATIVE_UNITS]}
+    (:data:`DERIVATIVE_UNITS`) for the function table ``funs``.  With the
+    two-stage functions ``stages`` (:func:`generator.codegen.emit.casadi_functions`)
+    the base unit also holds their ``forward`` pass, which shares its callees
+    with the rhs, and a derivative unit its second stage."""
+    base, stages = f"{v}_casadi", stages or {}
+    out = {base: [funs[k] for k in sorted(funs) if k not in DERIVATIVE_UNITS]
+           + ([stages["forward"]] if "forward" in stages else [])}
     for key in DERIVATIVE_UNITS:
-        out[f"{base}_{key}"] = [funs[key]]
+        out[f"{base}_{key}"] = [stages.get(key, funs[key])]
+    for key in STAGE_UNITS:
+        if key in stages:
+            out[f"{base}_{key}"] = [stages[key]]
     return out
 
 
-def stack_doubles(v, funs):
+def stack_doubles(v, funs, stages=None):
     """The most doubles of temporaries a CasADi function of the variant
     keeps on the stack (those of the units that keep them there; 0 if none)."""
-    return max([0] + [t for t in (temporaries(fs) for fs in units(v, funs).values()) if t <= STACK_TEMPORARIES])
+    return max([0] + [t for t in (temporaries(fs) for fs in units(v, funs, stages).values())
+                      if t <= STACK_TEMPORARIES])
 
 
 def casadi_sources(info):
@@ -125,7 +133,7 @@ def casadi_sources(info):
     v = info.v
     base = f"{v}_casadi"
     out, decls = {}, []
-    for name, funs in units(v, info.funs).items():
+    for name, funs in units(v, info.funs, info.stages).items():
         c, h = codegen(name, funs)
         out[name + ".c"] = c
         decls.append(h if name == base else h[after_banner(h):])

@@ -24,7 +24,8 @@ from ..core.linearize import PIVOT_TOL
 from ..core import metadata
 from ..core.metadata import constraint_row_names
 from ..core.version import __version__
-from .build import c_headers, c_sources, is_large_unit
+from .build import LARGE_UNIT_BYTES, c_headers, c_sources, is_large_unit
+from ..core.schur import STAGE_OUTPUT, STAGES
 from .casadi_units import STACK_TEMPORARIES, casadi_sources, stack_doubles
 from . import conventions, external
 
@@ -69,6 +70,7 @@ class Fn:
     plain: bool = True
     nullchecks: list = field(default_factory=list)  # required pointer arguments
     finite_first: bool = False     # test the outputs finite before the pivots (mass_matrix)
+    pre: list = field(default_factory=list)   # [(CasADi key, call, result slot)]: the earlier stages, called first
 
 
 @dataclass
@@ -109,6 +111,7 @@ class CodegenInfo:
     time_dependent: bool = False   # xdot depends on t explicitly
     naux: int = 0       # auxiliary velocities the factorization adds (a mass-centre coupling)
     stack_doubles: int = 0   # the most temporaries a CasADi function keeps on the stack (casadi_units)
+    stages: dict = field(default_factory=dict)   # the two-stage functions (casadi_functions), emitted instead
     stack_temporaries: int = STACK_TEMPORARIES
 
 
@@ -171,8 +174,9 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
     once per export)."""
     eq = model.equations()
     mode = functions.jacobian_layout(eq, jacobian)
-    funs = casadi_functions(eq, variant, mode)
-    api = _Api(model, eq, variant, funs)
+    stages = {}
+    funs = casadi_functions(eq, variant, mode, stages)
+    api = _Api(model, eq, variant, funs, stages)
     _add_ode_functions(api, mode)
     _add_evaluations(api)
     if eq.nc:
@@ -195,17 +199,18 @@ def build(model, variant, jacobian="auto", spectral_radius=0.0):
         attitudes=conventions.attitude_docs(model), momentum_doc=conventions.momentum_doc(model, eq),
         cp_slots=next(f.slots for f in api.fns if f.name == "check_params"),
         time_dependent=bool(ca.depends_on(eq.xdot, eq.t)), naux=api.npiv - api.nv - api.nc,
-        stack_doubles=stack_doubles(variant, funs))
+        stack_doubles=stack_doubles(variant, funs, stages), stages=stages)
 
 
-def casadi_functions(eq, v, mode):
+def casadi_functions(eq, v, mode, stages=None):
     """The function table of ``eq`` (:func:`generator.core.functions.build`,
     Jacobians in layout ``mode``, common subexpressions merged), each
-    Function named ``<v>_casadi_<name>``.
+    Function named ``<v>_casadi_<name>``; ``stages`` (a dict) gets the
+    two-stage functions of the structured path (``split``).
     Raises :class:`ModelDefinitionError` for a function that needs integer
     work (only SX functions are supported)."""
-    funs = functions.build(eq, mode, prefix=f"{v}_casadi_", cse=True)
-    for key, f in funs.items():
+    funs = functions.build(eq, mode, prefix=f"{v}_casadi_", cse=True, split=stages)
+    for key, f in list(funs.items()) + list((stages or {}).items()):
         if f.sz_iw():
             raise ModelDefinitionError(f"CasADi function {key} of {v} needs integer work; "
                                        "only SX functions are supported")
@@ -227,8 +232,9 @@ class _Api:
     them: the sizes, the standard arguments t, x, u, p, the work of each
     CasADi function and the list :meth:`add` appends to."""
 
-    def __init__(self, model, eq, v, funs):
+    def __init__(self, model, eq, v, funs, stages=None):
         self.model, self.v, self.V, self.funs, self.fns = model, v, v.upper(), funs, []
+        self.stages = stages or {}
         self.cw = {k: f.sz_w() for k, f in funs.items()}
         self.nx, self.nq, self.nv = eq.nx, eq.q.numel(), eq.v.numel()
         self.nu, self.np, self.ny, self.nc = eq.u.numel(), eq.p.numel(), eq.y.numel(), eq.nc
@@ -267,6 +273,15 @@ class _Api:
         call = ["&t" if a.name == "t" else a.name for a in args if not a.out]
         names = [a.name for a in args]
         sl, off = {}, self.cw[key]
+        parts, pre = [self.funs[key]], []
+        if key in self.stages:     # staged: each earlier stage into its slot, the last stage from them
+            parts = [self.stages[s] for s in STAGES[key]] + [self.stages[key]]
+            off = max(f.sz_w() for f in parts)
+            for s in STAGES[key]:
+                slot = f"cs_{STAGE_OUTPUT[s]}"
+                pre.append((s, ["&t", "x", "u", "p"] + [f"cs_{STAGE_OUTPUT[e]}" for e in STAGES.get(s, ())], slot))
+                sl[slot], off = off, off + self.stages[s].nnz_out(0)
+            call = call + [f"cs_{STAGE_OUTPUT[s]}" for s in STAGES[key]]
         for nm, n in slots:
             sl[nm] = off
             off += n
@@ -274,8 +289,8 @@ class _Api:
                 checks_in=[(n_, k) for n_, k in self.std_in if n_ in names] + list(extra_in),
                 checks_out=[(o, n) for o, n in outs if o in names], pivots=pivots,
                 details=list(details), returns=returns, work=max(off, 1), slots=sl,
-                sz_arg=self.funs[key].sz_arg(), sz_res=self.funs[key].sz_res(),
-                nullchecks=[a.name for a in args if a.required])
+                sz_arg=max(f.sz_arg() for f in parts), sz_res=max(f.sz_res() for f in parts),
+                nullchecks=[a.name for a in args if a.required], pre=pre)
         self.fns.append(fn)
         return fn
 
@@ -420,7 +435,7 @@ def _add_linearize(api, mode):
          Arg("A", "double *", "", f"{S('NX')} x {S('NX')} column-major", True),
          Arg("B", "double *", "", f"{S('NX')} x {S('NU')} column-major", True)],
         key="jac", kind="linearize", pivots=api.npiv, work=max(work, 1), slots=slots,
-        sz_arg=jac.sz_arg, sz_res=jac.sz_res, checks_in=list(api.std_in),
+        sz_arg=jac.sz_arg, sz_res=jac.sz_res, checks_in=list(api.std_in), pre=jac.pre,
         nullchecks=list(jac.nullchecks),
         details=["To linearize about the declared operating point, call "
                  f"{v}_operating_point first (x0 holds at t = 0)."],
@@ -551,7 +566,8 @@ def render(info, meta):
     names = list(cs) + [n.format(v=v) for n, _ in TEMPLATE_FILES] + [f"{v}.json"]
     ctx = dict(i=info, m=info.model, meta=meta, sig=_signature,
                model_hash=model_hash(meta, names), **external.context(info))
-    ctx["units"] = [(n[:-2], _unit_flags(cs[n])) for n in c_sources(v)[1:]]
+    ctx["units"] = [(n[:-2], _unit_flags(cs[n])) for n in c_sources(v, info.stages)[1:]]
+    ctx["large_kib"] = LARGE_UNIT_BYTES // 1024
     files = dict(cs)
     for name, template in TEMPLATE_FILES:
         files[name.format(v=v)] = env.get_template(template).render(**ctx)
@@ -570,7 +586,7 @@ def c_api_metadata(info):
         "prefix": info.v,
         "language": "C99",
         "license": LICENSE,
-        "files": c_headers(info.v) + c_sources(info.v),
+        "files": c_headers(info.v) + c_sources(info.v, info.stages),
         "work_size": info.work_size,
         "stack_limit_doubles": STACK_LIMIT_DOUBLES,
         "stack_temporaries_doubles": info.stack_doubles,

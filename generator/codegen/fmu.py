@@ -104,8 +104,8 @@ def fmu_files(model, variant=None, params=None, cs_max_step=CS_MAX_STEP, jacobia
     env.filters["xattr"] = lambda s: quoteattr(str(s))
     ctx = fmi_model.describe(model, info, p, x0, u0, cs_max_step, fmi_version)
     ctx["fmu_work"], ctx["fmu_sz"] = _fmu_sizes(info, funs)
-    sources = fmu_sources(variant)
-    src = {f"sources/{n}": api[n] for n in emit.c_sources(variant) + emit.c_headers(variant)}
+    sources = fmu_sources(variant, info.stages)
+    src = {f"sources/{n}": api[n] for n in emit.c_sources(variant, info.stages) + emit.c_headers(variant)}
     src.update({f"sources/{n}": t for n, t in unit.items()})
     header = f"fmi{fmi_version}_flexgen.h"
     with open(os.path.join(emit.TEMPLATES, header), encoding="utf-8") as fh:
@@ -131,11 +131,12 @@ def fmu_files(model, variant=None, params=None, cs_max_step=CS_MAX_STEP, jacobia
     return files, variant
 
 
-def fmu_sources(variant):
+def fmu_sources(variant, stages=()):
     """The C files compiled into the FMU's binary (and listed in its
-    modelDescription.xml or buildDescription.xml): the variant's units, the
-    FMU's derivative unit and the FMI wrapper."""
-    return emit.c_sources(variant) + [f"{variant}_fmu_casadi.c", "fmu.c"]
+    modelDescription.xml or buildDescription.xml): the variant's units
+    (``stages``: its staged functions), the FMU's derivative unit and the
+    FMI wrapper."""
+    return emit.c_sources(variant, stages) + [f"{variant}_fmu_casadi.c", "fmu.c"]
 
 
 #: Flags the FMU's binary is built with besides :data:`build.SHARED_FLAGS`:
@@ -183,7 +184,8 @@ def build_fmu(model, path, params=None, variant=None, cc=None, cs_max_step=CS_MA
                 with open(os.path.join(d, os.path.basename(name)), "wb") as fh:
                     fh.write(data)
         so = os.path.join(d, variant + ext)
-        _build.compile_library([os.path.join(d, n) for n in fmu_sources(variant)],
+        _build.compile_library([os.path.join(d, os.path.basename(n)) for n in files   # fmu_sources
+                                if n.startswith("sources/") and n.endswith(".c")],
                                so, cc=shlex.join(cmd), include_dirs=[d],
                                extra=FMU_FLAGS + tuple(extra))
         with open(so, "rb") as fh:

@@ -62,7 +62,7 @@ def jacobian_layout(eq, mode="auto"):
     return "sparse" if nnz <= 0.5 * eq.nx * eq.nx else "dense"
 
 
-def build(eq, jacobian="auto", prefix="flexgen_", cse=False):
+def build(eq, jacobian="auto", prefix="flexgen_", cse=False, split=None):
     """The function table of ``eq``: a dict name -> ``casadi.Function`` with
     named inputs and outputs (see the module docstring), each Function named
     ``prefix + name`` (CasADi reserves the bare name ``jac``).  ``jacobian``:
@@ -70,11 +70,13 @@ def build(eq, jacobian="auto", prefix="flexgen_", cse=False):
     subexpressions (repeated nodes of the implicit Jacobians and of the
     constraint terms) first, as the code emission does: the operations and
     their order are unchanged, so are the values; it roughly halves the
-    instructions and takes seconds on a large model."""
+    instructions and takes seconds on a large model.  ``split`` (a dict):
+    filled, on the structured path, with the code generator's two-stage
+    jac and vjp and their shared forward pass (:func:`schur.functions`)."""
     F = {}
     layout = jacobian_layout(eq, jacobian)
     pl = structured.plan(eq)
-    fast = {} if isinstance(pl, str) else schur.functions(eq, pl, prefix, jac=layout == "dense")
+    fast = {} if isinstance(pl, str) else schur.functions(eq, pl, prefix, jac=layout == "dense", split=split)
     for key, spec in _specs(eq, layout, skip=set(fast)).items():
         if key in fast:
             F[key] = fast[key]

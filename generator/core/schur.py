@@ -851,6 +851,7 @@ class Assembly:
             grows.append([] if L.nw == 3 else [3, 4, 5] + [L.nw + 2 * L.ne + mk.index(k) for k in gi if k in mk])
         jfs = [L.jac(masks[j]) for j, L in enumerate(self.locals)]
         outs = [self._call_type(j, F, "type_jac", full[j], r["a_e"][j]) for j, F in enumerate(jfs)]
+        self.local_jac = [o for oj in outs for o in oj]          # the two-stage jac's middle stage (functions)
         z = ca.vertcat(eq.x, eq.u, eq.p)
         nz, nq, nH = z.numel(), eq.q.numel(), self.nHe
         own = []
@@ -1175,10 +1176,65 @@ def _runs(J, src, axis):
     return ca.vertcat(*pieces) if axis == 0 else ca.horzcat(*pieces)
 
 
-def functions(eq, pl, prefix, jac=True):
+def _forward_values(r):
+    """The MX values of the forward pass :meth:`Assembly.rhs` that the jac
+    and the vjp reuse, in a fixed order: the hub solve's outputs and, per
+    type, the gathered arguments (those not taken from x) and the
+    elimination's outputs."""
+    vals = [r["a_h"], r["S_hub"], r["pivots"], r["scale"]] + list(r["g_field"])
+    for j, cs in enumerate(r["cols"]):
+        vals += [c for c in cs if c.is_output()] + [r["a_e"][j], r["X"][j], r["a_w"][j]]
+    return vals
+
+
+#: The stages of the code generator's two-stage functions (:func:`functions`,
+#: ``split``): function -> the earlier stages whose outputs it takes, in order,
+#: and the name of each stage's output (its input in the later stages).
+STAGES = {"jac": ("forward", "jac_local"), "jac_local": ("forward",), "vjp": ("forward",)}
+STAGE_OUTPUT = {"forward": "fw", "jac_local": "fl"}
+
+
+def _stacked(vals):
+    return ca.vertcat(*[ca.vec(v) for v in vals])
+
+
+def _staged(groups, outs, std, extra, prefix, name, names_in, names_out):
+    """A later stage of a public function: ``outs`` (MX of ``std`` and
+    ``extra``) with the values of each earlier stage (``groups``: (its name,
+    its values) in the order of :data:`STAGES`) read from one more input, their
+    entries stacked, so that each stage is emitted once (:func:`functions`,
+    ``split``)."""
+    ins, vals, pieces = [], [], []
+    for stage, vs in groups:
+        # on the stage output's pattern: C passes only its structural non-zeros
+        s = ca.MX.sym(STAGE_OUTPUT[stage], _stacked(vs).sparsity())
+        ins.append(s)
+        k = 0
+        for v in vs:
+            vals.append(v)
+            pieces.append(ca.reshape(s[k:k + v.numel()], v.size1(), v.size2()))
+            k += v.numel()
+    # graph_substitute leaves an output that is itself a substituted value (the pivots)
+    staged = [next((q for v, q in zip(vals, pieces) if ca.is_equal(o, v)), o) for o in outs]
+    staged = ca.graph_substitute(staged, vals, pieces)
+    return ca.Function(prefix + name, std + list(extra) + ins, staged,
+                       names_in + [STAGE_OUTPUT[g] for g, _ in groups], names_out)
+
+
+def functions(eq, pl, prefix, jac=True, split=None):
     """The structured rhs, jvp, vjp and (``jac``) dense jac as MX Functions
     named ``prefix + name``, with the inputs and outputs of the straight-line
-    ones (:mod:`generator.core.functions`)."""
+    ones (:mod:`generator.core.functions`).
+
+    ``split`` (a dict): filled with the code generator's staged form of the
+    jac and the vjp, which otherwise emit the forward pass (gathering,
+    per-type elimination, hub solve) again in their units: ``forward``
+    ``(t, x, u, p) -> fw``, the forward values stacked; ``vjp`` with one more
+    input ``fw``; ``jac_local`` ``(t, x, u, p, fw) -> fl``, the per-type local
+    Jacobians (a unit of their own: the jac's units then stay small enough
+    for -O2), and ``jac`` with the inputs ``fw`` and ``fl``
+    (:data:`STAGES`, :func:`_staged`).  Each equals the Function of the same
+    name here at the earlier stages' outputs."""
     common = {}
 
     def assembly(name):
@@ -1197,8 +1253,13 @@ def functions(eq, pl, prefix, jac=True):
     V = assembly("vjp")
     rv = V.rhs()
     xb = ca.MX.sym("xdot_bar", eq.nx)
-    out["vjp"] = ca.Function(prefix + "vjp", V.std + [xb], list(V.vjp(xb)) + [rv["pivots"], rv["scale"]],
-                             names + ["xdot_bar"], ["x_bar", "u_bar", "p_bar", "pivots", "pivot_scale"])
+    vouts, vnames = list(V.vjp(xb)) + [rv["pivots"], rv["scale"]], ["x_bar", "u_bar", "p_bar", "pivots", "pivot_scale"]
+    out["vjp"] = ca.Function(prefix + "vjp", V.std + [xb], vouts, names + ["xdot_bar"], vnames)
+    if split is not None:
+        fv = _forward_values(r)
+        split["forward"] = ca.Function(prefix + "forward", std, [_stacked(fv)], names, [STAGE_OUTPUT["forward"]])
+        split["vjp"] = _staged([("forward", _forward_values(rv))], vouts, V.std, [xb], prefix, "vjp",
+                               names + ["xdot_bar"], vnames)
     E = assembly("mass_matrix")
     M, piv, sc = E.mass_matrix()
     t3 = [E.t, E.x, E.p]
@@ -1219,7 +1280,12 @@ def functions(eq, pl, prefix, jac=True):
     rj = Jb.rhs()
     J = Jb.jac()
     nx, nu = eq.nx, eq.u.numel()
-    out["jac"] = ca.Function(prefix + "jac", Jb.std, [J[:, :nx], J[:, nx:nx + nu], J[:, nx + nu:], rj["pivots"],
-                                                    rj["scale"]],
-                             names, ["dfdx", "dfdu", "dfdp", "pivots", "pivot_scale"])
+    jouts, jnames = [J[:, :nx], J[:, nx:nx + nu], J[:, nx + nu:], rj["pivots"], rj["scale"]], \
+        ["dfdx", "dfdu", "dfdp", "pivots", "pivot_scale"]
+    out["jac"] = ca.Function(prefix + "jac", Jb.std, jouts, names, jnames)
+    if split is not None:
+        fv, lv = _forward_values(rj), Jb.local_jac
+        split["jac_local"] = _staged([("forward", fv)], [_stacked(lv)], Jb.std, [], prefix, "jac_local", names,
+                                     [STAGE_OUTPUT["jac_local"]])
+        split["jac"] = _staged([("forward", fv), ("jac_local", lv)], jouts, Jb.std, [], prefix, "jac", names, jnames)
     return out

@@ -14,7 +14,7 @@ import pytest
 
 import codegen_support as cs
 from generator.core import derivatives
-from generator.codegen.build import c_sources
+from generator.codegen.build import variant_sources
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or shutil.which("make") is None,
                                 reason="needs gcc and make")
@@ -39,7 +39,7 @@ def test_every_unit_compiles_with_strict_flags(variant):
     r = cs.build_result(variant)
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stderr.strip() == "", r.stderr    # not even a warning
-    objs = [s[:-2] + ".o" for s in c_sources(variant)]
+    objs = [s[:-2] + ".o" for s in variant_sources(cs.variant_dir(variant))]
     for f in ["demo", f"lib{variant}.so", "demo.o"] + objs:
         assert os.path.exists(os.path.join(cs.variant_dir(variant), "build", f))
 
@@ -64,7 +64,7 @@ def test_two_models_link_into_one_binary(root, tmp_path):
     for v in cs.VARIANTS:
         d = cs.variant_dir(v)
         main.append(f'#include "{v}.h"')
-        mine = [os.path.join(d, "build", s[:-2] + ".o") for s in c_sources(v)]
+        mine = [os.path.join(d, "build", s[:-2] + ".o") for s in variant_sources(d)]
         objs += mine
         V = v.upper()
         with open(os.path.join(d, f"{v}.h")) as fh:       # the contract: only _w above the stack bound

@@ -19,7 +19,7 @@ import pytest
 import codegen_support as cs
 import generator
 from generator.codegen import fmu
-from generator.codegen.build import c_sources
+from generator.codegen.build import variant_sources
 from generator.core.errors import DomainError, NonFiniteError, SingularMassMatrixError
 from generator.core.status import BAD_ARG, BAD_PARAM, MASS_NOT_PD, NONFINITE, OK
 
@@ -59,7 +59,7 @@ def test_contract_under_address_and_undefined_sanitizers(root, variant, tmp_path
     cmd = (["gcc"] + cs.STRICT.split() + SANITIZE
            + [f"-DVARIANT={variant}", f"-DVARIANT_UPPER={variant.upper()}",
               f'-DVARIANT_HEADER="{variant}.h"', f"-I{d}", os.path.join(HERE, "c", "contract.c")]
-           + [os.path.join(d, s) for s in c_sources(variant)] + ["-lm", "-o", exe])
+           + [os.path.join(d, s) for s in variant_sources(d)] + ["-lm", "-o", exe])
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     r = subprocess.run([exe], capture_output=True, text=True,
@@ -238,7 +238,7 @@ def test_units_link_under_any_casadi_codegen_prefix(root, tmp_path):
     srcs, incs = [], []
     for v in ("gyrostat", "seltzer1973"):
         d = cs.variant_dir(v)
-        srcs += [os.path.join(d, s) for s in c_sources(v)]
+        srcs += [os.path.join(d, s) for s in variant_sources(d)]
         incs.append(f"-I{d}")
     exe = str(tmp_path / "both")
     r = subprocess.run(["gcc"] + cs.STRICT.split() + ["-O1", "-DCASADI_CODEGEN_PREFIX",

@@ -116,6 +116,39 @@ def test_structured_derivatives_equal_the_engine(build):
 
 
 @BUILDS
+def test_staged_jac_and_vjp_equal_the_one_stage(build):
+    """The code generator's staged jac and vjp (``schur.functions``'s
+    ``split``, ``schur.STAGES``): at the earlier stages' outputs
+    (``fw = forward(t, x, u, p)``, ``fl = jac_local(t, x, u, p, fw)``) they
+    give the one-stage values bit for bit (the same SX functions on the same
+    inputs, the stage outputs only copied); a stage's input has the pattern
+    of the output it takes (C passes only structural non-zeros); and no
+    stage calls a function of an earlier one, so each is emitted once: the
+    forward pass shares the rhs's functions (the base unit), the per-type
+    local Jacobians are the jac_local unit's."""
+    m = build()
+    eq = m.equations()
+    split = {}
+    F = schur.functions(eq, structured.plan(eq, min_states=0), "s_", split=split)
+    assert set(split) == set(schur.STAGES) | {"forward"}
+    calls = {k: {f.name() for f in split[k].find_functions()} for k in split}
+    assert calls["forward"] == {f.name() for f in F["rhs"].find_functions()}
+    for k, earlier in schur.STAGES.items():
+        for e in earlier:
+            assert not calls[e] & calls[k], (k, e)
+            name = schur.STAGE_OUTPUT[e]
+            assert split[k].sparsity_in(name) == split[e].sparsity_out(0), (k, name)
+    assert any("type_jac" in n for n in calls["jac_local"]) and not any("type_jac" in n for n in calls["jac"])
+    for t, x, u, p, rng in _points(m, eq, 2):
+        fw = split["forward"](t, x, u, p)
+        fl = split["jac_local"](t, x, u, p, fw)
+        bar = rng.standard_normal(eq.nx)
+        for k, seeds, stages in (("jac", [], [fw, fl]), ("vjp", [bar], [fw])):
+            for a, b in zip(split[k](t, x, u, p, *seeds, *stages), F[k](t, x, u, p, *seeds)):
+                assert np.array_equal(np.array(a), np.array(b)), k
+
+
+@BUILDS
 def test_structured_evaluations_equal_the_engine(build):
     """mass_matrix (and its pivots' inertia), forcing, energy [T, V, T + V,
     Jacobi] and, for the single-attitude hub, the inertial momentum."""
