@@ -144,7 +144,7 @@ int modi_deploying_default_params(double *p)
 int modi_deploying_rhs_w(double t, const double *x, const double *u, const double *p, double *xdot, double *work)
 {
   const double *cs_arg[18];
-  double *cs_res[17];
+  double *cs_res[23];
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
@@ -186,6 +186,12 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
   cs_res[14] = 0;
   cs_res[15] = 0;
   cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
+  cs_res[21] = 0;
+  cs_res[22] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_rhs(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_pivots_ok_(piv, psc, 30)) return FLEXGEN_MASS_NOT_PD;
@@ -202,7 +208,7 @@ int modi_deploying_rhs(double t, const double *x, const double *u, const double 
 int modi_deploying_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work)
 {
   const double *cs_arg[24];
-  double *cs_res[19];
+  double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
@@ -256,6 +262,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   cs_res[16] = 0;
   cs_res[17] = 0;
   cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_forward(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -301,6 +309,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   cs_res[16] = 0;
   cs_res[17] = 0;
   cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_jac_local(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -346,6 +356,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   cs_res[16] = 0;
   cs_res[17] = 0;
   cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_jac(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_pivots_ok_(piv, psc, 30)) return FLEXGEN_MASS_NOT_PD;
@@ -446,7 +458,7 @@ int modi_deploying_jvp(double t, const double *x, const double *u, const double 
 int modi_deploying_vjp_w(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar, double *work)
 {
   const double *cs_arg[28];
-  double *cs_res[15];
+  double *cs_res[21];
   double *cs_fw;
   double *piv;
   double *psc;
@@ -498,6 +510,12 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_forward(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -543,6 +561,12 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_vjp(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_pivots_ok_(piv, psc, 30)) return FLEXGEN_MASS_NOT_PD;
@@ -563,8 +587,8 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 7704;
-  psc = work + 7734;
+  piv = work + 7788;
+  psc = work + 7818;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -606,7 +630,7 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
 int modi_deploying_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work)
 {
   const double *cs_arg[18];
-  double *cs_res[11];
+  double *cs_res[21];
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -638,6 +662,16 @@ int modi_deploying_forcing_w(double t, const double *x, const double *u, const d
   cs_res[8] = 0;
   cs_res[9] = 0;
   cs_res[10] = 0;
+  cs_res[11] = 0;
+  cs_res[12] = 0;
+  cs_res[13] = 0;
+  cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_forcing(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_finite_(f, 27)) return FLEXGEN_NONFINITE;
@@ -646,7 +680,7 @@ int modi_deploying_forcing_w(double t, const double *x, const double *u, const d
 
 int modi_deploying_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[892];
+  double work[1125];
   return modi_deploying_forcing_w(t, x, u, p, f, work);
 }
 
@@ -686,7 +720,7 @@ int modi_deploying_energy_w(double t, const double *x, const double *p, double *
 
 int modi_deploying_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[438];
+  double work[495];
   return modi_deploying_energy_w(t, x, p, e, work);
 }
 
@@ -738,7 +772,7 @@ int modi_deploying_outputs(double t, const double *x, const double *u, const dou
 int modi_deploying_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work)
 {
   const double *cs_arg[24];
-  double *cs_res[19];
+  double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
@@ -792,6 +826,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   cs_res[16] = 0;
   cs_res[17] = 0;
   cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_forward(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -837,6 +873,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   cs_res[16] = 0;
   cs_res[17] = 0;
   cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_jac_local(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -882,6 +920,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   cs_res[16] = 0;
   cs_res[17] = 0;
   cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_casadi_jac(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_pivots_ok_(piv, psc, 30)) return FLEXGEN_MASS_NOT_PD;

@@ -144,7 +144,7 @@ int modi_deploying_cm_shiftoff_default_params(double *p)
 int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u, const double *p, double *xdot, double *work)
 {
   const double *cs_arg[18];
-  double *cs_res[17];
+  double *cs_res[23];
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
@@ -186,6 +186,12 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   cs_res[14] = 0;
   cs_res[15] = 0;
   cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
+  cs_res[21] = 0;
+  cs_res[22] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_rhs(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_pivots_ok_(piv, psc, 27)) return FLEXGEN_MASS_NOT_PD;
@@ -202,7 +208,7 @@ int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, c
 int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work)
 {
   const double *cs_arg[22];
-  double *cs_res[15];
+  double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
@@ -250,6 +256,12 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_forward(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -289,6 +301,12 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_jac_local(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -328,6 +346,12 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_jac(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_pivots_ok_(piv, psc, 27)) return FLEXGEN_MASS_NOT_PD;
@@ -428,7 +452,7 @@ int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, c
 int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u, const double *p, const double *xdot_bar, double *x_bar, double *u_bar, double *p_bar, double *work)
 {
   const double *cs_arg[28];
-  double *cs_res[15];
+  double *cs_res[21];
   double *cs_fw;
   double *piv;
   double *psc;
@@ -480,6 +504,12 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_forward(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -525,6 +555,12 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_vjp(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_pivots_ok_(piv, psc, 27)) return FLEXGEN_MASS_NOT_PD;
@@ -545,8 +581,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4299;
-  psc = work + 4326;
+  piv = work + 4330;
+  psc = work + 4357;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -588,7 +624,7 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
 int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double *u, const double *p, double *f, double *work)
 {
   const double *cs_arg[18];
-  double *cs_res[7];
+  double *cs_res[21];
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -616,6 +652,20 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
   cs_res[4] = 0;
   cs_res[5] = 0;
   cs_res[6] = 0;
+  cs_res[7] = 0;
+  cs_res[8] = 0;
+  cs_res[9] = 0;
+  cs_res[10] = 0;
+  cs_res[11] = 0;
+  cs_res[12] = 0;
+  cs_res[13] = 0;
+  cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_forcing(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_finite_(f, 27)) return FLEXGEN_NONFINITE;
@@ -624,7 +674,7 @@ int modi_deploying_cm_shiftoff_forcing_w(double t, const double *x, const double
 
 int modi_deploying_cm_shiftoff_forcing(double t, const double *x, const double *u, const double *p, double *f)
 {
-  double work[544];
+  double work[603];
   return modi_deploying_cm_shiftoff_forcing_w(t, x, u, p, f, work);
 }
 
@@ -664,7 +714,7 @@ int modi_deploying_cm_shiftoff_energy_w(double t, const double *x, const double 
 
 int modi_deploying_cm_shiftoff_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[363];
+  double work[377];
   return modi_deploying_cm_shiftoff_energy_w(t, x, p, e, work);
 }
 
@@ -716,7 +766,7 @@ int modi_deploying_cm_shiftoff_outputs(double t, const double *x, const double *
 int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work)
 {
   const double *cs_arg[22];
-  double *cs_res[15];
+  double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
@@ -764,6 +814,12 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_forward(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -803,6 +859,12 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_jac_local(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
@@ -842,6 +904,12 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   cs_res[12] = 0;
   cs_res[13] = 0;
   cs_res[14] = 0;
+  cs_res[15] = 0;
+  cs_res[16] = 0;
+  cs_res[17] = 0;
+  cs_res[18] = 0;
+  cs_res[19] = 0;
+  cs_res[20] = 0;
   /* CasADi's SX code does not fail; a nonzero return would be a bug */
   if (modi_deploying_cm_shiftoff_casadi_jac(cs_arg, cs_res, 0, work, 0) != 0) return FLEXGEN_NONFINITE;
   if (!modi_deploying_cm_shiftoff_pivots_ok_(piv, psc, 27)) return FLEXGEN_MASS_NOT_PD;

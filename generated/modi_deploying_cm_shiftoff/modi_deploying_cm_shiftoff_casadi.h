@@ -54,7 +54,7 @@ int modi_deploying_cm_shiftoff_casadi_energy_work_bytes(casadi_int *sz_arg, casa
 #define modi_deploying_cm_shiftoff_casadi_energy_SZ_ARG 13
 #define modi_deploying_cm_shiftoff_casadi_energy_SZ_RES 9
 #define modi_deploying_cm_shiftoff_casadi_energy_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_energy_SZ_W 246
+#define modi_deploying_cm_shiftoff_casadi_energy_SZ_W 260
 int modi_deploying_cm_shiftoff_casadi_forcing(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_forcing_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_forcing_release(int mem);
@@ -70,9 +70,9 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_forcing_sparsity_out(casadi_
 int modi_deploying_cm_shiftoff_casadi_forcing_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_cm_shiftoff_casadi_forcing_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define modi_deploying_cm_shiftoff_casadi_forcing_SZ_ARG 18
-#define modi_deploying_cm_shiftoff_casadi_forcing_SZ_RES 7
+#define modi_deploying_cm_shiftoff_casadi_forcing_SZ_RES 21
 #define modi_deploying_cm_shiftoff_casadi_forcing_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_forcing_SZ_W 427
+#define modi_deploying_cm_shiftoff_casadi_forcing_SZ_W 486
 int modi_deploying_cm_shiftoff_casadi_mass_matrix(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_mass_matrix_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_mass_matrix_release(int mem);
@@ -90,7 +90,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work_bytes(casadi_int *sz_arg,
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_ARG 13
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_RES 17
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4182
+#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4213
 int modi_deploying_cm_shiftoff_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_momentum_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_momentum_release(int mem);
@@ -160,7 +160,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_rhs_sparsity_out(casadi_int 
 int modi_deploying_cm_shiftoff_casadi_rhs_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_ARG 18
-#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_RES 17
+#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_RES 23
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_IW 0
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 804
 int modi_deploying_cm_shiftoff_casadi_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -178,7 +178,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_forward_sparsity_out(casadi_
 int modi_deploying_cm_shiftoff_casadi_forward_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_cm_shiftoff_casadi_forward_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_ARG 18
-#define modi_deploying_cm_shiftoff_casadi_forward_SZ_RES 15
+#define modi_deploying_cm_shiftoff_casadi_forward_SZ_RES 21
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_IW 0
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_W 771
 void modi_deploying_cm_shiftoff_casadi__casadi_version(int* major, int* minor, int* patch);

@@ -140,15 +140,6 @@ class Local:
         """``outs`` and ``names`` with the field force ``g`` appended (when the type has field entries)."""
         return (outs + [self.g], names + ["g_field"]) if self.nf else (outs, names)
 
-    def forcing(self):
-        """(l) -> f_e, f_w (alpha stands for alpha_0: the forcing at zero
-        accelerations), the field force and, for a coupled type, the rows of
-        ``u`` in its mass blocks, ``dz/dw`` and ``dz/deta_dot``."""
-        outs, names = self._field([self.fe, self.fw], ["f_e", "f_w"])
-        if self.nw > 3:
-            outs, names = outs + [self.Mww[3:, :], self.Mwe[3:, :]], names + ["M_uw", "M_ue"]
-        return self.function("type_forcing", [], outs, [], names)
-
     def varying(self):
         return ca.vertcat(*[self.sym[k] for k in VARYING])
 
@@ -156,15 +147,20 @@ class Local:
         outs = ca.cse([ca.SX(o) for o in outs])
         return ca.Function(name, self.args + list(extra_in), outs, list(LOCAL) + list(names_in), list(names_out))
 
-    def eliminate(self):
+    def eliminate(self, forcing=True):
         """The rhs per-type Function: ``S``, ``g``, ``X`` (ne x (nw + 1)), the pivots
-        and diagonal of ``M_ee``, and ``M_ww`` (alpha stands for alpha_0)."""
+        and diagonal of ``M_ee``, and ``M_ww`` (alpha stands for alpha_0);
+        with ``forcing`` also ``f_e``, ``f_w`` and ``M_we``, which it computes
+        anyway: the forcing function calls the same Function, so a unit
+        holds it once (C skips the stores of outputs the rhs does not ask for)."""
         X = linalg.ldl_solve(self.fac, ca.horzcat(self.Mwe.T, self.fe))
         nw = self.nw
         S = self.Mww - ca.mtimes(self.Mwe, X[:, :nw])
         g = self.fw - ca.mtimes(self.Mwe, X[:, nw])
         outs, names = self._field([S, g, X, ca.vertcat(*self.fac.pivots), ca.diag(self.Mee), self.Mww],
                                   ["S", "g", "X", "pivots", "diag_Mee", "M_ww"])
+        if forcing:
+            outs, names = outs + [self.fe, self.fw, self.Mwe], names + ["f_e", "f_w", "M_we"]
         return self.function("type", [], outs, [], names)
 
     def eliminate_tangent(self):
@@ -173,7 +169,7 @@ class Local:
         tangents of the mass blocks and of the alpha-free forcing, and
         ``M_ee^-1``: what :meth:`jvp_finish` needs once the accelerations are
         known (one pass over the local graph for the rhs and the jvp)."""
-        F = self.eliminate()
+        F = self.eliminate(forcing=False)
         y = ca.vertcat(*[self.sym[k] for k in VARYING[:-1]])
         dy = ca.SX.sym("dl", y.numel())
         d = [ca.jtimes(e, y, dy) for e in (self.Mee, self.Mwe, self.Mww, self.fe0, self.fw0)]
@@ -412,6 +408,14 @@ class Assembly:
             self.common[full] = make(full)
         return self.common[full]
 
+    def _eliminated(self, j, cols):
+        """Type j's :meth:`Local.eliminate` over its instances at ``cols``:
+        one Function for every public function of a unit (rhs, forcing)."""
+        F = self._common(f"type{j}", lambda full: self._per_type(j, self.locals[j].eliminate(), "", full))
+        n = len(self.pl.types[j].members)
+        w, eta, etad, pi, qe, alpha = cols
+        return F.call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha])
+
     def _call_type(self, j, F, suffix, cols, *extra):
         n = len(self.pl.types[j].members)
         w, eta, etad, pi, qe, alpha = cols
@@ -531,27 +535,26 @@ class Assembly:
         off = direct[k]
         return ca.MX.zeros(ne, n) if off is None else ca.reshape(src[off:off + ne * n], ne, n)
 
-    def _gathered(self, std, keys=VARYING):
-        """MX per type its local arguments ``keys`` (a prefix of
-        :data:`VARYING`; alpha is alpha_0) at ``std`` = (t, x, u, p), and,
-        for all of them, qdot: one SX function shared by the rhs, the
-        forcing (``gather``) and the functions of the position (``gather_x``)
-        for what :meth:`_direct` does not take from x."""
+    def _gathered(self, std):
+        """MX per type its local arguments (:data:`VARYING`; alpha is
+        alpha_0) at ``std`` = (t, x, u, p), and qdot: one SX function
+        (``gather``) shared by the public functions of a unit (rhs, forcing,
+        and at u = 0 those of the position) for what :meth:`_direct` does
+        not take from x."""
         eq, T = self.eq, self.pl.types
         direct = self._direct()
-        full = len(keys) == len(VARYING)
 
         def make(name):
             outs, names = [], []
             for j, cs in enumerate(self._columns()):
-                for k, c in zip(keys, cs):
+                for k, c in zip(VARYING, cs):
                     if k not in direct[j]:
                         outs.append(c)
                         names.append(f"{k}_{j}")
-            return self._sx("", [], outs + ([eq.qdot] if full else []), [], names + (["qdot"] if full else []), name)
-        res = iter(self._common("gather" if full else "gather_x", make).call(std))
-        cols = [[self._take(j, k, std[1], res) for k in keys] for j in range(len(T))]
-        return cols, (next(res) if full else None)
+            return self._sx("", [], outs + [eq.qdot], [], names + ["qdot"], name)
+        res = iter(self._common("gather", make).call(std))
+        cols = [[self._take(j, k, std[1], res) for k in VARYING] for j in range(len(T))]
+        return cols, next(res)
 
     def _gathered_tangent(self, dz):
         """As :meth:`_gathered` at (t, x, u, p), with per type the tangent
@@ -591,7 +594,7 @@ class Assembly:
         else:
             cols, qdot, dl = self._gathered_tangent(dz)
         if dz is None:
-            outs = [self._call_type(j, L.eliminate(), "type", cols[j]) for j, L in enumerate(self.locals)]
+            outs = [self._eliminated(j, cols[j]) for j in range(len(T))]
         else:
             outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], dl[j])
                     for j, L in enumerate(self.locals)]
@@ -992,9 +995,9 @@ class Assembly:
     def _position_call(self, j, F):
         """A per-type Function of (w, eta, eta_dot, t, pi) over the instances."""
         T = self.pl.types
-        if not hasattr(self, "_posG"):
-            self._posG = self._gathered(self.std0, VARYING[:4])[0]
-        w, eta, etad, pi = self._posG[j]
+        if not hasattr(self, "_posG"):     # the rhs's gathering (one Function in the unit) at u = 0
+            self._posG = self._gathered(self.std0)[0]
+        w, eta, etad, pi = self._posG[j][:4]
         n = len(T[j].members)
         return self._per_type(j, F, F.name()).call([w, eta, etad, ca.repmat(self.t, 1, n), pi])
 
@@ -1050,8 +1053,10 @@ class Assembly:
         ``u`` in its mass blocks, times ``C^T f_u / mass``."""
         T = self.pl.types
         cols = self._gathered(self.std)[0]
-        outs = [self._call_type(j, L.forcing(), "type_forcing", cols[j])
-                for j, L in enumerate(self.locals)]
+        outs = []
+        for j, L in enumerate(self.locals):    # f_e, f_w[, g_field], M_uw, M_ue: from the rhs's per-type Function
+            o, k = self._eliminated(j, cols[j]), 7 if L.nf else 6
+            outs.append([o[k], o[k + 1]] + ([o[6]] if L.nf else []) + [o[5][3:, :], o[k + 2][3:, :]])
         _, f0 = self._rest()
         fw_in = self._syms("f_w", self._nw)
         gf_in = self._field_syms("g_field")

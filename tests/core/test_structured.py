@@ -219,7 +219,7 @@ def test_c_code_holds_each_type_once(tmp_path):
     for n in (3, 9):
         c, _ = casadi_units.codegen(f"u{n}", [_structured(_hub_with(n))[0]["rhs"]])
         sizes.append(len(c))
-        assert c.count("/* s_rhs_type0:(") == 1 and "_type1" not in c
+        assert c.count("/* s_type0:(") == 1 and "_type1" not in c
     assert (sizes[1] - sizes[0]) / 6 < 5000, sizes
 
 
