@@ -207,17 +207,17 @@ int modi_deploying_rhs(double t, const double *x, const double *u, const double 
 
 int modi_deploying_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work)
 {
-  const double *cs_arg[24];
+  const double *cs_arg[26];
   double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 36009;
-  cs_fl = work + 36501;
-  piv = work + 38937;
-  psc = work + 38967;
+  cs_fw = work + 36403;
+  cs_fl = work + 36895;
+  piv = work + 39331;
+  psc = work + 39361;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -243,6 +243,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   cs_arg[21] = 0;
   cs_arg[22] = 0;
   cs_arg[23] = 0;
+  cs_arg[24] = 0;
+  cs_arg[25] = 0;
   cs_res[0] = cs_fw;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -290,6 +292,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   cs_arg[21] = 0;
   cs_arg[22] = 0;
   cs_arg[23] = 0;
+  cs_arg[24] = 0;
+  cs_arg[25] = 0;
   cs_res[0] = cs_fl;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -337,6 +341,8 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   cs_arg[21] = 0;
   cs_arg[22] = 0;
   cs_arg[23] = 0;
+  cs_arg[24] = 0;
+  cs_arg[25] = 0;
   cs_res[0] = dfdx;
   cs_res[1] = dfdu;
   cs_res[2] = dfdp;
@@ -771,17 +777,17 @@ int modi_deploying_outputs(double t, const double *x, const double *u, const dou
 
 int modi_deploying_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work)
 {
-  const double *cs_arg[24];
+  const double *cs_arg[26];
   double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 36009;
-  cs_fl = work + 36501;
-  piv = work + 38937;
-  psc = work + 38967;
+  cs_fw = work + 36403;
+  cs_fl = work + 36895;
+  piv = work + 39331;
+  psc = work + 39361;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -807,6 +813,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   cs_arg[21] = 0;
   cs_arg[22] = 0;
   cs_arg[23] = 0;
+  cs_arg[24] = 0;
+  cs_arg[25] = 0;
   cs_res[0] = cs_fw;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -854,6 +862,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   cs_arg[21] = 0;
   cs_arg[22] = 0;
   cs_arg[23] = 0;
+  cs_arg[24] = 0;
+  cs_arg[25] = 0;
   cs_res[0] = cs_fl;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -901,6 +911,8 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   cs_arg[21] = 0;
   cs_arg[22] = 0;
   cs_arg[23] = 0;
+  cs_arg[24] = 0;
+  cs_arg[25] = 0;
   cs_res[0] = A;
   cs_res[1] = B;
   cs_res[2] = 0;

@@ -213,10 +213,10 @@ const casadi_int* modi_deploying_casadi_jac_sparsity_in(casadi_int i);
 const casadi_int* modi_deploying_casadi_jac_sparsity_out(casadi_int i);
 int modi_deploying_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define modi_deploying_casadi_jac_SZ_ARG 24
+#define modi_deploying_casadi_jac_SZ_ARG 26
 #define modi_deploying_casadi_jac_SZ_RES 19
 #define modi_deploying_casadi_jac_SZ_IW 0
-#define modi_deploying_casadi_jac_SZ_W 30408
+#define modi_deploying_casadi_jac_SZ_W 30454
 void modi_deploying_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jac__casadi_int_size(void);
 int modi_deploying_casadi_jac__casadi_real_size(void);
@@ -324,7 +324,7 @@ int modi_deploying_casadi_jac_local_work_bytes(casadi_int *sz_arg, casadi_int* s
 #define modi_deploying_casadi_jac_local_SZ_ARG 21
 #define modi_deploying_casadi_jac_local_SZ_RES 9
 #define modi_deploying_casadi_jac_local_SZ_IW 0
-#define modi_deploying_casadi_jac_local_SZ_W 3170
+#define modi_deploying_casadi_jac_local_SZ_W 5570
 void modi_deploying_casadi_jac_local__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jac_local__casadi_int_size(void);
 int modi_deploying_casadi_jac_local__casadi_real_size(void);

@@ -207,17 +207,17 @@ int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, c
 
 int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work)
 {
-  const double *cs_arg[22];
+  const double *cs_arg[24];
   double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 31419;
-  cs_fl = work + 31773;
-  piv = work + 33309;
-  psc = work + 33336;
+  cs_fw = work + 31694;
+  cs_fl = work + 32048;
+  piv = work + 33584;
+  psc = work + 33611;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -241,6 +241,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   cs_arg[19] = 0;
   cs_arg[20] = 0;
   cs_arg[21] = 0;
+  cs_arg[22] = 0;
+  cs_arg[23] = 0;
   cs_res[0] = cs_fw;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -286,6 +288,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   cs_arg[19] = 0;
   cs_arg[20] = 0;
   cs_arg[21] = 0;
+  cs_arg[22] = 0;
+  cs_arg[23] = 0;
   cs_res[0] = cs_fl;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -331,6 +335,8 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   cs_arg[19] = 0;
   cs_arg[20] = 0;
   cs_arg[21] = 0;
+  cs_arg[22] = 0;
+  cs_arg[23] = 0;
   cs_res[0] = dfdx;
   cs_res[1] = dfdu;
   cs_res[2] = dfdp;
@@ -765,17 +771,17 @@ int modi_deploying_cm_shiftoff_outputs(double t, const double *x, const double *
 
 int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work)
 {
-  const double *cs_arg[22];
+  const double *cs_arg[24];
   double *cs_res[21];
   double *cs_fw;
   double *cs_fl;
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 31419;
-  cs_fl = work + 31773;
-  piv = work + 33309;
-  psc = work + 33336;
+  cs_fw = work + 31694;
+  cs_fl = work + 32048;
+  piv = work + 33584;
+  psc = work + 33611;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -799,6 +805,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   cs_arg[19] = 0;
   cs_arg[20] = 0;
   cs_arg[21] = 0;
+  cs_arg[22] = 0;
+  cs_arg[23] = 0;
   cs_res[0] = cs_fw;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -844,6 +852,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   cs_arg[19] = 0;
   cs_arg[20] = 0;
   cs_arg[21] = 0;
+  cs_arg[22] = 0;
+  cs_arg[23] = 0;
   cs_res[0] = cs_fl;
   cs_res[1] = 0;
   cs_res[2] = 0;
@@ -889,6 +899,8 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   cs_arg[19] = 0;
   cs_arg[20] = 0;
   cs_arg[21] = 0;
+  cs_arg[22] = 0;
+  cs_arg[23] = 0;
   cs_res[0] = A;
   cs_res[1] = B;
   cs_res[2] = 0;

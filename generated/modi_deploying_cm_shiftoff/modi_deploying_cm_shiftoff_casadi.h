@@ -213,10 +213,10 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_jac_sparsity_in(casadi_int i
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jac_sparsity_out(casadi_int i);
 int modi_deploying_cm_shiftoff_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define modi_deploying_cm_shiftoff_casadi_jac_SZ_ARG 22
+#define modi_deploying_cm_shiftoff_casadi_jac_SZ_ARG 24
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_RES 15
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 27852
+#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 27893
 void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void);
@@ -324,7 +324,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_local_work_bytes(casadi_int *sz_arg, c
 #define modi_deploying_cm_shiftoff_casadi_jac_local_SZ_ARG 21
 #define modi_deploying_cm_shiftoff_casadi_jac_local_SZ_RES 9
 #define modi_deploying_cm_shiftoff_casadi_jac_local_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jac_local_SZ_W 2181
+#define modi_deploying_cm_shiftoff_casadi_jac_local_SZ_W 3123
 void modi_deploying_cm_shiftoff_casadi_jac_local__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jac_local__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jac_local__casadi_real_size(void);

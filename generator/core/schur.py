@@ -878,7 +878,10 @@ class Assembly:
               for j, cs in enumerate(cols)]
         # the shared columns of every instance in one sweep: the hub's terms
         # they all hold (alpha_0, the gathered u) are differentiated once
-        flat = [lk for lj in ls for lk in lj]
+        # per type, the constant maps D_c with dl_c/dz_sh = D_c dl_0/dz_sh when the
+        # instances' rows are signed copies of the first's: its rows only, D_c in the chain
+        dmaps = [_signed_copies(lj, z_sh, ah, grows[j]) for j, lj in enumerate(ls)]
+        flat = [lk for lj, dm in zip(ls, dmaps) for lk in (lj if dm is None else lj[:1])]
         ng = 0 if self.cp is None else self.gathered.numel()      # and those of the gathered (u, lambda)
         G_all = ca.jacobian(ca.vertcat(*flat, *([self.gathered] if ng else [])), z_sh)
         offs = np.cumsum([0] + [lk.numel() for lk in flat])
@@ -890,19 +893,21 @@ class Assembly:
             keep = [i for i in range(nl) if i not in set(grows[j])]
             sel = ca.DM(ca.Sparsity.triplet(nl, nl, keep, keep), 1.0)
             for c, inst in enumerate(ty.members):
-                Gs_k = G_all[int(offs[k_inst]):int(offs[k_inst + 1]), :]
-                k_inst += 1
                 Go_k = ca.jacobian(ls[j][c], z_own[k_own:k_own + 2 * len(inst.speeds)])
                 if grows[j]:           # the gathered rows: in the rank-6 term, shared and own columns
-                    Gs_k, Go_k = (ca.vertcat(ca.mtimes(sel, G[:nl, :]), G[nl:, :]) for G in (Gs_k, Go_k))
-                Gs.append(Gs_k)
+                    Go_k = ca.vertcat(ca.mtimes(sel, Go_k[:nl, :]), Go_k[nl:, :])
                 Go.append(Go_k)
                 k_own += 2 * len(inst.speeds)
+                if dmaps[j] is not None and c:
+                    continue
+                Gs_k = G_all[int(offs[k_inst]):int(offs[k_inst + 1]), :]
+                k_inst += 1
+                Gs.append(ca.vertcat(ca.mtimes(sel, Gs_k[:nl, :]), Gs_k[nl:, :]) if grows[j] else Gs_k)
             ps, po = _union(Gs), _union(Go)
             gs.append(ca.horzcat(*[ca.project(g, ps) for g in Gs]))
             go.append(ca.horzcat(*[ca.project(g, po) for g in Go]))
             bs.append(self._bblock(j))
-            chains.append(self._chain(j, jfs[j], ps, po, nH, grows[j]))
+            chains.append(self._chain(j, jfs[j], ps, po, nH, grows[j], None if dmaps[j] is None else _union(dmaps[j])))
         Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
@@ -928,8 +933,9 @@ class Assembly:
             n, ne = len(T[j].members), self.locals[j].ne
             field = [outs[j][3], bp_out[j]] if self.locals[j].nf else []
             cg = [ct_out[j]] if grows[j] else []
+            dm = [] if dmaps[j] is None else [ca.MX(ca.horzcat(*[ca.project(D, _union(dmaps[j])) for D in dmaps[j]]))]
             res = chains[j].call([outs[j][0], outs[j][1], Ho[4 + j], Ho[4 + nT + j],
-                                  Ho[4 + 2 * nT + j], r["X"][j]] + field + cg)
+                                  Ho[4 + 2 * nT + j], r["X"][j]] + field + cg + dm)
             ysT, yo, rs, ro, uT = res[:5]
             YsT.append(ysT)                       # [Y_1^T ... Y_n^T]: the stacked rows, transposed
             UT.append(uT)
@@ -958,14 +964,18 @@ class Assembly:
         Jv = _runs(Jv, self._order(), 0)
         return ca.densify(ca.vertcat(dqm, _runs(Jv, _inverse(shared + own), 1)))
 
-    def _chain(self, j, jf, ps, po, nH, grows=()):
+    def _chain(self, j, jf, ps, po, nH, grows=(), dsp=None):
         """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X
-        [, Q_field, B_field] [, C^T]) -> Y_shared^T, Y_own, B^T Q G_shared,
+        [, Q_field, B_field] [, C^T] [, D]) -> Y_shared^T, Y_own, B^T Q G_shared,
         B^T Q G_own, (X_w B)^T [, (P_g C_g)^T, B^T Q_g C_g] with Y = P G
         (``ps``, ``po``: the patterns of the G blocks; with field entries
         ``B^T Q`` has ``B_pi^T dg/dl`` too; ``grows``: the columns of the
         gathered ``(u, lambda)``, ``C_g = diag(C^T, C^T)``; ``jf``: the type's
-        local Jacobian function, whose output patterns P, Q and Q_field keep)."""
+        local Jacobian function, whose output patterns P, Q and Q_field keep;
+        ``dsp``: the pattern of the instances' maps ``D`` of
+        :func:`_signed_copies`, when ``G_shared`` is the first instance's,
+        the same for all: each instance's is ``D G_shared``, and the products
+        are taken as ``(P D) G_shared``)."""
         ne, nf, nw = self.locals[j].ne, self.locals[j].nf, self.locals[j].nw
         P, Q = ca.SX.sym("P", jf.sparsity_out(0)), ca.SX.sym("Q", jf.sparsity_out(1))
         nl = P.size2()
@@ -978,9 +988,12 @@ class Assembly:
             lifts.append((Bp, Qg))
             ins, names = ins + [Qg, Bp], names + ["Q_field", "B_field"]
 
-        def lifted(G):             # B^T Q G (+ B_pi^T Q_field G): the narrow products first
-            return sum((ca.mtimes(Bk.T, ca.mtimes(Qk, G)) for Bk, Qk in lifts), ca.SX(nH, G.size2()))
-        outs = [ca.mtimes(P, Gs).T, ca.mtimes(P, Go), lifted(Gs), lifted(Go), ca.mtimes(X[:, :nw], B).T]
+        def lifted(G, D=None):     # B^T Q G (+ B_pi^T Q_field G): the narrow products first
+            return sum((ca.mtimes(Bk.T, ca.mtimes(Qk if D is None else ca.mtimes(Qk, D), G)) for Bk, Qk in lifts),
+                       ca.SX(nH, G.size2()))
+        D = None if dsp is None else ca.SX.sym("D", dsp)
+        outs = [ca.mtimes(P if D is None else ca.mtimes(P, D), Gs).T, ca.mtimes(P, Go), lifted(Gs, D), lifted(Go),
+                ca.mtimes(X[:, :nw], B).T]
         onames = ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"]
         if grows:
             Ct = ca.SX.sym("C_T", 3, 3)
@@ -989,6 +1002,8 @@ class Assembly:
             ins, names = ins + [Ct], names + ["C_T"]
             outs += [ca.mtimes(P[:, grows], Cg).T, lifted(ca.mtimes(sel, Cg))]
             onames += ["U_g_T", "V_g"]
+        if D is not None:
+            ins, names = ins + [D], names + ["D"]
         F = ca.Function("chain", ins, [ca.densify(o) for o in ca.cse(outs)], names, onames)
         return self._per_type(j, F, "chain")
 
@@ -1149,6 +1164,52 @@ class Assembly:
         return self._per_type(j, F, "proj")(X, vb)
 
 
+#: Depth to which :func:`_signed_copies` compares two expressions.
+_COPY_DEPTH = 2
+
+
+def _signed_copies(lj, z, ah, grows=()):
+    """For the local argument vectors ``lj`` of a type's instances (linear in
+    the hub accelerations ``ah``: ``alpha = alpha_0 + B a_h``), the constant
+    matrices ``D_c`` with ``d l_c/dz = D_c d l_0/dz``, when every row of
+    each ``l_c`` that depends on ``z`` is plus or minus a row of ``l_0``: its
+    part at ``a_h = 0`` and its ``a_h`` coefficients are, as expressions,
+    those of the row times the sign (rows of the gathered ``grows`` with
+    rows of ``grows``).  Instances along signed-permutation axes of one frame
+    with the same other arguments are such copies (Modi's six beams).  The
+    two rows are then the same function, so ``D_c`` holds exactly (to
+    rounding: the first instance's graph is differentiated).  None
+    otherwise, or for one instance."""
+    if len(lj) < 2:
+        return None
+    n = lj[0].numel()
+    # merged first: copies built apart (each instance's frame acceleration) become one node
+    base = _cse(ca.substitute(ca.vertcat(*lj), ah, ca.SX.zeros(ah.numel())))
+    coef = _cse(ca.jacobian(ca.vertcat(*lj), ah))
+    parts = [(base[c * n:(c + 1) * n], coef[c * n:(c + 1) * n, :]) for c in range(len(lj))]
+    (b0, k0), gr = parts[0], set(grows)
+    dep0 = [r for r in range(n) if ca.depends_on(lj[0][r], z)]
+
+    def same(bc, kc, r, r2, s):
+        return ca.is_equal(bc[r], s * b0[r2], _COPY_DEPTH) and all(
+            ca.is_equal(kc[r, i], s * k0[r2, i], _COPY_DEPTH) for i in range(ah.numel()))
+    maps = [ca.DM(ca.Sparsity.triplet(n, n, dep0, dep0), 1.0)]
+    for c, (bc, kc) in enumerate(parts[1:], 1):
+        rows, cols, vals = [], [], []
+        for r in range(n):
+            if not ca.depends_on(lj[c][r], z):
+                continue
+            hit = next(((r2, s) for r2 in dep0 if (r2 in gr) == (r in gr) for s in (1.0, -1.0)
+                        if same(bc, kc, r, r2, s)), None)
+            if hit is None:
+                return None
+            rows.append(r)
+            cols.append(hit[0])
+            vals.append(hit[1])
+        maps.append(ca.DM.triplet(rows, cols, ca.DM(vals), n, n))     # values in the triplets' order
+    return maps
+
+
 def _union(mats):
     """The union of the sparsity patterns of same-shape matrices."""
     sp = mats[0].sparsity()
@@ -1200,7 +1261,10 @@ STAGE_OUTPUT = {"forward": "fw", "jac_local": "fl"}
 
 
 def _stacked(vals):
-    return ca.vertcat(*[ca.vec(v) for v in vals])
+    """The structural non-zeros of ``vals`` stacked: a dense vector, whose
+    pattern CasADi's C gives in one line (a sparse one is an array of all
+    its rows: 15 KB for the headline's jac_local output)."""
+    return ca.vertcat(*[v.nz[:] for v in vals])
 
 
 def _staged(groups, outs, std, extra, prefix, name, names_in, names_out):
@@ -1211,14 +1275,13 @@ def _staged(groups, outs, std, extra, prefix, name, names_in, names_out):
     ``split``)."""
     ins, vals, pieces = [], [], []
     for stage, vs in groups:
-        # on the stage output's pattern: C passes only its structural non-zeros
-        s = ca.MX.sym(STAGE_OUTPUT[stage], _stacked(vs).sparsity())
+        s = ca.MX.sym(STAGE_OUTPUT[stage], sum(v.nnz() for v in vs))
         ins.append(s)
         k = 0
-        for v in vs:
+        for v in vs:           # each value on its own pattern, from its non-zeros (no copy)
             vals.append(v)
-            pieces.append(ca.reshape(s[k:k + v.numel()], v.size1(), v.size2()))
-            k += v.numel()
+            pieces.append(ca.MX(v.sparsity(), s[k:k + v.nnz()]))
+            k += v.nnz()
     # graph_substitute leaves an output that is itself a substituted value (the pivots)
     staged = [next((q for v, q in zip(vals, pieces) if ca.is_equal(o, v)), o) for o in outs]
     staged = ca.graph_substitute(staged, vals, pieces)

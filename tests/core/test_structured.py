@@ -293,6 +293,29 @@ def test_modi_with_the_mass_centre_held_takes_the_structured_path():
     _modi_against_the_engine(m, 11)
 
 
+def _shared_columns_blocks(m):
+    """The number of instances whose d l/dz_shared the jac's hub function
+    outputs for the first type (the width of G_shared_0 over the shared
+    columns)."""
+    F, eq = _structured(m)
+    hub = next(f for f in F["jac"].find_functions() if f.name().endswith("hub_jac"))
+    R = hub.sparsity_out(hub.index_out("R_shared"))
+    return hub.sparsity_out(hub.index_out("G_shared_0")).size2() // R.size2()
+
+
+def test_signed_copies_share_the_shared_columns():
+    """Modi's six beams lie along +-x, +-y, +-z of one frame with the same
+    arguments: each one's local arguments are, row by row, plus or minus the
+    first one's, so the jac differentiates the first one's only and maps it
+    (schur._signed_copies; the equality with the engine is
+    test_modi_with_the_mass_centre_held_takes_the_structured_path). The
+    hub + beams vehicle, roots and axes all different, keeps one block per
+    instance."""
+    assert _shared_columns_blocks(generator.load("modi_deploying", cm_shift="off")) == 1
+    assert _shared_columns_blocks(sm.hub_beams()) == len(structured.plan(sm.hub_beams().equations(),
+                                                                          min_states=0).types[0].members)
+
+
 def _modi_against_the_engine(m, seed):
     """rhs, jvp, vjp and the dense jac of a modi_deploying variant against
     the engine's (TOL) at two points inside the deployment (t in 50..550 s,
