@@ -88,6 +88,50 @@ def test_fmu_matches_python_integrator(fmus, name, kind):
     assert err <= FMU_TOL, err
 
 
+def test_fmu_of_a_structured_vehicle_holds_its_staged_units(tmp_path):
+    """A vehicle on the structured path (tests/structured_models.py's
+    hub_beams, 43 states) calls its jac in stages, one of them in a unit of
+    its own (jac_local): the FMU ships, lists and compiles every unit
+    (-Werror, so the binary links), FMPy validates it, and its Model
+    Exchange derivatives at a state equal CasADi's rhs to 1e-12 (the same
+    graph: TOL of test_codegen's C against CasADi).  Its trajectories are not
+    compared: the modes are stiff, and FMPy's CVode at its tolerances drifts
+    by ~1e-6 from a tight reference."""
+    import ctypes
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Model
+    sys.path.insert(0, os.path.join(ROOT, "tests"))
+    import structured_models as sm
+    m = sm.hub_beams()
+    path = str(tmp_path / "hb.fmu")
+    fmu.build_fmu(m, path, variant="hb", extra=("-Werror",))
+    assert validate_fmu(path) == []
+    with zipfile.ZipFile(path) as zf:
+        names = set(zf.namelist())
+        xml = ET.fromstring(zf.read("modelDescription.xml"))
+    listed = {f.get("name") for f in xml.iter("File")}
+    units = {n[len("sources/"):] for n in names if n.startswith("sources/") and n.endswith(".c")}
+    assert "hb_casadi_jac_local.c" in units and units == listed
+    md = read_model_description(path)
+    inst = FMU2Model(guid=md.guid, unzipDirectory=extract(path, unzipdir=str(tmp_path / "hb")),
+                     modelIdentifier=md.modelExchange.modelIdentifier, instanceName="hb")
+    inst.instantiate()
+    inst.setupExperiment(startTime=0.0)
+    inst.enterInitializationMode()
+    inst.exitInitializationMode()
+    inst.enterContinuousTimeMode()
+    nx = md.numberOfContinuousStates
+    x = 0.1 * np.random.default_rng(0).standard_normal(nx)
+    inst.setTime(0.3)
+    inst.setContinuousStates((ctypes.c_double * nx)(*x), nx)
+    dx = (ctypes.c_double * nx)()
+    inst.getDerivatives(dx, nx)
+    inst.terminate()
+    inst.freeInstance()
+    ref = np.array(m.functions()["rhs"](0.3, x, np.zeros(m.u.numel()), np.array(m.param_vector(), float))[0]).ravel()
+    assert np.max(np.abs(np.array(dx) - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
 def test_fmu_parameters_are_tunable_and_outputs_computed(fmus):
     """Start values of parameters change the dynamics as in Python; the named
     outputs are the model's."""
