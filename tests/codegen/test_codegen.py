@@ -150,6 +150,32 @@ def test_c_equals_casadi(variant, seed):
     assert _rel(lib.outputs(t, x, u, p), F["outputs"](t, x, u, p)) <= TOL_CASADI
 
 
+def test_structured_vehicle_with_sparse_jacobians(tmp_path):
+    """hub_beams (43 states, the structured path) written with
+    jacobian="sparse": the structured rhs, jvp and staged vjp (its forward
+    pass in the base unit) beside the straight-line compressed-column jac,
+    so no jac_local unit; the C (-Werror) equals the CasADi Functions of the
+    same layout (TOL_CASADI), and the jac's blocks equal the dense table's."""
+    from generator.app import export
+    from generator.codegen import build
+    from generator.core import functions
+    import structured_models as sm
+    m = sm.hub_beams()
+    d = str(tmp_path)
+    export.write_variant(m, d, "hbs", "sparse")
+    assert not any("jac_local" in n for n in variant_sources(d))
+    lib = build.load(d, extra=("-Werror",))
+    F = functions.build(m.equations(), "sparse")
+    x, u, p = cs.random_point(lib, 3)
+    t = 0.37
+    assert _rel(lib.rhs(t, x, u, p), F["rhs"](t, x, u, p)[0]) <= TOL_CASADI
+    b = np.random.default_rng(5).standard_normal(lib.nx)
+    for a, r in zip(lib.vjp(t, x, u, p, b), F["vjp"](t, x, u, p, b)[:3]):
+        assert _rel(a, r) <= TOL_CASADI
+    for a, r in zip(lib.jac(t, x, u, p), m.functions()["jac"](t, x, u, p)[:3]):
+        assert _rel(a, np.array(r, float).reshape(lib.nx, -1)) <= TOL_CASADI
+
+
 def test_operating_point_params_and_names(variant):
     lib = cs.library(variant)
     m, F, eq = _casadi(variant)
