@@ -184,7 +184,8 @@ def build_fmu(model, path, params=None, variant=None, cc=None, cs_max_step=CS_MA
                 with open(os.path.join(d, os.path.basename(name)), "wb") as fh:
                     fh.write(data)
         so = os.path.join(d, variant + ext)
-        _build.compile_library([os.path.join(d, os.path.basename(n)) for n in files   # fmu_sources
+        # the C files it ships: fmu_sources, as modelDescription.xml lists them
+        _build.compile_library([os.path.join(d, os.path.basename(n)) for n in files
                                 if n.startswith("sources/") and n.endswith(".c")],
                                so, cc=shlex.join(cmd), include_dirs=[d],
                                extra=FMU_FLAGS + tuple(extra))

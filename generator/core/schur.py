@@ -412,14 +412,16 @@ class Assembly:
         """Type j's :meth:`Local.eliminate` over its instances at ``cols``:
         one Function for every public function of a unit (rhs, forcing)."""
         F = self._common(f"type{j}", lambda full: self._per_type(j, self.locals[j].eliminate(), "", full))
-        n = len(self.pl.types[j].members)
-        w, eta, etad, pi, qe, alpha = cols
-        return F.call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha])
+        return self._call_mapped(j, F, cols)
 
     def _call_type(self, j, F, suffix, cols, *extra):
+        return self._call_mapped(j, self._per_type(j, F, suffix), cols, *extra)
+
+    def _call_mapped(self, j, F, cols, *extra):
+        """The mapped per-type Function ``F`` at type j's local arguments ``cols`` (and ``extra``)."""
         n = len(self.pl.types[j].members)
         w, eta, etad, pi, qe, alpha = cols
-        return self._per_type(j, F, suffix).call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha, *extra])
+        return F.call([w, eta, etad, ca.repmat(self.t, 1, n), pi, qe, alpha, *extra])
 
     def _rest(self):
         """``(M0, f0)`` (SX) of the hub unknowns from the energies outside the
@@ -881,6 +883,7 @@ class Assembly:
         # per type, the constant maps D_c with dl_c/dz_sh = D_c dl_0/dz_sh when the
         # instances' rows are signed copies of the first's: its rows only, D_c in the chain
         dmaps = [_signed_copies(lj, z_sh, ah, grows[j]) for j, lj in enumerate(ls)]
+        dsps = [None if dm is None else _union(dm) for dm in dmaps]
         flat = [lk for lj, dm in zip(ls, dmaps) for lk in (lj if dm is None else lj[:1])]
         ng = 0 if self.cp is None else self.gathered.numel()      # and those of the gathered (u, lambda)
         G_all = ca.jacobian(ca.vertcat(*flat, *([self.gathered] if ng else [])), z_sh)
@@ -907,7 +910,7 @@ class Assembly:
             gs.append(ca.horzcat(*[ca.project(g, ps) for g in Gs]))
             go.append(ca.horzcat(*[ca.project(g, po) for g in Go]))
             bs.append(self._bblock(j))
-            chains.append(self._chain(j, jfs[j], ps, po, nH, grows[j], None if dmaps[j] is None else _union(dmaps[j])))
+            chains.append(self._chain(j, jfs[j], ps, po, nH, grows[j], dsps[j]))
         Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
         dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
@@ -933,7 +936,7 @@ class Assembly:
             n, ne = len(T[j].members), self.locals[j].ne
             field = [outs[j][3], bp_out[j]] if self.locals[j].nf else []
             cg = [ct_out[j]] if grows[j] else []
-            dm = [] if dmaps[j] is None else [ca.MX(ca.horzcat(*[ca.project(D, _union(dmaps[j])) for D in dmaps[j]]))]
+            dm = [] if dmaps[j] is None else [ca.MX(ca.horzcat(*[ca.project(D, dsps[j]) for D in dmaps[j]]))]
             res = chains[j].call([outs[j][0], outs[j][1], Ho[4 + j], Ho[4 + nT + j],
                                   Ho[4 + 2 * nT + j], r["X"][j]] + field + cg + dm)
             ysT, yo, rs, ro, uT = res[:5]
