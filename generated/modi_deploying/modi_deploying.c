@@ -148,8 +148,8 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1641;
-  psc = work + 1671;
+  piv = work + 1662;
+  psc = work + 1692;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -201,7 +201,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1701];
+  double work[1722];
   return modi_deploying_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -214,10 +214,10 @@ int modi_deploying_jac_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 36403;
-  cs_fl = work + 36895;
-  piv = work + 39331;
-  psc = work + 39361;
+  cs_fw = work + 37347;
+  cs_fl = work + 37839;
+  piv = work + 40275;
+  psc = work + 40305;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -378,8 +378,8 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 3857;
-  psc = work + 3887;
+  piv = work + 3878;
+  psc = work + 3908;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(dx, 54) || !modi_deploying_finite_(du, 0) || !modi_deploying_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -457,7 +457,7 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[3917];
+  double work[3938];
   return modi_deploying_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -593,8 +593,8 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 7788;
-  psc = work + 7818;
+  piv = work + 7790;
+  psc = work + 7820;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -726,7 +726,7 @@ int modi_deploying_energy_w(double t, const double *x, const double *p, double *
 
 int modi_deploying_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[495];
+  double work[497];
   return modi_deploying_energy_w(t, x, p, e, work);
 }
 
@@ -784,10 +784,10 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 36403;
-  cs_fl = work + 36895;
-  piv = work + 39331;
-  psc = work + 39361;
+  cs_fw = work + 37347;
+  cs_fl = work + 37839;
+  piv = work + 40275;
+  psc = work + 40305;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 951;
-  psc = work + 978;
+  piv = work + 971;
+  psc = work + 998;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -201,7 +201,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1005];
+  double work[1025];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -214,10 +214,10 @@ int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 31694;
-  cs_fl = work + 32048;
-  piv = work + 33584;
-  psc = work + 33611;
+  cs_fw = work + 31966;
+  cs_fl = work + 32320;
+  piv = work + 33856;
+  psc = work + 33883;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -372,8 +372,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2063;
-  psc = work + 2090;
+  piv = work + 2083;
+  psc = work + 2110;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -451,7 +451,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2117];
+  double work[2137];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -587,8 +587,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4330;
-  psc = work + 4357;
+  piv = work + 4335;
+  psc = work + 4362;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -720,7 +720,7 @@ int modi_deploying_cm_shiftoff_energy_w(double t, const double *x, const double 
 
 int modi_deploying_cm_shiftoff_energy(double t, const double *x, const double *p, double *e)
 {
-  double work[377];
+  double work[382];
   return modi_deploying_cm_shiftoff_energy_w(t, x, p, e, work);
 }
 
@@ -778,10 +778,10 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  cs_fw = work + 31694;
-  cs_fl = work + 32048;
-  piv = work + 33584;
-  psc = work + 33611;
+  cs_fw = work + 31966;
+  cs_fl = work + 32320;
+  piv = work + 33856;
+  psc = work + 33883;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

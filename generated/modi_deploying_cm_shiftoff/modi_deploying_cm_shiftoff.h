@@ -198,7 +198,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_CM_SHIFTOFF_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "b192448139f64bd53221dcfacd22b62b1c7aa96c7391a21fc63515fbeba50ae5"  /* sha256 of modi_deploying_cm_shiftoff.json */
+#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "eadb2edc5ac1421f06514c3eb03c286cfad8d21bc6f5eceab12eebf2b28098e7"  /* sha256 of modi_deploying_cm_shiftoff.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NX 54  /* states: coordinates then speeds */
@@ -211,7 +211,7 @@ enum flexgen_status {
 #define MODI_DEPLOYING_CM_SHIFTOFF_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 33638
+#define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 33910
 /* the most doubles of temporaries a call keeps on the stack beyond the work */
 #define MODI_DEPLOYING_CM_SHIFTOFF_STACK_DOUBLES 597
 #define MODI_DEPLOYING_CM_SHIFTOFF_HAS_MOMENTUM 1
@@ -279,7 +279,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_jac: it needs 33638 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_jac: it needs 33910 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_jac_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work);
 
@@ -352,7 +352,7 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_mass_matrix: it needs 4384 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_mass_matrix: it needs 4389 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_mass_matrix_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const double *p, double *M, double *work);
 
@@ -449,7 +449,7 @@ int modi_deploying_cm_shiftoff_outputs_w(double t, const double *x, const double
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_linearize: it needs 33638 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_linearize: it needs 33910 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_linearize_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 
@@ -474,7 +474,7 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
  *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
  *   (p or work NULL).
  */
-/* No plain modi_deploying_cm_shiftoff_check_params: it needs 4443 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_check_params: it needs 4448 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_check_params_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_check_params_w(const double *p, int *bad_index, double *work);
 
@@ -495,7 +495,7 @@ int modi_deploying_cm_shiftoff_check_params_w(const double *p, int *bad_index, d
  *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
  *   FLEXGEN_BAD_ARG).
  */
-/* No plain modi_deploying_cm_shiftoff_operating_point: it needs 4443 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_operating_point: it needs 4448 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_operating_point_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_operating_point_w(const double *p, double *x0, double *u0, double *work);
 

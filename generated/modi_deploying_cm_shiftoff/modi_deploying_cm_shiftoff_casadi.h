@@ -54,7 +54,7 @@ int modi_deploying_cm_shiftoff_casadi_energy_work_bytes(casadi_int *sz_arg, casa
 #define modi_deploying_cm_shiftoff_casadi_energy_SZ_ARG 13
 #define modi_deploying_cm_shiftoff_casadi_energy_SZ_RES 9
 #define modi_deploying_cm_shiftoff_casadi_energy_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_energy_SZ_W 260
+#define modi_deploying_cm_shiftoff_casadi_energy_SZ_W 265
 int modi_deploying_cm_shiftoff_casadi_forcing(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_forcing_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_forcing_release(int mem);
@@ -90,7 +90,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work_bytes(casadi_int *sz_arg,
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_ARG 13
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_RES 17
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4213
+#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4218
 int modi_deploying_cm_shiftoff_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_momentum_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_momentum_release(int mem);
@@ -162,7 +162,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_RES 23
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 804
+#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 824
 int modi_deploying_cm_shiftoff_casadi_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_forward_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_forward_release(int mem);
@@ -180,7 +180,7 @@ int modi_deploying_cm_shiftoff_casadi_forward_work_bytes(casadi_int *sz_arg, cas
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_RES 21
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_forward_SZ_W 771
+#define modi_deploying_cm_shiftoff_casadi_forward_SZ_W 791
 void modi_deploying_cm_shiftoff_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi__casadi_real_size(void);
@@ -216,7 +216,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_ARG 24
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_RES 15
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 27893
+#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 28165
 void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void);
@@ -252,7 +252,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_ARG 31
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_RES 36
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1902
+#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1922
 void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_real_size(void);

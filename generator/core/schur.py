@@ -542,7 +542,9 @@ class Assembly:
         alpha_0) at ``std`` = (t, x, u, p), and qdot: one SX function
         (``gather``) shared by the public functions of a unit (rhs, forcing,
         and at u = 0 those of the position) for what :meth:`_direct` does
-        not take from x."""
+        not take from x; and the values of the hub solve's terms in
+        (t, x, u, p) alone (:meth:`_hub_solve`), which share the gathering's
+        (the orbit, the frame's rotation)."""
         eq, T = self.eq, self.pl.types
         direct = self._direct()
 
@@ -553,34 +555,38 @@ class Assembly:
                     if k not in direct[j]:
                         outs.append(c)
                         names.append(f"{k}_{j}")
-            return self._sx("", [], outs + [eq.qdot], [], names + ["qdot"], name)
+            return self._sx("", [], outs + [eq.qdot, self._hub_solve()[1]], [], names + ["qdot", "hub_std"], name)
         res = iter(self._common("gather", make).call(std))
         cols = [[self._take(j, k, std[1], res) for k in VARYING] for j in range(len(T))]
-        return cols, next(res)
+        return cols, next(res), next(res)
 
     def _gathered_tangent(self, dz):
         """As :meth:`_gathered` at (t, x, u, p), with per type the tangent
-        ``dl`` (rows: VARYING but alpha) in the MX direction ``dz`` of (x, u, p)."""
+        ``dl`` (rows: VARYING but alpha) in the MX direction ``dz`` of (x, u, p)
+        and that of alpha_0 (``d_alpha_0``: alpha_0 is known before the hub
+        solve, and its terms, the frame's acceleration, share the
+        tangents of the others)."""
         eq, T = self.eq, self.pl.types
         z = ca.vertcat(eq.x, eq.u, eq.p)
         dzs = ca.SX.sym("dz", z.numel())
         direct = self._direct()
         vals, tans, names, tnames = [], [], [], []
         for j, cs in enumerate(self._columns()):
-            for i, (k, c) in enumerate(zip(VARYING, cs)):
+            for k, c in zip(VARYING, cs):
                 if k not in direct[j]:
                     vals.append(c)
                     names.append(f"{k}_{j}")
-                    if i < 5:
-                        tans.append(ca.densify(ca.reshape(ca.jtimes(ca.vec(c), z, dzs), c.size1(), c.size2())))
-                        tnames.append(f"d{k}_{j}")
-        G = self._sx("gather_t", [dzs], vals + [eq.qdot] + tans, ["dz"], names + ["qdot"] + tnames)(*self.std, dz)
-        val, qdot, tan = iter(G[:len(vals)]), G[len(vals)], iter(G[len(vals) + 1:])
-        cols, dl = [], []
+                    tans.append(ca.densify(ca.reshape(ca.jtimes(ca.vec(c), z, dzs), c.size1(), c.size2())))
+                    tnames.append(f"d{k}_{j}")
+        G = self._sx("gather_t", [dzs], vals + [eq.qdot] + tans + [self._hub_solve()[1]], ["dz"],
+                     names + ["qdot"] + tnames + ["hub_std"])(*self.std, dz)
+        val, qdot, tan = iter(G[:len(vals)]), G[len(vals)], iter(G[len(vals) + 1:-1])
+        cols, dl, dal = [], [], []
         for j in range(len(T)):
             cols.append([self._take(j, k, self.x, val) for k in VARYING])
             dl.append(ca.vertcat(*[self._take(j, k, dz, tan) for k in VARYING[:5]]))
-        return cols, qdot, dl
+            dal.append(self._take(j, "alpha", dz, tan))
+        return cols, qdot, dl, dal, G[-1]
 
     # ----- the public functions' graphs -----------------------------------
     def rhs(self, dz=None):
@@ -592,29 +598,17 @@ class Assembly:
             return self._rhs
         eq, m, T = self.eq, self.m, self.pl.types
         if dz is None:
-            cols, qdot = self._gathered(self.std)
+            cols, qdot, hub_std = self._gathered(self.std)
         else:
-            cols, qdot, dl = self._gathered_tangent(dz)
+            cols, qdot, dl, dal, hub_std = self._gathered_tangent(dz)
         if dz is None:
             outs = [self._eliminated(j, cols[j]) for j in range(len(T))]
         else:
             outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], dl[j])
                     for j, L in enumerate(self.locals)]
-        nH = self.nHe
         sums = self._lifted([(o[0], o[1], o[5]) for o in outs])     # sum B^T S B, sum B^T g, diag sum B^T M_ww B
-        Si, gi, di = ca.SX.sym("S_i", nH, nH), ca.SX.sym("g_i", nH), ca.SX.sym("d_i", nH)
-        gf_in = self._field_syms("g_field")
         gf = [outs[j][6] for j in self.fj]
-        M0, f0 = self._rest()
-        S = M0 + Si
-        fac = linalg.ldl(S)
-        a = linalg.ldl_solve(fac, f0 + gi + self._liftp(gf_in))
-        diag = ca.diag(M0) + di
-        piv = ca.vertcat(*fac.pivots) if nH else ca.SX(0, 1)
-        hub = self._sx("hub", [Si, gi, di] + gf_in, [a, piv, ca.fabs(diag), S] + self._down(a),
-                       ["S_instances", "g_instances", "diag_instances"] + [f"g_field_{j}" for j in self.fj],
-                       ["a_h", "pivots", "scale", "S"] + [f"a_w_{j}" for j in range(len(T))])
-        Hout = hub(*self.std, *sums, *gf)
+        Hout = self._hub_solve()[0](*self.std, *sums, *gf, hub_std)
         Hout = list(Hout[:3]) + list(Hout[4:]) + [Hout[3]]
         a_h = Hout[0]
         a_e = [self._back(j, "back", outs[j][2], None, Hout[3 + j]) for j in range(len(T))]
@@ -623,9 +617,35 @@ class Assembly:
         scale = self._stack_aux(Hout[2], [ca.fabs(o[4]) for o in outs])
         self._rhs = dict(xdot=xdot, pivots=pivots, scale=scale, a_h=a_h, a_e=a_e, X=[o[2] for o in outs],
                          S_hub=Hout[-1], M_ww=[o[5] for o in outs], cols=cols, g_field=gf,
-                         a_w=[Hout[3 + j] for j in range(len(T))],
+                         a_w=[Hout[3 + j] for j in range(len(T))], d_alpha_0=None if dz is None else dal,
                          tangents=[o[6 + (self.locals[j].nf > 0):] for j, o in enumerate(outs)])
         return self._rhs
+
+    def _hub_solve(self):
+        """``(F, e)``: the hub solve ``(t, x, u, p, sum S, sum g, diag, g_field,
+        hub_std) -> a_h, pivots, scales, S, B a_h`` per type, and ``e`` (SX),
+        the values of its terms in (t, x, u, p) alone, ``hub_std``, which the
+        gathering computes (:func:`casadi.extract_parametric`; the hub's
+        forcing shares the gathering's orbit and rotation: 20 % fewer
+        operations in the two at the headline).  One Function in every unit."""
+        def make(full):
+            T, nH, eq = self.pl.types, self.nHe, self.eq
+            Si, gi, di = ca.SX.sym("S_i", nH, nH), ca.SX.sym("g_i", nH), ca.SX.sym("d_i", nH)
+            gf_in = self._field_syms("g_field")
+            M0, f0 = self._rest()
+            S = M0 + Si
+            fac = linalg.ldl(S)
+            a = linalg.ldl_solve(fac, f0 + gi + self._liftp(gf_in))
+            diag = ca.diag(M0) + di
+            piv = ca.vertcat(*fac.pivots) if nH else ca.SX(0, 1)
+            outs = ca.cse([ca.SX(o) for o in [a, piv, ca.fabs(diag), S] + self._down(a)])
+            outs, syms, vals = ca.extract_parametric(outs, ca.vertcat(eq.t, eq.x, eq.u, eq.p))
+            e = ca.vertcat(*syms) if syms else ca.SX(0, 1)
+            F = self._sx("", [Si, gi, di] + gf_in + [e], outs,
+                         ["S_instances", "g_instances", "diag_instances"] + [f"g_field_{j}" for j in self.fj]
+                         + ["hub_std"], ["a_h", "pivots", "scale", "S"] + [f"a_w_{j}" for j in range(len(T))], full)
+            return F, (ca.vertcat(*vals) if vals else ca.SX(0, 1))
+        return self._common("hub", make)
 
     def _b_matrices(self, std):
         """MX per type: the instances' B (nw x nHe each, side by side, on
@@ -736,11 +756,15 @@ class Assembly:
         z = ca.vertcat(eq.x, eq.u, eq.p)
         dz = ca.SX.sym("dz", z.numel())
         ah = ca.SX.sym("a_h", self.nHe)
-        alphas = [cs[5] for cs in self._columns(ah)]
-        dal = [ca.densify(ca.reshape(ca.jtimes(ca.vec(a), z, dz), a.size1(), a.size2())) for a in alphas]
-        ga = self._sx("gather_alpha", [ah, dz], alphas + dal, ["a_h", "dz"],
-                      [f"alpha_{j}" for j in range(len(T))] + [f"d_alpha_{j}" for j in range(len(T))])
+        # alpha = alpha_0 + B a_h once a_h is known, and its tangent at fixed
+        # a_h: alpha_0's from the gathering, that of B a_h here
+        bah = self._down(ah)
+        dbah = [ca.densify(ca.reshape(ca.jtimes(ca.vec(b), z, dz), b.size1(), b.size2())) for b in bah]
+        ga = self._sx("gather_alpha", [ah, dz], bah + dbah, ["a_h", "dz"],
+                      [f"B_a_h_{j}" for j in range(len(T))] + [f"d_B_a_h_{j}" for j in range(len(T))])
         A = ga(*self.std, r["a_h"], dzm)
+        A = [cs[5] + b for cs, b in zip(r["cols"], A[:len(T)])] + \
+            [d0 + db for d0, db in zip(r["d_alpha_0"], A[len(T):])]
         outs, dgf = [], []
         for j, L in enumerate(self.locals):
             Mi, Mwe, fw0, dMee, dMwe, dMww, dfe0, dfw0 = r["tangents"][j][:8]
@@ -816,12 +840,16 @@ class Assembly:
         sizes = [sum(c.size1() for c in cs) for cs in cols]
         lb_in = [ca.SX.sym(f"l_bar_{j}", sizes[j], len(ty.members)) for j, ty in enumerate(T)]
         Rh, rw_in, gf_in = self._hub_residual(ah)
-        zbar = -ca.jtimes(Rh, z, lh, True)
+        # one reverse sweep over the scalar whose gradient is z_bar: the hub
+        # residual and the gathering share their terms (the orbit, the frame's
+        # rotation), whose adjoints are then accumulated once
+        phi = -ca.dot(lh, Rh)
         for j, cs in enumerate(cols):
             stacked = ca.vertcat(*cs)               # rows: the VARYING arguments, stacked per instance column
-            zbar = zbar - ca.jtimes(ca.vec(stacked), z, ca.vec(lb_in[j]), True)
+            phi = phi - ca.dot(ca.vec(stacked), ca.vec(lb_in[j]))
         if nq:
-            zbar = zbar + ca.jtimes(eq.qdot, z, qb, True)
+            phi = phi + ca.dot(eq.qdot, qb)
+        zbar = ca.gradient(_cse(phi), z)
         out = self._sx("hub_vjp", [ah, lh, qb] + lb_in + rw_in + gf_in, [zbar[:nx], zbar[nx:nx + nu], zbar[nx + nu:]],
                        ["a_h", "lambda_h", "qbar"] + [f"l_bar_{j}" for j in range(len(T))]
                        + [f"r_w_{j}" for j in range(len(T))] + [f"g_field_{j}" for j in self.fj],
@@ -871,7 +899,7 @@ class Assembly:
         # the derivatives with respect to the shared columns and to the own ones apart
         # (each by its own sweep: the full dz and slices cost up to twice as much)
         z_sh, z_own = ca.vertcat(*[z[k] for k in shared]), ca.vertcat(*[z[k] for k in own])
-        D_sh, D_own = ca.jacobian(Rh, z_sh), ca.jacobian(Rh, z_own)
+        D_own = ca.jacobian(Rh, z_own)
         # per instance: G = dl/dz split into the shared columns and its own,
         # each on the union pattern of its type, and B (nw x nH); the chain
         # rule itself is one mapped function per type
@@ -886,7 +914,10 @@ class Assembly:
         dsps = [None if dm is None else _union(dm) for dm in dmaps]
         flat = [lk for lj, dm in zip(ls, dmaps) for lk in (lj if dm is None else lj[:1])]
         ng = 0 if self.cp is None else self.gathered.numel()      # and those of the gathered (u, lambda)
-        G_all = ca.jacobian(ca.vertcat(*flat, *([self.gathered] if ng else [])), z_sh)
+        # with the hub residual's: one sweep over the terms they share
+        nR = Rh.numel()
+        G_all = ca.jacobian(ca.vertcat(Rh, *flat, *([self.gathered] if ng else [])), z_sh)
+        D_sh, G_all = G_all[:nR, :], G_all[nR:, :]
         offs = np.cumsum([0] + [lk.numel() for lk in flat])
         gs, go, bs, chains = [], [], [], []
         k_own, k_inst = 0, 0
@@ -944,7 +975,11 @@ class Assembly:
             UT.append(uT)
             Yo += ca.horzsplit(yo, list(range(0, 2 * ne * n + 1, 2 * ne)))
             Ro.append(ro)
-            Rsh = Rsh + ca.reshape(ca.sum2(ca.reshape(rs, nH * len(shared), n)), nH, len(shared))
+            if dmaps[j] is None:
+                Rsh = Rsh + ca.reshape(ca.sum2(ca.reshape(rs, nH * len(shared), n)), nH, len(shared))
+            else:                                 # (sum_k B_k^T Q_k D_k) G_shared: one product per type
+                nl = rs.size2() // n
+                Rsh = Rsh + ca.mtimes(ca.reshape(ca.sum2(ca.reshape(rs, nH * nl, n)), nH, nl), Ho[4 + j])
             if self.cp is not None:
                 if grows[j]:
                     UgT.append(res[5])
@@ -969,8 +1004,8 @@ class Assembly:
 
     def _chain(self, j, jf, ps, po, nH, grows=(), dsp=None):
         """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X
-        [, Q_field, B_field] [, C^T] [, D]) -> Y_shared^T, Y_own, B^T Q G_shared,
-        B^T Q G_own, (X_w B)^T [, (P_g C_g)^T, B^T Q_g C_g] with Y = P G
+        [, Q_field, B_field] [, C^T] [, D]) -> Y_shared^T, Y_own, B^T Q G_shared
+        (with ``D``: B^T Q D), B^T Q G_own, (X_w B)^T [, (P_g C_g)^T, B^T Q_g C_g] with Y = P G
         (``ps``, ``po``: the patterns of the G blocks; with field entries
         ``B^T Q`` has ``B_pi^T dg/dl`` too; ``grows``: the columns of the
         gathered ``(u, lambda)``, ``C_g = diag(C^T, C^T)``; ``jf``: the type's
@@ -995,9 +1030,11 @@ class Assembly:
             return sum((ca.mtimes(Bk.T, ca.mtimes(Qk if D is None else ca.mtimes(Qk, D), G)) for Bk, Qk in lifts),
                        ca.SX(nH, G.size2()))
         D = None if dsp is None else ca.SX.sym("D", dsp)
-        outs = [ca.mtimes(P if D is None else ca.mtimes(P, D), Gs).T, ca.mtimes(P, Go), lifted(Gs, D), lifted(Go),
-                ca.mtimes(X[:, :nw], B).T]
-        onames = ["Y_shared_T", "Y_own", "R_shared", "R_own", "U_T"]
+        # with signed copies the instances' B^T Q D are summed before the one
+        # product with the shared G (:meth:`jac`): W_shared here, not R_shared
+        outs = [ca.mtimes(P if D is None else ca.mtimes(P, D), Gs).T, ca.mtimes(P, Go),
+                lifted(Gs) if D is None else lifted(ca.SX.eye(nl), D), lifted(Go), ca.mtimes(X[:, :nw], B).T]
+        onames = ["Y_shared_T", "Y_own", "R_shared" if D is None else "W_shared", "R_own", "U_T"]
         if grows:
             Ct = ca.SX.sym("C_T", 3, 3)
             Cg = ca.diagcat(*[Ct] * (len(grows) // 3))
