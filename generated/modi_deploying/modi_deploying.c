@@ -148,8 +148,8 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 1662;
-  psc = work + 1692;
+  piv = work + 1227;
+  psc = work + 1257;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -201,7 +201,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1722];
+  double work[1287];
   return modi_deploying_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -378,8 +378,8 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 3878;
-  psc = work + 3908;
+  piv = work + 2717;
+  psc = work + 2747;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(u, 0) || !modi_deploying_finite_(p, 14) || !modi_deploying_finite_(dx, 54) || !modi_deploying_finite_(du, 0) || !modi_deploying_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -457,7 +457,7 @@ int modi_deploying_jvp_w(double t, const double *x, const double *u, const doubl
 
 int modi_deploying_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[3938];
+  double work[2777];
   return modi_deploying_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -593,8 +593,8 @@ int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, dou
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 7790;
-  psc = work + 7820;
+  piv = work + 7361;
+  psc = work + 7391;
   if (!isfinite(t) || !modi_deploying_finite_(x, 54) || !modi_deploying_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

@@ -357,7 +357,7 @@ int modi_deploying_vjp_w(double t, const double *x, const double *u, const doubl
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_mass_matrix: it needs 7850 doubles of work, more than the
+/* No plain modi_deploying_mass_matrix: it needs 7421 doubles of work, more than the
    4096-double stack bound; call modi_deploying_mass_matrix_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_mass_matrix_w(double t, const double *x, const double *p, double *M, double *work);
 
@@ -479,7 +479,7 @@ int modi_deploying_linearize_w(double t, const double *x, const double *u, const
  *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
  *   (p or work NULL).
  */
-/* No plain modi_deploying_check_params: it needs 7903 doubles of work, more than the
+/* No plain modi_deploying_check_params: it needs 7474 doubles of work, more than the
    4096-double stack bound; call modi_deploying_check_params_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_check_params_w(const double *p, int *bad_index, double *work);
 
@@ -500,7 +500,7 @@ int modi_deploying_check_params_w(const double *p, int *bad_index, double *work)
  *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
  *   FLEXGEN_BAD_ARG).
  */
-/* No plain modi_deploying_operating_point: it needs 7903 doubles of work, more than the
+/* No plain modi_deploying_operating_point: it needs 7474 doubles of work, more than the
    4096-double stack bound; call modi_deploying_operating_point_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_operating_point_w(const double *p, double *x0, double *u0, double *work);
 

@@ -39,11 +39,8 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
-#define casadi_c0 CASADI_PREFIX(c0)
-#define casadi_c1 CASADI_PREFIX(c1)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
-#define casadi_densify CASADI_PREFIX(densify)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
@@ -60,26 +57,11 @@ extern "C" {
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s10 CASADI_PREFIX(s10)
-#define casadi_s11 CASADI_PREFIX(s11)
-#define casadi_s12 CASADI_PREFIX(s12)
-#define casadi_s13 CASADI_PREFIX(s13)
-#define casadi_s14 CASADI_PREFIX(s14)
-#define casadi_s15 CASADI_PREFIX(s15)
-#define casadi_s16 CASADI_PREFIX(s16)
-#define casadi_s17 CASADI_PREFIX(s17)
-#define casadi_s18 CASADI_PREFIX(s18)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
-#define casadi_s6 CASADI_PREFIX(s6)
-#define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 #define casadi_zeros CASADI_PREFIX(zeros)
@@ -124,75 +106,6 @@ static void casadi_clear(casadi_real* x, casadi_int n) {
   }
 }
 
-static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
-  casadi_int ncol_x, ncol_y, ncol_z, cc;
-  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
-  ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
-  ncol_y = sp_y[1];
-  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
-  ncol_z = sp_z[1];
-  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
-  if (tr) {
-    for (cc=0; cc<ncol_z; ++cc) {
-      casadi_int kk;
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        w[row_y[kk]] = y[kk];
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_z[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          z[kk] += x[kk1] * w[row_x[kk1]];
-        }
-      }
-    }
-  } else {
-    for (cc=0; cc<ncol_y; ++cc) {
-      casadi_int kk;
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        w[row_z[kk]] = z[kk];
-      }
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_y[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          w[row_x[kk1]] += x[kk1]*y[kk];
-        }
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        z[kk] = w[row_z[kk]];
-      }
-    }
-  }
-}
-
-#define CASADI_CAST(x,y) ((x) y)
-
-static void casadi_densify(const casadi_real* x, const casadi_int* sp_x, casadi_real* y, casadi_int tr) {
-  casadi_int nrow_x, ncol_x, i, el;
-  const casadi_int *colind_x, *row_x;
-  if (!y) return;
-  nrow_x = sp_x[0]; ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x+ncol_x+3;
-  casadi_clear(y, nrow_x*ncol_x);
-  if (!x) return;
-  if (tr) {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el!=colind_x[i+1]; ++el) {
-        y[i + row_x[el]*ncol_x] = CASADI_CAST(casadi_real, *x++);
-      }
-    }
-  } else {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el!=colind_x[i+1]; ++el) {
-        y[row_x[el]] = CASADI_CAST(casadi_real, *x++);
-      }
-      y += nrow_x;
-    }
-  }
-}
-
 /* Configuration this file was compiled with */
 void modi_deploying_casadi_jvp__casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -202,253 +115,11 @@ void modi_deploying_casadi_jvp__casadi_version(int* major, int* minor, int* patc
 int modi_deploying_casadi_jvp__casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int modi_deploying_casadi_jvp__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[34] = 
-  {36, 1, 0, 30, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 24, 25, 26, 28, 30, 31,
-  32, 35};
-static const casadi_int casadi_s1[166] = 
-  {216, 1, 0, 162, 0, 1, 2, 4,
-  5, 6, 7, 8, 9, 10, 11, 12,
-  13, 14, 15, 16, 17, 19, 20, 24,
-  25, 26, 28, 30, 31, 32, 35, 36,
-  37, 38, 40, 41, 42, 43, 44, 45,
-  46, 47, 48, 49, 50, 51, 52, 53,
-  55, 56, 60, 61, 62, 64, 66, 67,
-  68, 71, 72, 73, 74, 76, 77, 78,
-  79, 80, 81, 82, 83, 84, 85, 86,
-  87, 88, 89, 91, 92, 96, 97, 98,
-  100, 102, 103, 104, 107, 108, 109, 110,
-  112, 113, 114, 115, 116, 117, 118, 119,
-  120, 121, 122, 123, 124, 125, 127, 128,
-  132, 133, 134, 136, 138, 139, 140, 143,
-  144, 145, 146, 148, 149, 150, 151, 152,
-  153, 154, 155, 156, 157, 158, 159, 160,
-  161, 163, 164, 168, 169, 170, 172, 174,
-  175, 176, 179, 180, 181, 182, 184, 185,
-  186, 187, 188, 189, 190, 191, 192, 193,
-  194, 195, 196, 197, 199, 200, 204, 205,
-  206, 208, 210, 211, 212, 215};
-static const casadi_int casadi_s2[435] = 
-  {36, 216, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 25, 26, 27, 28, 29,
-  30, 31, 32, 33, 34, 35, 36, 37,
-  38, 39, 40, 41, 42, 43, 44, 45,
-  46, 47, 48, 49, 50, 51, 52, 53,
-  54, 55, 56, 57, 58, 59, 60, 61,
-  62, 63, 64, 65, 66, 67, 68, 69,
-  70, 71, 72, 73, 74, 75, 76, 77,
-  78, 79, 80, 81, 82, 83, 84, 85,
-  86, 87, 88, 89, 90, 91, 92, 93,
-  94, 95, 96, 97, 98, 99, 100, 101,
-  102, 103, 104, 105, 106, 107, 108, 109,
-  110, 111, 112, 113, 114, 115, 116, 117,
-  118, 119, 120, 121, 122, 123, 124, 125,
-  126, 127, 128, 129, 130, 131, 132, 133,
-  134, 135, 136, 137, 138, 139, 140, 141,
-  142, 143, 144, 145, 146, 147, 148, 149,
-  150, 151, 152, 153, 154, 155, 156, 157,
-  158, 159, 160, 161, 162, 163, 164, 165,
-  166, 167, 168, 169, 170, 171, 172, 173,
-  174, 175, 176, 177, 178, 179, 180, 181,
-  182, 183, 184, 185, 186, 187, 188, 189,
-  190, 191, 192, 193, 194, 195, 196, 197,
-  198, 199, 200, 201, 202, 203, 204, 205,
-  206, 207, 208, 209, 210, 211, 212, 213,
-  214, 215, 216, 7, 8, 6, 10, 11,
-  9, 13, 14, 12, 16, 17, 15, 1,
-  2, 0, 4, 5, 3, 25, 26, 24,
-  28, 29, 27, 31, 32, 30, 34, 35,
-  33, 19, 20, 18, 22, 23, 21, 7,
-  8, 6, 10, 11, 9, 13, 14, 12,
-  16, 17, 15, 1, 2, 0, 4, 5,
-  3, 25, 26, 24, 28, 29, 27, 31,
-  32, 30, 34, 35, 33, 19, 20, 18,
-  22, 23, 21, 14, 12, 13, 17, 15,
-  16, 2, 0, 1, 5, 3, 4, 8,
-  6, 7, 11, 9, 10, 32, 30, 31,
-  35, 33, 34, 20, 18, 19, 23, 21,
-  22, 26, 24, 25, 29, 27, 28, 14,
-  12, 13, 17, 15, 16, 2, 0, 1,
-  5, 3, 4, 8, 6, 7, 11, 9,
-  10, 32, 30, 31, 35, 33, 34, 20,
-  18, 19, 23, 21, 22, 26, 24, 25,
-  29, 27, 28, 0, 1, 2, 3, 4,
-  5, 6, 7, 8, 9, 10, 11, 12,
-  13, 14, 15, 16, 17, 18, 19, 20,
-  21, 22, 23, 24, 25, 26, 27, 28,
-  29, 30, 31, 32, 33, 34, 35, 0,
-  1, 2, 3, 4, 5, 6, 7, 8,
-  9, 10, 11, 12, 13, 14, 15, 16,
-  17, 18, 19, 20, 21, 22, 23, 24,
-  25, 26, 27, 28, 29, 30, 31, 32,
-  33, 34, 35};
-static const casadi_int casadi_s3[39] = 
-  {6, 6, 0, 6, 12, 18, 22, 26,
-  30, 0, 1, 2, 3, 4, 5, 0,
-  1, 2, 3, 4, 5, 0, 1, 2,
-  3, 4, 5, 0, 1, 2, 3, 0,
-  1, 2, 4, 0, 1, 2, 5};
-static const casadi_int casadi_s4[10] = 
-  {6, 1, 0, 6, 0, 1, 2, 3,
-  4, 5};
-static const casadi_int casadi_s5[40] = 
-  {36, 1, 0, 36, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 25, 26, 27,
-  28, 29, 30, 31, 32, 33, 34, 35};
-static const casadi_int casadi_s6[75] = 
-  {6, 36, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 25, 26, 27, 28, 29,
-  30, 31, 32, 33, 34, 35, 36, 1,
-  2, 0, 4, 5, 3, 1, 2, 0,
-  4, 5, 3, 2, 0, 1, 5, 3,
-  4, 2, 0, 1, 5, 3, 4, 0,
-  1, 2, 3, 4, 5, 0, 1, 2,
-  3, 4, 5};
-static const casadi_int casadi_s7[25] = 
-  {36, 1, 0, 21, 0, 1, 2, 4,
-  5, 6, 7, 8, 9, 11, 12, 13,
-  14, 15, 16, 19, 20, 24, 26, 30,
-  31};
-static const casadi_int casadi_s8[130] = 
-  {216, 1, 0, 126, 0, 1, 2, 4,
-  5, 6, 7, 8, 9, 11, 12, 13,
-  14, 15, 16, 19, 20, 24, 26, 30,
-  31, 36, 37, 38, 40, 41, 42, 43,
-  44, 45, 47, 48, 49, 50, 51, 52,
-  55, 56, 60, 62, 66, 67, 72, 73,
-  74, 76, 77, 78, 79, 80, 81, 83,
-  84, 85, 86, 87, 88, 91, 92, 96,
-  98, 102, 103, 108, 109, 110, 112, 113,
-  114, 115, 116, 117, 119, 120, 121, 122,
-  123, 124, 127, 128, 132, 134, 138, 139,
-  144, 145, 146, 148, 149, 150, 151, 152,
-  153, 155, 156, 157, 158, 159, 160, 163,
-  164, 168, 170, 174, 175, 180, 181, 182,
-  184, 185, 186, 187, 188, 189, 191, 192,
-  193, 194, 195, 196, 199, 200, 204, 206,
-  210, 211};
-static const casadi_int casadi_s9[30] = 
-  {6, 6, 0, 5, 10, 15, 17, 19,
-  21, 0, 1, 2, 4, 5, 0, 1,
-  2, 3, 5, 0, 1, 2, 3, 4,
-  1, 2, 0, 2, 0, 1};
-static const casadi_int casadi_s10[165] = 
-  {4, 42, 0, 4, 8, 12, 12, 14,
-  16, 20, 24, 28, 32, 32, 34, 36,
-  40, 44, 48, 52, 52, 54, 56, 60,
-  64, 68, 72, 72, 74, 76, 80, 84,
-  88, 92, 92, 94, 96, 100, 104, 108,
-  112, 112, 114, 116, 120, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3, 0, 1, 2,
-  3, 0, 1, 2, 3};
-static const casadi_int casadi_s11[51] = 
-  {4, 24, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 0, 1, 2, 3, 0,
-  1, 2, 3, 0, 1, 2, 3, 0,
-  1, 2, 3, 0, 1, 2, 3, 0,
-  1, 2, 3};
-static const casadi_int casadi_s12[123] = 
-  {6, 24, 0, 4, 8, 12, 16, 20,
-  24, 28, 32, 36, 40, 44, 48, 52,
-  56, 60, 64, 68, 72, 76, 80, 84,
-  88, 92, 96, 0, 1, 2, 4, 0,
-  1, 2, 4, 0, 1, 2, 5, 0,
-  1, 2, 5, 0, 1, 2, 4, 0,
-  1, 2, 4, 0, 1, 2, 5, 0,
-  1, 2, 5, 0, 1, 2, 4, 0,
-  1, 2, 4, 0, 1, 2, 5, 0,
-  1, 2, 5, 0, 1, 2, 4, 0,
-  1, 2, 4, 0, 1, 2, 5, 0,
-  1, 2, 5, 0, 1, 2, 4, 0,
-  1, 2, 4, 0, 1, 2, 5, 0,
-  1, 2, 5, 0, 1, 2, 4, 0,
-  1, 2, 4, 0, 1, 2, 5, 0,
-  1, 2, 5};
-static const casadi_int casadi_s13[165] = 
-  {6, 36, 0, 5, 10, 15, 17, 19,
-  21, 26, 31, 36, 38, 40, 42, 47,
-  52, 57, 59, 61, 63, 68, 73, 78,
-  80, 82, 84, 89, 94, 99, 101, 103,
-  105, 110, 115, 120, 122, 124, 126, 0,
-  1, 2, 4, 5, 0, 1, 2, 3,
-  5, 0, 1, 2, 3, 4, 1, 2,
-  0, 2, 0, 1, 0, 1, 2, 4,
-  5, 0, 1, 2, 3, 5, 0, 1,
-  2, 3, 4, 1, 2, 0, 2, 0,
-  1, 0, 1, 2, 4, 5, 0, 1,
-  2, 3, 5, 0, 1, 2, 3, 4,
-  1, 2, 0, 2, 0, 1, 0, 1,
-  2, 4, 5, 0, 1, 2, 3, 5,
-  0, 1, 2, 3, 4, 1, 2, 0,
-  2, 0, 1, 0, 1, 2, 4, 5,
-  0, 1, 2, 3, 5, 0, 1, 2,
-  3, 4, 1, 2, 0, 2, 0, 1,
-  0, 1, 2, 4, 5, 0, 1, 2,
-  3, 5, 0, 1, 2, 3, 4, 1,
-  2, 0, 2, 0, 1};
-static const casadi_int casadi_s14[3] = {1, 1, 1};
-static const casadi_int casadi_s15[3] = {54, 1, 1};
-static const casadi_int casadi_s16[3] = {0, 1, 1};
-static const casadi_int casadi_s17[3] = {14, 1, 1};
-static const casadi_int casadi_s18[3] = {30, 1, 1};
-
-static const casadi_real casadi_c0[216] = 
-  {1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., -1., 1., 1.,
-  -1., 1., -1., 1., -1., -1., 1., -1.,
-  1., -1., 1., 1., -1., 1., 1., -1.,
-  1., 1., -1., 1., -1., 1., -1., -1.,
-  1., -1., 1., -1., 1., 1., -1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., -1., 1., 1.,
-  -1., 1., -1., 1., -1., -1., 1., -1.,
-  1., -1., 1., 1., -1., 1., 1., -1.,
-  1., 1., -1., 1., -1., 1., -1., -1.,
-  1., -1., 1., -1., 1., 1., -1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., -1., 1., 1.,
-  -1., 1., -1., 1., -1., -1., 1., -1.,
-  1., -1., 1., 1., -1., 1., 1., -1.,
-  1., 1., -1., 1., -1., 1., -1., -1.,
-  1., -1., 1., -1., 1., 1., -1., 1.};
-static const casadi_real casadi_c1[36] = 
-  {1., 1., 1., 1., 1., 1., -1., 1.,
-  -1., -1., 1., -1., 1., 1., 1., 1.,
-  1., 1., -1., 1., -1., -1., 1., -1.,
-  1., 1., 1., 1., 1., 1., -1., 1.,
-  -1., -1., 1., -1.};
+static const casadi_int casadi_s0[3] = {1, 1, 1};
+static const casadi_int casadi_s1[3] = {54, 1, 1};
+static const casadi_int casadi_s2[3] = {0, 1, 1};
+static const casadi_int casadi_s3[3] = {14, 1, 1};
+static const casadi_int casadi_s4[3] = {30, 1, 1};
 
 static const casadi_real casadi_zeros[54] = 
   {0.};
@@ -9741,254 +9412,660 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_casadi_frame_lift0:(t,x[54],u[0],p[14],A[6x6],b[6],C[6x6])->(EtAE[6x6],Etb[6],diag_EtCE[6]) */
+/* modi_deploying_casadi_frame_lift0:(t,x[54],u[0],p[14],A[6x36,162nz],b[6x6],C[6x36,126nz])->(EtAE[6x6],Etb[6],diag_EtCE[6]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
-  casadi_real a24, a25, a26, a27;
-  a00=arg[4]? arg[4][21] : 0;
+  casadi_real a24, a25, a26, a27, a28;
+  a00=arg[4]? arg[4][26] : 0;
+  a01=arg[4]? arg[4][53] : 0;
+  a00=(a00+a01);
+  a01=arg[4]? arg[4][76] : 0;
+  a00=(a00+a01);
+  a01=arg[4]? arg[4][103] : 0;
+  a00=(a00+a01);
   if (res[0]!=0) res[0][0]=a00;
-  a00=arg[4]? arg[4][22] : 0;
+  a00=0.;
   if (res[0]!=0) res[0][1]=a00;
-  a00=arg[4]? arg[4][23] : 0;
   if (res[0]!=0) res[0][2]=a00;
-  a00=arg[1]? arg[1][2] : 0;
-  a01=sin(a00);
-  a02=arg[1]? arg[1][1] : 0;
-  a03=cos(a02);
-  a04=(a01*a03);
-  a05=arg[4]? arg[4][19] : 0;
-  a06=(a04*a05);
-  a02=sin(a02);
-  a07=arg[4]? arg[4][18] : 0;
-  a08=(a02*a07);
-  a06=(a06-a08);
-  a00=cos(a00);
-  a03=(a00*a03);
-  a08=arg[4]? arg[4][20] : 0;
-  a09=(a03*a08);
-  a06=(a06+a09);
-  if (res[0]!=0) res[0][3]=a06;
-  a05=(a00*a05);
-  a08=(a01*a08);
-  a05=(a05-a08);
-  if (res[0]!=0) res[0][4]=a05;
-  if (res[0]!=0) res[0][5]=a07;
-  a07=arg[4]? arg[4][27] : 0;
-  if (res[0]!=0) res[0][6]=a07;
-  a07=arg[4]? arg[4][28] : 0;
-  if (res[0]!=0) res[0][7]=a07;
-  a07=arg[4]? arg[4][29] : 0;
-  if (res[0]!=0) res[0][8]=a07;
-  a07=arg[4]? arg[4][25] : 0;
-  a05=(a04*a07);
-  a08=arg[4]? arg[4][24] : 0;
-  a06=(a02*a08);
-  a05=(a05-a06);
-  a06=arg[4]? arg[4][26] : 0;
-  a09=(a03*a06);
-  a05=(a05+a09);
-  if (res[0]!=0) res[0][9]=a05;
-  a07=(a00*a07);
-  a06=(a01*a06);
-  a07=(a07-a06);
-  if (res[0]!=0) res[0][10]=a07;
-  if (res[0]!=0) res[0][11]=a08;
-  a08=arg[4]? arg[4][33] : 0;
-  if (res[0]!=0) res[0][12]=a08;
-  a08=arg[4]? arg[4][34] : 0;
-  if (res[0]!=0) res[0][13]=a08;
-  a08=arg[4]? arg[4][35] : 0;
-  if (res[0]!=0) res[0][14]=a08;
-  a08=arg[4]? arg[4][31] : 0;
-  a07=(a04*a08);
-  a06=arg[4]? arg[4][30] : 0;
-  a05=(a02*a06);
-  a07=(a07-a05);
-  a05=arg[4]? arg[4][32] : 0;
-  a09=(a03*a05);
-  a07=(a07+a09);
-  if (res[0]!=0) res[0][15]=a07;
-  a08=(a00*a08);
-  a05=(a01*a05);
-  a08=(a08-a05);
-  if (res[0]!=0) res[0][16]=a08;
-  if (res[0]!=0) res[0][17]=a06;
-  a06=arg[4]? arg[4][9] : 0;
-  a08=(a06*a04);
-  a05=arg[4]? arg[4][3] : 0;
-  a07=(a05*a02);
-  a08=(a08-a07);
-  a07=arg[4]? arg[4][15] : 0;
-  a09=(a07*a03);
-  a08=(a08+a09);
-  if (res[0]!=0) res[0][18]=a08;
-  a08=arg[4]? arg[4][10] : 0;
-  a09=(a08*a04);
-  a10=arg[4]? arg[4][4] : 0;
-  a11=(a10*a02);
-  a09=(a09-a11);
-  a11=arg[4]? arg[4][16] : 0;
-  a12=(a11*a03);
-  a09=(a09+a12);
-  if (res[0]!=0) res[0][19]=a09;
-  a09=arg[4]? arg[4][11] : 0;
-  a12=(a09*a04);
-  a13=arg[4]? arg[4][5] : 0;
-  a14=(a13*a02);
-  a12=(a12-a14);
-  a14=arg[4]? arg[4][17] : 0;
-  a15=(a14*a03);
-  a12=(a12+a15);
-  if (res[0]!=0) res[0][20]=a12;
-  a12=arg[4]? arg[4][7] : 0;
-  a15=(a04*a12);
-  a16=arg[4]? arg[4][6] : 0;
-  a17=(a02*a16);
-  a15=(a15-a17);
-  a17=arg[4]? arg[4][8] : 0;
-  a18=(a03*a17);
-  a15=(a15+a18);
-  a18=(a15*a04);
-  a19=arg[4]? arg[4][1] : 0;
-  a20=(a04*a19);
-  a21=arg[4]? arg[4][0] : 0;
-  a22=(a02*a21);
-  a20=(a20-a22);
-  a22=arg[4]? arg[4][2] : 0;
-  a23=(a03*a22);
-  a20=(a20+a23);
-  a23=(a20*a02);
-  a18=(a18-a23);
-  a23=arg[4]? arg[4][13] : 0;
-  a24=(a04*a23);
-  a25=arg[4]? arg[4][12] : 0;
-  a26=(a02*a25);
-  a24=(a24-a26);
-  a26=arg[4]? arg[4][14] : 0;
-  a27=(a03*a26);
-  a24=(a24+a27);
-  a27=(a24*a03);
-  a18=(a18+a27);
-  if (res[0]!=0) res[0][21]=a18;
-  a12=(a00*a12);
-  a17=(a01*a17);
-  a12=(a12-a17);
-  a17=(a12*a04);
-  a19=(a00*a19);
-  a22=(a01*a22);
-  a19=(a19-a22);
-  a22=(a19*a02);
-  a17=(a17-a22);
-  a23=(a00*a23);
-  a26=(a01*a26);
-  a23=(a23-a26);
-  a26=(a23*a03);
-  a17=(a17+a26);
-  if (res[0]!=0) res[0][22]=a17;
-  a17=(a16*a04);
-  a26=(a21*a02);
-  a17=(a17-a26);
-  a26=(a25*a03);
-  a17=(a17+a26);
-  if (res[0]!=0) res[0][23]=a17;
-  a06=(a06*a00);
-  a07=(a07*a01);
+  a01=arg[1]? arg[1][2] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][1] : 0;
+  a04=cos(a03);
+  a05=(a02*a04);
+  a06=arg[4]? arg[4][23] : 0;
+  a07=arg[4]? arg[4][50] : 0;
+  a06=(a06+a07);
+  a07=arg[4]? arg[4][75] : 0;
+  a06=(a06+a07);
+  a07=arg[4]? arg[4][102] : 0;
   a06=(a06-a07);
-  if (res[0]!=0) res[0][24]=a06;
-  a08=(a08*a00);
-  a11=(a11*a01);
-  a08=(a08-a11);
-  if (res[0]!=0) res[0][25]=a08;
-  a09=(a09*a00);
-  a14=(a14*a01);
-  a09=(a09-a14);
-  if (res[0]!=0) res[0][26]=a09;
-  a15=(a15*a00);
-  a24=(a24*a01);
-  a15=(a15-a24);
-  if (res[0]!=0) res[0][27]=a15;
-  a12=(a12*a00);
-  a23=(a23*a01);
-  a12=(a12-a23);
-  if (res[0]!=0) res[0][28]=a12;
-  a16=(a16*a00);
-  a25=(a25*a01);
+  a07=arg[4]? arg[4][125] : 0;
+  a06=(a06+a07);
+  a07=arg[4]? arg[4][152] : 0;
+  a06=(a06-a07);
+  a07=(a05*a06);
+  a03=sin(a03);
+  a08=arg[4]? arg[4][25] : 0;
+  a09=arg[4]? arg[4][52] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][74] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][101] : 0;
+  a08=(a08+a09);
+  a09=(a03*a08);
+  a07=(a07-a09);
+  a01=cos(a01);
+  a04=(a01*a04);
+  a09=arg[4]? arg[4][24] : 0;
+  a10=arg[4]? arg[4][51] : 0;
+  a09=(a09-a10);
+  a10=arg[4]? arg[4][73] : 0;
+  a09=(a09+a10);
+  a10=arg[4]? arg[4][100] : 0;
+  a09=(a09-a10);
+  a10=arg[4]? arg[4][126] : 0;
+  a09=(a09+a10);
+  a10=arg[4]? arg[4][153] : 0;
+  a09=(a09+a10);
+  a10=(a04*a09);
+  a07=(a07+a10);
+  if (res[0]!=0) res[0][3]=a07;
+  a06=(a01*a06);
+  a09=(a02*a09);
+  a06=(a06-a09);
+  if (res[0]!=0) res[0][4]=a06;
+  if (res[0]!=0) res[0][5]=a08;
+  if (res[0]!=0) res[0][6]=a00;
+  a08=arg[4]? arg[4][80] : 0;
+  a06=arg[4]? arg[4][107] : 0;
+  a08=(a08+a06);
+  a06=arg[4]? arg[4][130] : 0;
+  a08=(a08+a06);
+  a06=arg[4]? arg[4][157] : 0;
+  a08=(a08+a06);
+  if (res[0]!=0) res[0][7]=a08;
+  if (res[0]!=0) res[0][8]=a00;
+  a08=arg[4]? arg[4][79] : 0;
+  a06=arg[4]? arg[4][106] : 0;
+  a08=(a08+a06);
+  a06=arg[4]? arg[4][128] : 0;
+  a08=(a08+a06);
+  a06=arg[4]? arg[4][155] : 0;
+  a08=(a08+a06);
+  a06=(a05*a08);
+  a09=arg[4]? arg[4][18] : 0;
+  a07=arg[4]? arg[4][45] : 0;
+  a09=(a09+a07);
+  a07=arg[4]? arg[4][78] : 0;
+  a09=(a09+a07);
+  a07=arg[4]? arg[4][105] : 0;
+  a09=(a09-a07);
+  a07=arg[4]? arg[4][127] : 0;
+  a09=(a09+a07);
+  a07=arg[4]? arg[4][154] : 0;
+  a09=(a09-a07);
+  a07=(a03*a09);
+  a06=(a06-a07);
+  a07=arg[4]? arg[4][17] : 0;
+  a10=arg[4]? arg[4][44] : 0;
+  a07=(a07-a10);
+  a10=arg[4]? arg[4][77] : 0;
+  a07=(a07+a10);
+  a10=arg[4]? arg[4][104] : 0;
+  a07=(a07+a10);
+  a10=arg[4]? arg[4][129] : 0;
+  a07=(a07+a10);
+  a10=arg[4]? arg[4][156] : 0;
+  a07=(a07-a10);
+  a10=(a04*a07);
+  a06=(a06+a10);
+  if (res[0]!=0) res[0][9]=a06;
+  a08=(a01*a08);
+  a07=(a02*a07);
+  a08=(a08-a07);
+  if (res[0]!=0) res[0][10]=a08;
+  if (res[0]!=0) res[0][11]=a09;
+  if (res[0]!=0) res[0][12]=a00;
+  if (res[0]!=0) res[0][13]=a00;
+  a09=arg[4]? arg[4][22] : 0;
+  a08=arg[4]? arg[4][49] : 0;
+  a09=(a09+a08);
+  a08=arg[4]? arg[4][134] : 0;
+  a09=(a09+a08);
+  a08=arg[4]? arg[4][161] : 0;
+  a09=(a09+a08);
+  if (res[0]!=0) res[0][14]=a09;
+  a09=arg[4]? arg[4][19] : 0;
+  a08=arg[4]? arg[4][46] : 0;
+  a09=(a09-a08);
+  a08=arg[4]? arg[4][72] : 0;
+  a09=(a09+a08);
+  a08=arg[4]? arg[4][99] : 0;
+  a09=(a09+a08);
+  a08=arg[4]? arg[4][132] : 0;
+  a09=(a09+a08);
+  a08=arg[4]? arg[4][159] : 0;
+  a09=(a09-a08);
+  a08=(a05*a09);
+  a07=arg[4]? arg[4][21] : 0;
+  a06=arg[4]? arg[4][48] : 0;
+  a07=(a07-a06);
+  a06=arg[4]? arg[4][71] : 0;
+  a07=(a07+a06);
+  a06=arg[4]? arg[4][98] : 0;
+  a07=(a07-a06);
+  a06=arg[4]? arg[4][131] : 0;
+  a07=(a07+a06);
+  a06=arg[4]? arg[4][158] : 0;
+  a07=(a07+a06);
+  a06=(a03*a07);
+  a08=(a08-a06);
+  a06=arg[4]? arg[4][20] : 0;
+  a10=arg[4]? arg[4][47] : 0;
+  a06=(a06+a10);
+  a10=arg[4]? arg[4][133] : 0;
+  a06=(a06+a10);
+  a10=arg[4]? arg[4][160] : 0;
+  a06=(a06+a10);
+  a10=(a04*a06);
+  a08=(a08+a10);
+  if (res[0]!=0) res[0][15]=a08;
+  a09=(a01*a09);
+  a06=(a02*a06);
+  a09=(a09-a06);
+  if (res[0]!=0) res[0][16]=a09;
+  if (res[0]!=0) res[0][17]=a07;
+  a07=arg[4]? arg[4][4] : 0;
+  a09=arg[4]? arg[4][31] : 0;
+  a07=(a07+a09);
+  a09=arg[4]? arg[4][69] : 0;
+  a07=(a07+a09);
+  a09=arg[4]? arg[4][96] : 0;
+  a07=(a07-a09);
+  a09=arg[4]? arg[4][116] : 0;
+  a07=(a07+a09);
+  a09=arg[4]? arg[4][143] : 0;
+  a07=(a07-a09);
+  a09=(a07*a05);
+  a06=arg[4]? arg[4][16] : 0;
+  a08=arg[4]? arg[4][43] : 0;
+  a06=(a06+a08);
+  a08=arg[4]? arg[4][63] : 0;
+  a06=(a06+a08);
+  a08=arg[4]? arg[4][90] : 0;
+  a06=(a06+a08);
+  a08=(a06*a03);
+  a09=(a09-a08);
+  a08=arg[4]? arg[4][10] : 0;
+  a10=arg[4]? arg[4][37] : 0;
+  a08=(a08-a10);
+  a10=arg[4]? arg[4][57] : 0;
+  a08=(a08+a10);
+  a10=arg[4]? arg[4][84] : 0;
+  a08=(a08-a10);
+  a10=arg[4]? arg[4][122] : 0;
+  a08=(a08+a10);
+  a10=arg[4]? arg[4][149] : 0;
+  a08=(a08+a10);
+  a10=(a08*a04);
+  a09=(a09+a10);
+  if (res[0]!=0) res[0][18]=a09;
+  a09=arg[4]? arg[4][70] : 0;
+  a10=arg[4]? arg[4][97] : 0;
+  a09=(a09+a10);
+  a10=arg[4]? arg[4][117] : 0;
+  a09=(a09+a10);
+  a10=arg[4]? arg[4][144] : 0;
+  a09=(a09+a10);
+  a10=(a09*a05);
+  a11=arg[4]? arg[4][14] : 0;
+  a12=arg[4]? arg[4][41] : 0;
+  a11=(a11+a12);
+  a12=arg[4]? arg[4][64] : 0;
+  a11=(a11+a12);
+  a12=arg[4]? arg[4][91] : 0;
+  a11=(a11-a12);
+  a12=arg[4]? arg[4][111] : 0;
+  a11=(a11+a12);
+  a12=arg[4]? arg[4][138] : 0;
+  a11=(a11-a12);
+  a12=(a11*a03);
+  a10=(a10-a12);
+  a12=arg[4]? arg[4][8] : 0;
+  a13=arg[4]? arg[4][35] : 0;
+  a12=(a12-a13);
+  a13=arg[4]? arg[4][58] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][85] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][123] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][150] : 0;
+  a12=(a12-a13);
+  a13=(a12*a04);
+  a10=(a10+a13);
+  if (res[0]!=0) res[0][19]=a10;
+  a10=arg[4]? arg[4][3] : 0;
+  a13=arg[4]? arg[4][30] : 0;
+  a10=(a10-a13);
+  a13=arg[4]? arg[4][68] : 0;
+  a10=(a10+a13);
+  a13=arg[4]? arg[4][95] : 0;
+  a10=(a10+a13);
+  a13=arg[4]? arg[4][118] : 0;
+  a10=(a10+a13);
+  a13=arg[4]? arg[4][145] : 0;
+  a10=(a10-a13);
+  a13=(a10*a05);
+  a14=arg[4]? arg[4][15] : 0;
+  a15=arg[4]? arg[4][42] : 0;
+  a14=(a14-a15);
+  a15=arg[4]? arg[4][62] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][89] : 0;
+  a14=(a14-a15);
+  a15=arg[4]? arg[4][112] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][139] : 0;
+  a14=(a14+a15);
+  a15=(a14*a03);
+  a13=(a13-a15);
+  a15=arg[4]? arg[4][9] : 0;
+  a16=arg[4]? arg[4][36] : 0;
+  a15=(a15+a16);
+  a16=arg[4]? arg[4][124] : 0;
+  a15=(a15+a16);
+  a16=arg[4]? arg[4][151] : 0;
+  a15=(a15+a16);
+  a16=(a15*a04);
+  a13=(a13+a16);
+  if (res[0]!=0) res[0][20]=a13;
+  a13=arg[4]? arg[4][0] : 0;
+  a16=arg[4]? arg[4][27] : 0;
+  a13=(a13+a16);
+  a16=arg[4]? arg[4][67] : 0;
+  a13=(a13+a16);
+  a16=arg[4]? arg[4][94] : 0;
+  a13=(a13+a16);
+  a16=arg[4]? arg[4][114] : 0;
+  a13=(a13+a16);
+  a16=arg[4]? arg[4][141] : 0;
+  a13=(a13+a16);
+  a16=(a05*a13);
+  a17=arg[4]? arg[4][2] : 0;
+  a18=arg[4]? arg[4][29] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][66] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][93] : 0;
+  a17=(a17-a18);
+  a18=arg[4]? arg[4][113] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][140] : 0;
+  a17=(a17-a18);
+  a18=(a03*a17);
+  a16=(a16-a18);
+  a18=arg[4]? arg[4][1] : 0;
+  a19=arg[4]? arg[4][28] : 0;
+  a18=(a18-a19);
+  a19=arg[4]? arg[4][65] : 0;
+  a18=(a18+a19);
+  a19=arg[4]? arg[4][92] : 0;
+  a18=(a18+a19);
+  a19=arg[4]? arg[4][115] : 0;
+  a18=(a18+a19);
+  a19=arg[4]? arg[4][142] : 0;
+  a18=(a18-a19);
+  a19=(a04*a18);
+  a16=(a16+a19);
+  a19=(a16*a05);
+  a20=arg[4]? arg[4][11] : 0;
+  a21=arg[4]? arg[4][38] : 0;
+  a20=(a20+a21);
+  a21=arg[4]? arg[4][61] : 0;
+  a20=(a20+a21);
+  a21=arg[4]? arg[4][88] : 0;
+  a20=(a20-a21);
+  a21=arg[4]? arg[4][109] : 0;
+  a20=(a20+a21);
+  a21=arg[4]? arg[4][136] : 0;
+  a20=(a20-a21);
+  a21=(a05*a20);
+  a22=arg[4]? arg[4][13] : 0;
+  a23=arg[4]? arg[4][40] : 0;
+  a22=(a22+a23);
+  a23=arg[4]? arg[4][60] : 0;
+  a22=(a22+a23);
+  a23=arg[4]? arg[4][87] : 0;
+  a22=(a22+a23);
+  a23=arg[4]? arg[4][108] : 0;
+  a22=(a22+a23);
+  a23=arg[4]? arg[4][135] : 0;
+  a22=(a22+a23);
+  a23=(a03*a22);
+  a21=(a21-a23);
+  a23=arg[4]? arg[4][12] : 0;
+  a24=arg[4]? arg[4][39] : 0;
+  a23=(a23-a24);
+  a24=arg[4]? arg[4][59] : 0;
+  a23=(a23+a24);
+  a24=arg[4]? arg[4][86] : 0;
+  a23=(a23-a24);
+  a24=arg[4]? arg[4][110] : 0;
+  a23=(a23+a24);
+  a24=arg[4]? arg[4][137] : 0;
+  a23=(a23+a24);
+  a24=(a04*a23);
+  a21=(a21+a24);
+  a24=(a21*a03);
+  a19=(a19-a24);
+  a24=arg[4]? arg[4][5] : 0;
+  a25=arg[4]? arg[4][32] : 0;
+  a24=(a24-a25);
+  a25=arg[4]? arg[4][56] : 0;
+  a24=(a24+a25);
+  a25=arg[4]? arg[4][83] : 0;
+  a24=(a24+a25);
+  a25=arg[4]? arg[4][120] : 0;
+  a24=(a24+a25);
+  a25=arg[4]? arg[4][147] : 0;
+  a24=(a24-a25);
+  a25=(a05*a24);
+  a26=arg[4]? arg[4][7] : 0;
+  a27=arg[4]? arg[4][34] : 0;
+  a26=(a26-a27);
+  a27=arg[4]? arg[4][55] : 0;
+  a26=(a26+a27);
+  a27=arg[4]? arg[4][82] : 0;
+  a26=(a26-a27);
+  a27=arg[4]? arg[4][119] : 0;
+  a26=(a26+a27);
+  a27=arg[4]? arg[4][146] : 0;
+  a26=(a26+a27);
+  a27=(a03*a26);
+  a25=(a25-a27);
+  a27=arg[4]? arg[4][6] : 0;
+  a28=arg[4]? arg[4][33] : 0;
+  a27=(a27+a28);
+  a28=arg[4]? arg[4][54] : 0;
+  a27=(a27+a28);
+  a28=arg[4]? arg[4][81] : 0;
+  a27=(a27+a28);
+  a28=arg[4]? arg[4][121] : 0;
+  a27=(a27+a28);
+  a28=arg[4]? arg[4][148] : 0;
+  a27=(a27+a28);
+  a28=(a04*a27);
+  a25=(a25+a28);
+  a28=(a25*a04);
+  a19=(a19+a28);
+  if (res[0]!=0) res[0][21]=a19;
+  a13=(a01*a13);
+  a18=(a02*a18);
+  a13=(a13-a18);
+  a18=(a13*a05);
+  a20=(a01*a20);
+  a23=(a02*a23);
+  a20=(a20-a23);
+  a23=(a20*a03);
+  a18=(a18-a23);
+  a24=(a01*a24);
+  a27=(a02*a27);
+  a24=(a24-a27);
+  a27=(a24*a04);
+  a18=(a18+a27);
+  if (res[0]!=0) res[0][22]=a18;
+  a18=(a17*a05);
+  a27=(a22*a03);
+  a18=(a18-a27);
+  a27=(a26*a04);
+  a18=(a18+a27);
+  if (res[0]!=0) res[0][23]=a18;
+  a07=(a07*a01);
+  a08=(a08*a02);
+  a07=(a07-a08);
+  if (res[0]!=0) res[0][24]=a07;
+  a09=(a09*a01);
+  a12=(a12*a02);
+  a09=(a09-a12);
+  if (res[0]!=0) res[0][25]=a09;
+  a10=(a10*a01);
+  a15=(a15*a02);
+  a10=(a10-a15);
+  if (res[0]!=0) res[0][26]=a10;
+  a16=(a16*a01);
+  a25=(a25*a02);
   a16=(a16-a25);
-  if (res[0]!=0) res[0][29]=a16;
-  if (res[0]!=0) res[0][30]=a05;
-  if (res[0]!=0) res[0][31]=a10;
-  if (res[0]!=0) res[0][32]=a13;
-  if (res[0]!=0) res[0][33]=a20;
-  if (res[0]!=0) res[0][34]=a19;
-  if (res[0]!=0) res[0][35]=a21;
-  a21=arg[5]? arg[5][3] : 0;
-  if (res[1]!=0) res[1][0]=a21;
-  a21=arg[5]? arg[5][4] : 0;
-  if (res[1]!=0) res[1][1]=a21;
-  a21=arg[5]? arg[5][5] : 0;
-  if (res[1]!=0) res[1][2]=a21;
-  a21=arg[5]? arg[5][1] : 0;
-  a19=(a04*a21);
-  a20=arg[5]? arg[5][0] : 0;
-  a13=(a02*a20);
-  a19=(a19-a13);
-  a13=arg[5]? arg[5][2] : 0;
-  a10=(a03*a13);
-  a19=(a19+a10);
-  if (res[1]!=0) res[1][3]=a19;
-  a21=(a00*a21);
-  a13=(a01*a13);
-  a21=(a21-a13);
-  if (res[1]!=0) res[1][4]=a21;
-  if (res[1]!=0) res[1][5]=a20;
-  a20=arg[6]? arg[6][21] : 0;
-  if (res[2]!=0) res[2][0]=a20;
-  a20=arg[6]? arg[6][28] : 0;
-  if (res[2]!=0) res[2][1]=a20;
-  a20=arg[6]? arg[6][35] : 0;
-  if (res[2]!=0) res[2][2]=a20;
-  a20=arg[6]? arg[6][7] : 0;
-  a21=(a04*a20);
-  a13=arg[6]? arg[6][6] : 0;
-  a13=(a02*a13);
-  a21=(a21-a13);
-  a13=arg[6]? arg[6][8] : 0;
-  a19=(a03*a13);
-  a21=(a21+a19);
-  a21=(a21*a04);
-  a19=arg[6]? arg[6][1] : 0;
-  a19=(a04*a19);
-  a10=arg[6]? arg[6][0] : 0;
-  a05=(a02*a10);
-  a19=(a19-a05);
-  a05=arg[6]? arg[6][2] : 0;
-  a05=(a03*a05);
-  a19=(a19+a05);
-  a19=(a19*a02);
-  a21=(a21-a19);
-  a19=arg[6]? arg[6][13] : 0;
-  a04=(a04*a19);
-  a05=arg[6]? arg[6][12] : 0;
-  a02=(a02*a05);
-  a04=(a04-a02);
-  a02=arg[6]? arg[6][14] : 0;
-  a05=(a03*a02);
-  a04=(a04+a05);
-  a04=(a04*a03);
-  a21=(a21+a04);
+  if (res[0]!=0) res[0][27]=a16;
+  a13=(a13*a01);
+  a24=(a24*a02);
+  a13=(a13-a24);
+  if (res[0]!=0) res[0][28]=a13;
+  a17=(a17*a01);
+  a26=(a26*a02);
+  a17=(a17-a26);
+  if (res[0]!=0) res[0][29]=a17;
+  if (res[0]!=0) res[0][30]=a06;
+  if (res[0]!=0) res[0][31]=a11;
+  if (res[0]!=0) res[0][32]=a14;
+  if (res[0]!=0) res[0][33]=a21;
+  if (res[0]!=0) res[0][34]=a20;
+  if (res[0]!=0) res[0][35]=a22;
+  a22=arg[5]? arg[5][5] : 0;
+  a20=arg[5]? arg[5][11] : 0;
+  a22=(a22-a20);
+  a20=arg[5]? arg[5][16] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][22] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][27] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][33] : 0;
+  a22=(a22-a20);
+  if (res[1]!=0) res[1][0]=a22;
+  a22=arg[5]? arg[5][3] : 0;
+  a20=arg[5]? arg[5][9] : 0;
+  a22=(a22-a20);
+  a20=arg[5]? arg[5][17] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][23] : 0;
+  a22=(a22-a20);
+  a20=arg[5]? arg[5][28] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][34] : 0;
+  a22=(a22+a20);
+  if (res[1]!=0) res[1][1]=a22;
+  a22=arg[5]? arg[5][4] : 0;
+  a20=arg[5]? arg[5][10] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][15] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][21] : 0;
+  a22=(a22-a20);
+  a20=arg[5]? arg[5][29] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][35] : 0;
+  a22=(a22-a20);
+  if (res[1]!=0) res[1][2]=a22;
+  a22=arg[5]? arg[5][0] : 0;
+  a20=arg[5]? arg[5][6] : 0;
+  a22=(a22-a20);
+  a20=arg[5]? arg[5][14] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][20] : 0;
+  a22=(a22-a20);
+  a20=arg[5]? arg[5][25] : 0;
+  a22=(a22+a20);
+  a20=arg[5]? arg[5][31] : 0;
+  a22=(a22+a20);
+  a20=(a05*a22);
+  a21=arg[5]? arg[5][2] : 0;
+  a14=arg[5]? arg[5][8] : 0;
+  a21=(a21-a14);
+  a14=arg[5]? arg[5][13] : 0;
+  a21=(a21+a14);
+  a14=arg[5]? arg[5][19] : 0;
+  a21=(a21+a14);
+  a14=arg[5]? arg[5][24] : 0;
+  a21=(a21+a14);
+  a14=arg[5]? arg[5][30] : 0;
+  a21=(a21-a14);
+  a14=(a03*a21);
+  a20=(a20-a14);
+  a14=arg[5]? arg[5][1] : 0;
+  a11=arg[5]? arg[5][7] : 0;
+  a14=(a14+a11);
+  a11=arg[5]? arg[5][12] : 0;
+  a14=(a14+a11);
+  a11=arg[5]? arg[5][18] : 0;
+  a14=(a14-a11);
+  a11=arg[5]? arg[5][26] : 0;
+  a14=(a14+a11);
+  a11=arg[5]? arg[5][32] : 0;
+  a14=(a14-a11);
+  a11=(a04*a14);
+  a20=(a20+a11);
+  if (res[1]!=0) res[1][3]=a20;
+  a22=(a01*a22);
+  a14=(a02*a14);
+  a22=(a22-a14);
+  if (res[1]!=0) res[1][4]=a22;
+  if (res[1]!=0) res[1][5]=a21;
+  if (res[2]!=0) res[2][0]=a00;
+  if (res[2]!=0) res[2][1]=a00;
+  if (res[2]!=0) res[2][2]=a00;
+  a00=arg[6]? arg[6][0] : 0;
+  a21=arg[6]? arg[6][21] : 0;
+  a00=(a00+a21);
+  a21=arg[6]? arg[6][54] : 0;
+  a00=(a00+a21);
+  a21=arg[6]? arg[6][75] : 0;
+  a00=(a00+a21);
+  a21=arg[6]? arg[6][90] : 0;
+  a00=(a00+a21);
+  a21=arg[6]? arg[6][111] : 0;
+  a00=(a00+a21);
+  a21=(a05*a00);
+  a22=arg[6]? arg[6][2] : 0;
+  a14=arg[6]? arg[6][23] : 0;
+  a22=(a22+a14);
+  a14=arg[6]? arg[6][53] : 0;
+  a22=(a22+a14);
+  a14=arg[6]? arg[6][74] : 0;
+  a22=(a22-a14);
+  a14=arg[6]? arg[6][89] : 0;
+  a22=(a22+a14);
+  a14=arg[6]? arg[6][110] : 0;
+  a22=(a22-a14);
+  a22=(a03*a22);
+  a21=(a21-a22);
+  a22=arg[6]? arg[6][1] : 0;
+  a14=arg[6]? arg[6][22] : 0;
+  a22=(a22-a14);
+  a14=arg[6]? arg[6][52] : 0;
+  a22=(a22+a14);
+  a14=arg[6]? arg[6][73] : 0;
+  a22=(a22+a14);
+  a14=arg[6]? arg[6][91] : 0;
+  a22=(a22+a14);
+  a14=arg[6]? arg[6][112] : 0;
+  a22=(a22-a14);
+  a14=(a04*a22);
+  a21=(a21+a14);
+  a21=(a21*a05);
+  a14=arg[6]? arg[6][10] : 0;
+  a20=arg[6]? arg[6][31] : 0;
+  a14=(a14+a20);
+  a20=arg[6]? arg[6][49] : 0;
+  a14=(a14+a20);
+  a20=arg[6]? arg[6][70] : 0;
+  a14=(a14-a20);
+  a20=arg[6]? arg[6][85] : 0;
+  a14=(a14+a20);
+  a20=arg[6]? arg[6][106] : 0;
+  a14=(a14-a20);
+  a14=(a05*a14);
+  a20=arg[6]? arg[6][12] : 0;
+  a11=arg[6]? arg[6][33] : 0;
+  a20=(a20+a11);
+  a11=arg[6]? arg[6][48] : 0;
+  a20=(a20+a11);
+  a11=arg[6]? arg[6][69] : 0;
+  a20=(a20+a11);
+  a11=arg[6]? arg[6][84] : 0;
+  a20=(a20+a11);
+  a11=arg[6]? arg[6][105] : 0;
+  a20=(a20+a11);
+  a11=(a03*a20);
+  a14=(a14-a11);
+  a11=arg[6]? arg[6][11] : 0;
+  a06=arg[6]? arg[6][32] : 0;
+  a11=(a11-a06);
+  a06=arg[6]? arg[6][47] : 0;
+  a11=(a11+a06);
+  a06=arg[6]? arg[6][68] : 0;
+  a11=(a11-a06);
+  a06=arg[6]? arg[6][86] : 0;
+  a11=(a11+a06);
+  a06=arg[6]? arg[6][107] : 0;
+  a11=(a11+a06);
+  a11=(a04*a11);
+  a14=(a14+a11);
+  a14=(a14*a03);
+  a21=(a21-a14);
+  a14=arg[6]? arg[6][5] : 0;
+  a11=arg[6]? arg[6][26] : 0;
+  a14=(a14-a11);
+  a11=arg[6]? arg[6][44] : 0;
+  a14=(a14+a11);
+  a11=arg[6]? arg[6][65] : 0;
+  a14=(a14+a11);
+  a11=arg[6]? arg[6][95] : 0;
+  a14=(a14+a11);
+  a11=arg[6]? arg[6][116] : 0;
+  a14=(a14-a11);
+  a05=(a05*a14);
+  a11=arg[6]? arg[6][7] : 0;
+  a06=arg[6]? arg[6][28] : 0;
+  a11=(a11-a06);
+  a06=arg[6]? arg[6][43] : 0;
+  a11=(a11+a06);
+  a06=arg[6]? arg[6][64] : 0;
+  a11=(a11-a06);
+  a06=arg[6]? arg[6][94] : 0;
+  a11=(a11+a06);
+  a06=arg[6]? arg[6][115] : 0;
+  a11=(a11+a06);
+  a03=(a03*a11);
+  a05=(a05-a03);
+  a03=arg[6]? arg[6][6] : 0;
+  a11=arg[6]? arg[6][27] : 0;
+  a03=(a03+a11);
+  a11=arg[6]? arg[6][42] : 0;
+  a03=(a03+a11);
+  a11=arg[6]? arg[6][63] : 0;
+  a03=(a03+a11);
+  a11=arg[6]? arg[6][96] : 0;
+  a03=(a03+a11);
+  a11=arg[6]? arg[6][117] : 0;
+  a03=(a03+a11);
+  a11=(a04*a03);
+  a05=(a05+a11);
+  a05=(a05*a04);
+  a21=(a21+a05);
   if (res[2]!=0) res[2][3]=a21;
-  a20=(a00*a20);
-  a13=(a01*a13);
-  a20=(a20-a13);
-  a20=(a20*a00);
-  a00=(a00*a19);
-  a02=(a01*a02);
-  a00=(a00-a02);
+  a00=(a01*a00);
+  a22=(a02*a22);
+  a00=(a00-a22);
   a00=(a00*a01);
-  a20=(a20-a00);
-  if (res[2]!=0) res[2][4]=a20;
-  if (res[2]!=0) res[2][5]=a10;
+  a01=(a01*a14);
+  a03=(a02*a03);
+  a01=(a01-a03);
+  a01=(a01*a02);
+  a00=(a00-a01);
+  if (res[2]!=0) res[2][4]=a00;
+  if (res[2]!=0) res[2][5]=a20;
   return 0;
 }
 
@@ -10502,10 +10579,10 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_casadi_jvp_back0:(X[4x7],b[6])->(a_e[4]) */
+/* modi_deploying_casadi_jvp_back0:(X[4x7,20nz],b[6])->(a_e[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
-  a0=arg[0]? arg[0][24] : 0;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
+  a0=arg[0]? arg[0][16] : 0;
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[1]? arg[1][0] : 0;
   a1=(a1*a2);
@@ -10518,20 +10595,12 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a3*a5);
   a1=(a1+a3);
   a3=arg[0]? arg[0][12] : 0;
-  a6=arg[1]? arg[1][3] : 0;
+  a6=arg[1]? arg[1][4] : 0;
   a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][16] : 0;
-  a7=arg[1]? arg[1][4] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][20] : 0;
-  a8=arg[1]? arg[1][5] : 0;
-  a3=(a3*a8);
   a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][0]=a0;
-  a0=arg[0]? arg[0][25] : 0;
+  a0=arg[0]? arg[0][17] : 0;
   a1=arg[0]? arg[0][1] : 0;
   a1=(a1*a2);
   a3=arg[0]? arg[0][5] : 0;
@@ -10543,15 +10612,9 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=arg[0]? arg[0][13] : 0;
   a3=(a3*a6);
   a1=(a1+a3);
-  a3=arg[0]? arg[0][17] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][21] : 0;
-  a3=(a3*a8);
-  a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][1]=a0;
-  a0=arg[0]? arg[0][26] : 0;
+  a0=arg[0]? arg[0][18] : 0;
   a1=arg[0]? arg[0][2] : 0;
   a1=(a1*a2);
   a3=arg[0]? arg[0][6] : 0;
@@ -10561,17 +10624,12 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a3*a5);
   a1=(a1+a3);
   a3=arg[0]? arg[0][14] : 0;
+  a6=arg[1]? arg[1][5] : 0;
   a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][18] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][22] : 0;
-  a3=(a3*a8);
   a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][2]=a0;
-  a0=arg[0]? arg[0][27] : 0;
+  a0=arg[0]? arg[0][19] : 0;
   a1=arg[0]? arg[0][3] : 0;
   a1=(a1*a2);
   a2=arg[0]? arg[0][7] : 0;
@@ -10583,18 +10641,12 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=arg[0]? arg[0][15] : 0;
   a2=(a2*a6);
   a1=(a1+a2);
-  a2=arg[0]? arg[0][19] : 0;
-  a2=(a2*a7);
-  a1=(a1+a2);
-  a2=arg[0]? arg[0][23] : 0;
-  a2=(a2*a8);
-  a1=(a1+a2);
   a0=(a0-a1);
   if (res[0]!=0) res[0][3]=a0;
   return 0;
 }
 
-/* map6_modi_deploying_casadi_jvp_back0:(X[4x42],b[6x6])->(a_e[4x6]) */
+/* map6_modi_deploying_casadi_jvp_back0:(X[4x42,120nz],b[6x6])->(a_e[4x6]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -10605,7 +10657,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
     if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-    if (arg1[0]) arg1[0]+=28;
+    if (arg1[0]) arg1[0]+=20;
     if (arg1[1]) arg1[1]+=6;
     if (res1[0]) res1[0]+=4;
   }
@@ -10743,739 +10795,450 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_casadi_jvp_finish0:(a_e[4],alpha[6],d_alpha[6],M_ee_inv[4x4],M_we[6x4],M_ww[6x6],f_w0[6],dM_ee[4x4],dM_we[6x4],dM_ww[6x6],df_e0[4],df_w0[6])->(Y[4],Q[6],r_w[6]) */
+/* modi_deploying_casadi_jvp_finish0:(a_e[4],alpha[6],d_alpha[6],M_ee_inv[4x4,4nz],M_we[6x4,16nz],M_ww[6x6,21nz],f_w0[6],dM_ee[4x4,4nz],dM_we[6x4,16nz],dM_ww[6x6,21nz],df_e0[4],df_w0[6])->(Y[4],Q[6],r_w[6]) */
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
-  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
-  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
-  casadi_real a72, a73, a74, a75, a76, a77, a78, a79, a80, a81;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56;
   a00=arg[3]? arg[3][0] : 0;
   a01=arg[7]? arg[7][0] : 0;
   a02=arg[0]? arg[0][0] : 0;
   a01=(a01*a02);
-  a03=arg[7]? arg[7][4] : 0;
-  a04=arg[0]? arg[0][1] : 0;
-  a03=(a03*a04);
-  a01=(a01+a03);
-  a03=arg[7]? arg[7][8] : 0;
-  a05=arg[0]? arg[0][2] : 0;
-  a03=(a03*a05);
-  a01=(a01+a03);
-  a03=arg[7]? arg[7][12] : 0;
-  a06=arg[0]? arg[0][3] : 0;
-  a03=(a03*a06);
-  a01=(a01+a03);
   a03=arg[8]? arg[8][0] : 0;
-  a07=arg[1]? arg[1][0] : 0;
-  a08=(a03*a07);
-  a09=arg[8]? arg[8][1] : 0;
-  a10=arg[1]? arg[1][1] : 0;
-  a11=(a09*a10);
-  a08=(a08+a11);
-  a11=arg[8]? arg[8][2] : 0;
-  a12=arg[1]? arg[1][2] : 0;
-  a13=(a11*a12);
-  a08=(a08+a13);
-  a13=arg[8]? arg[8][3] : 0;
-  a14=arg[1]? arg[1][3] : 0;
-  a15=(a13*a14);
-  a08=(a08+a15);
-  a15=arg[8]? arg[8][4] : 0;
-  a16=arg[1]? arg[1][4] : 0;
-  a17=(a15*a16);
-  a08=(a08+a17);
-  a17=arg[8]? arg[8][5] : 0;
-  a18=arg[1]? arg[1][5] : 0;
-  a19=(a17*a18);
-  a08=(a08+a19);
-  a01=(a01+a08);
-  a08=arg[4]? arg[4][0] : 0;
-  a19=arg[2]? arg[2][0] : 0;
-  a20=(a08*a19);
-  a21=arg[4]? arg[4][1] : 0;
-  a22=arg[2]? arg[2][1] : 0;
-  a23=(a21*a22);
-  a20=(a20+a23);
-  a23=arg[4]? arg[4][2] : 0;
-  a24=arg[2]? arg[2][2] : 0;
-  a25=(a23*a24);
-  a20=(a20+a25);
-  a25=arg[4]? arg[4][3] : 0;
-  a26=arg[2]? arg[2][3] : 0;
-  a27=(a25*a26);
-  a20=(a20+a27);
-  a27=arg[4]? arg[4][4] : 0;
-  a28=arg[2]? arg[2][4] : 0;
-  a29=(a27*a28);
-  a20=(a20+a29);
-  a29=arg[4]? arg[4][5] : 0;
-  a30=arg[2]? arg[2][5] : 0;
-  a31=(a29*a30);
-  a20=(a20+a31);
-  a01=(a01+a20);
-  a20=arg[10]? arg[10][0] : 0;
-  a01=(a01-a20);
-  a00=(a00*a01);
-  a20=arg[3]? arg[3][4] : 0;
-  a31=arg[7]? arg[7][1] : 0;
-  a31=(a31*a02);
-  a32=arg[7]? arg[7][5] : 0;
-  a32=(a32*a04);
-  a31=(a31+a32);
-  a32=arg[7]? arg[7][9] : 0;
-  a32=(a32*a05);
-  a31=(a31+a32);
-  a32=arg[7]? arg[7][13] : 0;
-  a32=(a32*a06);
-  a31=(a31+a32);
-  a32=arg[8]? arg[8][6] : 0;
-  a33=(a32*a07);
-  a34=arg[8]? arg[8][7] : 0;
-  a35=(a34*a10);
-  a33=(a33+a35);
-  a35=arg[8]? arg[8][8] : 0;
-  a36=(a35*a12);
-  a33=(a33+a36);
-  a36=arg[8]? arg[8][9] : 0;
-  a37=(a36*a14);
-  a33=(a33+a37);
-  a37=arg[8]? arg[8][10] : 0;
-  a38=(a37*a16);
-  a33=(a33+a38);
-  a38=arg[8]? arg[8][11] : 0;
-  a39=(a38*a18);
-  a33=(a33+a39);
-  a31=(a31+a33);
-  a33=arg[4]? arg[4][6] : 0;
-  a39=(a33*a19);
-  a40=arg[4]? arg[4][7] : 0;
-  a41=(a40*a22);
-  a39=(a39+a41);
-  a41=arg[4]? arg[4][8] : 0;
-  a42=(a41*a24);
-  a39=(a39+a42);
-  a42=arg[4]? arg[4][9] : 0;
-  a43=(a42*a26);
-  a39=(a39+a43);
-  a43=arg[4]? arg[4][10] : 0;
-  a44=(a43*a28);
-  a39=(a39+a44);
-  a44=arg[4]? arg[4][11] : 0;
-  a45=(a44*a30);
-  a39=(a39+a45);
-  a31=(a31+a39);
-  a39=arg[10]? arg[10][1] : 0;
-  a31=(a31-a39);
-  a20=(a20*a31);
-  a00=(a00+a20);
-  a20=arg[3]? arg[3][8] : 0;
-  a39=arg[7]? arg[7][2] : 0;
-  a39=(a39*a02);
-  a45=arg[7]? arg[7][6] : 0;
-  a45=(a45*a04);
-  a39=(a39+a45);
-  a45=arg[7]? arg[7][10] : 0;
-  a45=(a45*a05);
-  a39=(a39+a45);
-  a45=arg[7]? arg[7][14] : 0;
-  a45=(a45*a06);
-  a39=(a39+a45);
-  a45=arg[8]? arg[8][12] : 0;
-  a46=(a45*a07);
-  a47=arg[8]? arg[8][13] : 0;
-  a48=(a47*a10);
-  a46=(a46+a48);
-  a48=arg[8]? arg[8][14] : 0;
-  a49=(a48*a12);
-  a46=(a46+a49);
-  a49=arg[8]? arg[8][15] : 0;
-  a50=(a49*a14);
-  a46=(a46+a50);
-  a50=arg[8]? arg[8][16] : 0;
-  a51=(a50*a16);
-  a46=(a46+a51);
-  a51=arg[8]? arg[8][17] : 0;
-  a52=(a51*a18);
-  a46=(a46+a52);
-  a39=(a39+a46);
-  a46=arg[4]? arg[4][12] : 0;
-  a52=(a46*a19);
-  a53=arg[4]? arg[4][13] : 0;
-  a54=(a53*a22);
-  a52=(a52+a54);
-  a54=arg[4]? arg[4][14] : 0;
-  a55=(a54*a24);
-  a52=(a52+a55);
-  a55=arg[4]? arg[4][15] : 0;
-  a56=(a55*a26);
-  a52=(a52+a56);
-  a56=arg[4]? arg[4][16] : 0;
-  a57=(a56*a28);
-  a52=(a52+a57);
-  a57=arg[4]? arg[4][17] : 0;
-  a58=(a57*a30);
-  a52=(a52+a58);
-  a39=(a39+a52);
-  a52=arg[10]? arg[10][2] : 0;
-  a39=(a39-a52);
-  a20=(a20*a39);
-  a00=(a00+a20);
-  a20=arg[3]? arg[3][12] : 0;
-  a52=arg[7]? arg[7][3] : 0;
-  a52=(a52*a02);
-  a58=arg[7]? arg[7][7] : 0;
-  a58=(a58*a04);
-  a52=(a52+a58);
-  a58=arg[7]? arg[7][11] : 0;
-  a58=(a58*a05);
-  a52=(a52+a58);
-  a58=arg[7]? arg[7][15] : 0;
-  a58=(a58*a06);
-  a52=(a52+a58);
-  a58=arg[8]? arg[8][18] : 0;
-  a59=(a58*a07);
-  a60=arg[8]? arg[8][19] : 0;
-  a61=(a60*a10);
-  a59=(a59+a61);
-  a61=arg[8]? arg[8][20] : 0;
-  a62=(a61*a12);
-  a59=(a59+a62);
-  a62=arg[8]? arg[8][21] : 0;
-  a63=(a62*a14);
-  a59=(a59+a63);
-  a63=arg[8]? arg[8][22] : 0;
-  a64=(a63*a16);
-  a59=(a59+a64);
-  a64=arg[8]? arg[8][23] : 0;
-  a65=(a64*a18);
-  a59=(a59+a65);
-  a52=(a52+a59);
-  a59=arg[4]? arg[4][18] : 0;
-  a65=(a59*a19);
-  a66=arg[4]? arg[4][19] : 0;
-  a67=(a66*a22);
-  a65=(a65+a67);
-  a67=arg[4]? arg[4][20] : 0;
-  a68=(a67*a24);
-  a65=(a65+a68);
-  a68=arg[4]? arg[4][21] : 0;
-  a69=(a68*a26);
-  a65=(a65+a69);
-  a69=arg[4]? arg[4][22] : 0;
-  a70=(a69*a28);
-  a65=(a65+a70);
-  a70=arg[4]? arg[4][23] : 0;
-  a71=(a70*a30);
-  a65=(a65+a71);
-  a52=(a52+a65);
-  a65=arg[10]? arg[10][3] : 0;
-  a52=(a52-a65);
-  a20=(a20*a52);
-  a00=(a00+a20);
-  a20=(-a00);
-  if (res[0]!=0) res[0][0]=a20;
-  a20=arg[3]? arg[3][1] : 0;
-  a20=(a20*a01);
-  a65=arg[3]? arg[3][5] : 0;
-  a65=(a65*a31);
-  a20=(a20+a65);
-  a65=arg[3]? arg[3][9] : 0;
-  a65=(a65*a39);
-  a20=(a20+a65);
-  a65=arg[3]? arg[3][13] : 0;
-  a65=(a65*a52);
-  a20=(a20+a65);
-  a65=(-a20);
-  if (res[0]!=0) res[0][1]=a65;
-  a65=arg[3]? arg[3][2] : 0;
-  a65=(a65*a01);
-  a71=arg[3]? arg[3][6] : 0;
-  a71=(a71*a31);
-  a65=(a65+a71);
-  a71=arg[3]? arg[3][10] : 0;
-  a71=(a71*a39);
-  a65=(a65+a71);
-  a71=arg[3]? arg[3][14] : 0;
-  a71=(a71*a52);
-  a65=(a65+a71);
-  a71=(-a65);
-  if (res[0]!=0) res[0][2]=a71;
-  a71=arg[3]? arg[3][3] : 0;
-  a71=(a71*a01);
-  a01=arg[3]? arg[3][7] : 0;
-  a01=(a01*a31);
-  a71=(a71+a01);
-  a01=arg[3]? arg[3][11] : 0;
-  a01=(a01*a39);
-  a71=(a71+a01);
-  a01=arg[3]? arg[3][15] : 0;
-  a01=(a01*a52);
-  a71=(a71+a01);
-  a01=(-a71);
-  if (res[0]!=0) res[0][3]=a01;
-  a01=(a08*a00);
-  a52=(a33*a20);
-  a01=(a01+a52);
-  a52=(a46*a65);
-  a01=(a01+a52);
-  a52=(a59*a71);
-  a01=(a01+a52);
-  a03=(a03*a02);
-  a32=(a32*a04);
-  a03=(a03+a32);
-  a45=(a45*a05);
-  a03=(a03+a45);
-  a58=(a58*a06);
-  a03=(a03+a58);
-  a58=arg[9]? arg[9][0] : 0;
-  a58=(a58*a07);
-  a45=arg[9]? arg[9][6] : 0;
-  a45=(a45*a10);
-  a58=(a58+a45);
-  a45=arg[9]? arg[9][12] : 0;
-  a45=(a45*a12);
-  a58=(a58+a45);
-  a45=arg[9]? arg[9][18] : 0;
-  a45=(a45*a14);
-  a58=(a58+a45);
-  a45=arg[9]? arg[9][24] : 0;
-  a45=(a45*a16);
-  a58=(a58+a45);
-  a45=arg[9]? arg[9][30] : 0;
-  a45=(a45*a18);
-  a58=(a58+a45);
-  a03=(a03+a58);
-  a58=arg[5]? arg[5][0] : 0;
-  a45=(a58*a19);
-  a32=arg[5]? arg[5][6] : 0;
-  a52=(a32*a22);
-  a45=(a45+a52);
-  a52=arg[5]? arg[5][12] : 0;
-  a39=(a52*a24);
-  a45=(a45+a39);
-  a39=arg[5]? arg[5][18] : 0;
-  a31=(a39*a26);
-  a45=(a45+a31);
-  a31=arg[5]? arg[5][24] : 0;
-  a72=(a31*a28);
-  a45=(a45+a72);
-  a72=arg[5]? arg[5][30] : 0;
-  a73=(a72*a30);
-  a45=(a45+a73);
-  a03=(a03+a45);
-  a45=arg[11]? arg[11][0] : 0;
-  a03=(a03-a45);
-  a01=(a01-a03);
-  if (res[1]!=0) res[1][0]=a01;
-  a01=(a21*a00);
-  a03=(a40*a20);
-  a01=(a01+a03);
-  a03=(a53*a65);
-  a01=(a01+a03);
-  a03=(a66*a71);
-  a01=(a01+a03);
-  a09=(a09*a02);
-  a34=(a34*a04);
-  a09=(a09+a34);
-  a47=(a47*a05);
-  a09=(a09+a47);
-  a60=(a60*a06);
-  a09=(a09+a60);
-  a60=arg[9]? arg[9][1] : 0;
-  a60=(a60*a07);
-  a47=arg[9]? arg[9][7] : 0;
-  a47=(a47*a10);
-  a60=(a60+a47);
-  a47=arg[9]? arg[9][13] : 0;
-  a47=(a47*a12);
-  a60=(a60+a47);
-  a47=arg[9]? arg[9][19] : 0;
-  a47=(a47*a14);
-  a60=(a60+a47);
-  a47=arg[9]? arg[9][25] : 0;
-  a47=(a47*a16);
-  a60=(a60+a47);
-  a47=arg[9]? arg[9][31] : 0;
-  a47=(a47*a18);
-  a60=(a60+a47);
-  a09=(a09+a60);
-  a60=arg[5]? arg[5][1] : 0;
-  a47=(a60*a19);
-  a34=arg[5]? arg[5][7] : 0;
-  a03=(a34*a22);
-  a47=(a47+a03);
-  a03=arg[5]? arg[5][13] : 0;
-  a45=(a03*a24);
-  a47=(a47+a45);
-  a45=arg[5]? arg[5][19] : 0;
-  a73=(a45*a26);
-  a47=(a47+a73);
-  a73=arg[5]? arg[5][25] : 0;
-  a74=(a73*a28);
-  a47=(a47+a74);
-  a74=arg[5]? arg[5][31] : 0;
-  a75=(a74*a30);
-  a47=(a47+a75);
-  a09=(a09+a47);
-  a47=arg[11]? arg[11][1] : 0;
-  a09=(a09-a47);
-  a01=(a01-a09);
-  if (res[1]!=0) res[1][1]=a01;
-  a01=(a23*a00);
-  a09=(a41*a20);
-  a01=(a01+a09);
-  a09=(a54*a65);
-  a01=(a01+a09);
-  a09=(a67*a71);
-  a01=(a01+a09);
-  a11=(a11*a02);
-  a35=(a35*a04);
-  a11=(a11+a35);
-  a48=(a48*a05);
-  a11=(a11+a48);
-  a61=(a61*a06);
-  a11=(a11+a61);
-  a61=arg[9]? arg[9][2] : 0;
-  a61=(a61*a07);
-  a48=arg[9]? arg[9][8] : 0;
-  a48=(a48*a10);
-  a61=(a61+a48);
-  a48=arg[9]? arg[9][14] : 0;
-  a48=(a48*a12);
-  a61=(a61+a48);
-  a48=arg[9]? arg[9][20] : 0;
-  a48=(a48*a14);
-  a61=(a61+a48);
-  a48=arg[9]? arg[9][26] : 0;
-  a48=(a48*a16);
-  a61=(a61+a48);
-  a48=arg[9]? arg[9][32] : 0;
-  a48=(a48*a18);
-  a61=(a61+a48);
-  a11=(a11+a61);
-  a61=arg[5]? arg[5][2] : 0;
-  a48=(a61*a19);
-  a35=arg[5]? arg[5][8] : 0;
-  a09=(a35*a22);
-  a48=(a48+a09);
-  a09=arg[5]? arg[5][14] : 0;
-  a47=(a09*a24);
-  a48=(a48+a47);
-  a47=arg[5]? arg[5][20] : 0;
-  a75=(a47*a26);
-  a48=(a48+a75);
-  a75=arg[5]? arg[5][26] : 0;
-  a76=(a75*a28);
-  a48=(a48+a76);
-  a76=arg[5]? arg[5][32] : 0;
-  a77=(a76*a30);
-  a48=(a48+a77);
-  a11=(a11+a48);
-  a48=arg[11]? arg[11][2] : 0;
-  a11=(a11-a48);
-  a01=(a01-a11);
-  if (res[1]!=0) res[1][2]=a01;
-  a01=(a25*a00);
-  a11=(a42*a20);
-  a01=(a01+a11);
-  a11=(a55*a65);
-  a01=(a01+a11);
-  a11=(a68*a71);
-  a01=(a01+a11);
-  a13=(a13*a02);
-  a36=(a36*a04);
-  a13=(a13+a36);
-  a49=(a49*a05);
-  a13=(a13+a49);
-  a62=(a62*a06);
-  a13=(a13+a62);
-  a62=arg[9]? arg[9][3] : 0;
-  a62=(a62*a07);
-  a49=arg[9]? arg[9][9] : 0;
-  a49=(a49*a10);
-  a62=(a62+a49);
-  a49=arg[9]? arg[9][15] : 0;
-  a49=(a49*a12);
-  a62=(a62+a49);
-  a49=arg[9]? arg[9][21] : 0;
-  a49=(a49*a14);
-  a62=(a62+a49);
-  a49=arg[9]? arg[9][27] : 0;
-  a49=(a49*a16);
-  a62=(a62+a49);
-  a49=arg[9]? arg[9][33] : 0;
-  a49=(a49*a18);
-  a62=(a62+a49);
-  a13=(a13+a62);
-  a62=arg[5]? arg[5][3] : 0;
-  a49=(a62*a19);
-  a36=arg[5]? arg[5][9] : 0;
-  a11=(a36*a22);
-  a49=(a49+a11);
-  a11=arg[5]? arg[5][15] : 0;
-  a48=(a11*a24);
-  a49=(a49+a48);
-  a48=arg[5]? arg[5][21] : 0;
-  a77=(a48*a26);
-  a49=(a49+a77);
-  a77=arg[5]? arg[5][27] : 0;
-  a78=(a77*a28);
-  a49=(a49+a78);
-  a78=arg[5]? arg[5][33] : 0;
-  a79=(a78*a30);
-  a49=(a49+a79);
-  a13=(a13+a49);
-  a49=arg[11]? arg[11][3] : 0;
-  a13=(a13-a49);
+  a04=arg[1]? arg[1][0] : 0;
+  a05=(a03*a04);
+  a06=arg[8]? arg[8][1] : 0;
+  a07=arg[1]? arg[1][1] : 0;
+  a08=(a06*a07);
+  a05=(a05+a08);
+  a08=arg[8]? arg[8][2] : 0;
+  a09=arg[1]? arg[1][2] : 0;
+  a10=(a08*a09);
+  a05=(a05+a10);
+  a10=arg[8]? arg[8][3] : 0;
+  a11=arg[1]? arg[1][4] : 0;
+  a12=(a10*a11);
+  a05=(a05+a12);
+  a01=(a01+a05);
+  a05=arg[4]? arg[4][0] : 0;
+  a12=arg[2]? arg[2][0] : 0;
+  a13=(a05*a12);
+  a14=arg[4]? arg[4][1] : 0;
+  a15=arg[2]? arg[2][1] : 0;
+  a16=(a14*a15);
+  a13=(a13+a16);
+  a16=arg[4]? arg[4][2] : 0;
+  a17=arg[2]? arg[2][2] : 0;
+  a18=(a16*a17);
+  a13=(a13+a18);
+  a18=arg[4]? arg[4][3] : 0;
+  a19=arg[2]? arg[2][4] : 0;
+  a20=(a18*a19);
+  a13=(a13+a20);
+  a01=(a01+a13);
+  a13=arg[10]? arg[10][0] : 0;
   a01=(a01-a13);
-  if (res[1]!=0) res[1][3]=a01;
-  a01=(a27*a00);
-  a13=(a43*a20);
-  a01=(a01+a13);
-  a13=(a56*a65);
-  a01=(a01+a13);
-  a13=(a69*a71);
-  a01=(a01+a13);
-  a15=(a15*a02);
-  a37=(a37*a04);
-  a15=(a15+a37);
-  a50=(a50*a05);
-  a15=(a15+a50);
-  a63=(a63*a06);
-  a15=(a15+a63);
-  a63=arg[9]? arg[9][4] : 0;
-  a63=(a63*a07);
-  a50=arg[9]? arg[9][10] : 0;
-  a50=(a50*a10);
-  a63=(a63+a50);
-  a50=arg[9]? arg[9][16] : 0;
-  a50=(a50*a12);
-  a63=(a63+a50);
-  a50=arg[9]? arg[9][22] : 0;
-  a50=(a50*a14);
-  a63=(a63+a50);
-  a50=arg[9]? arg[9][28] : 0;
-  a50=(a50*a16);
-  a63=(a63+a50);
-  a50=arg[9]? arg[9][34] : 0;
-  a50=(a50*a18);
-  a63=(a63+a50);
-  a15=(a15+a63);
-  a63=arg[5]? arg[5][4] : 0;
-  a50=(a63*a19);
-  a37=arg[5]? arg[5][10] : 0;
-  a13=(a37*a22);
-  a50=(a50+a13);
-  a13=arg[5]? arg[5][16] : 0;
-  a49=(a13*a24);
-  a50=(a50+a49);
-  a49=arg[5]? arg[5][22] : 0;
-  a79=(a49*a26);
-  a50=(a50+a79);
-  a79=arg[5]? arg[5][28] : 0;
-  a80=(a79*a28);
-  a50=(a50+a80);
-  a80=arg[5]? arg[5][34] : 0;
-  a81=(a80*a30);
-  a50=(a50+a81);
-  a15=(a15+a50);
-  a50=arg[11]? arg[11][4] : 0;
-  a15=(a15-a50);
-  a01=(a01-a15);
-  if (res[1]!=0) res[1][4]=a01;
-  a00=(a29*a00);
-  a20=(a44*a20);
-  a00=(a00+a20);
-  a65=(a57*a65);
-  a00=(a00+a65);
-  a71=(a70*a71);
-  a00=(a00+a71);
-  a17=(a17*a02);
-  a38=(a38*a04);
-  a17=(a17+a38);
-  a51=(a51*a05);
-  a17=(a17+a51);
-  a64=(a64*a06);
-  a17=(a17+a64);
-  a64=arg[9]? arg[9][5] : 0;
-  a64=(a64*a07);
-  a51=arg[9]? arg[9][11] : 0;
-  a51=(a51*a10);
-  a64=(a64+a51);
-  a51=arg[9]? arg[9][17] : 0;
-  a51=(a51*a12);
-  a64=(a64+a51);
-  a51=arg[9]? arg[9][23] : 0;
-  a51=(a51*a14);
-  a64=(a64+a51);
-  a51=arg[9]? arg[9][29] : 0;
-  a51=(a51*a16);
-  a64=(a64+a51);
-  a51=arg[9]? arg[9][35] : 0;
-  a51=(a51*a18);
-  a64=(a64+a51);
-  a17=(a17+a64);
-  a64=arg[5]? arg[5][5] : 0;
-  a19=(a64*a19);
-  a51=arg[5]? arg[5][11] : 0;
-  a22=(a51*a22);
-  a19=(a19+a22);
-  a22=arg[5]? arg[5][17] : 0;
-  a24=(a22*a24);
-  a19=(a19+a24);
-  a24=arg[5]? arg[5][23] : 0;
-  a26=(a24*a26);
-  a19=(a19+a26);
-  a26=arg[5]? arg[5][29] : 0;
-  a28=(a26*a28);
-  a19=(a19+a28);
-  a28=arg[5]? arg[5][35] : 0;
-  a30=(a28*a30);
-  a19=(a19+a30);
-  a17=(a17+a19);
-  a19=arg[11]? arg[11][5] : 0;
-  a17=(a17-a19);
-  a00=(a00-a17);
-  if (res[1]!=0) res[1][5]=a00;
-  a08=(a08*a02);
-  a33=(a33*a04);
-  a08=(a08+a33);
-  a46=(a46*a05);
-  a08=(a08+a46);
-  a59=(a59*a06);
-  a08=(a08+a59);
-  a58=(a58*a07);
-  a32=(a32*a10);
-  a58=(a58+a32);
-  a52=(a52*a12);
-  a58=(a58+a52);
-  a39=(a39*a14);
-  a58=(a58+a39);
-  a31=(a31*a16);
-  a58=(a58+a31);
-  a72=(a72*a18);
-  a58=(a58+a72);
-  a08=(a08+a58);
-  a58=arg[6]? arg[6][0] : 0;
-  a08=(a08-a58);
-  if (res[2]!=0) res[2][0]=a08;
-  a21=(a21*a02);
-  a40=(a40*a04);
-  a21=(a21+a40);
-  a53=(a53*a05);
-  a21=(a21+a53);
-  a66=(a66*a06);
-  a21=(a21+a66);
-  a60=(a60*a07);
-  a34=(a34*a10);
-  a60=(a60+a34);
-  a03=(a03*a12);
-  a60=(a60+a03);
-  a45=(a45*a14);
-  a60=(a60+a45);
-  a73=(a73*a16);
-  a60=(a60+a73);
-  a74=(a74*a18);
-  a60=(a60+a74);
-  a21=(a21+a60);
-  a60=arg[6]? arg[6][1] : 0;
-  a21=(a21-a60);
-  if (res[2]!=0) res[2][1]=a21;
-  a23=(a23*a02);
-  a41=(a41*a04);
-  a23=(a23+a41);
-  a54=(a54*a05);
-  a23=(a23+a54);
-  a67=(a67*a06);
-  a23=(a23+a67);
-  a61=(a61*a07);
-  a35=(a35*a10);
-  a61=(a61+a35);
-  a09=(a09*a12);
-  a61=(a61+a09);
-  a47=(a47*a14);
-  a61=(a61+a47);
-  a75=(a75*a16);
-  a61=(a61+a75);
-  a76=(a76*a18);
-  a61=(a61+a76);
-  a23=(a23+a61);
-  a61=arg[6]? arg[6][2] : 0;
-  a23=(a23-a61);
-  if (res[2]!=0) res[2][2]=a23;
-  a25=(a25*a02);
-  a42=(a42*a04);
-  a25=(a25+a42);
-  a55=(a55*a05);
-  a25=(a25+a55);
-  a68=(a68*a06);
-  a25=(a25+a68);
-  a62=(a62*a07);
-  a36=(a36*a10);
-  a62=(a62+a36);
-  a11=(a11*a12);
-  a62=(a62+a11);
-  a48=(a48*a14);
-  a62=(a62+a48);
-  a77=(a77*a16);
-  a62=(a62+a77);
-  a78=(a78*a18);
-  a62=(a62+a78);
-  a25=(a25+a62);
-  a62=arg[6]? arg[6][3] : 0;
-  a25=(a25-a62);
-  if (res[2]!=0) res[2][3]=a25;
-  a27=(a27*a02);
+  a00=(a00*a01);
+  a01=(-a00);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=arg[3]? arg[3][1] : 0;
+  a13=arg[7]? arg[7][1] : 0;
+  a20=arg[0]? arg[0][1] : 0;
+  a13=(a13*a20);
+  a21=arg[8]? arg[8][4] : 0;
+  a22=(a21*a04);
+  a23=arg[8]? arg[8][5] : 0;
+  a24=(a23*a07);
+  a22=(a22+a24);
+  a24=arg[8]? arg[8][6] : 0;
+  a25=(a24*a09);
+  a22=(a22+a25);
+  a25=arg[8]? arg[8][7] : 0;
+  a26=(a25*a11);
+  a22=(a22+a26);
+  a13=(a13+a22);
+  a22=arg[4]? arg[4][4] : 0;
+  a26=(a22*a12);
+  a27=arg[4]? arg[4][5] : 0;
+  a28=(a27*a15);
+  a26=(a26+a28);
+  a28=arg[4]? arg[4][6] : 0;
+  a29=(a28*a17);
+  a26=(a26+a29);
+  a29=arg[4]? arg[4][7] : 0;
+  a30=(a29*a19);
+  a26=(a26+a30);
+  a13=(a13+a26);
+  a26=arg[10]? arg[10][1] : 0;
+  a13=(a13-a26);
+  a01=(a01*a13);
+  a13=(-a01);
+  if (res[0]!=0) res[0][1]=a13;
+  a13=arg[3]? arg[3][2] : 0;
+  a26=arg[7]? arg[7][2] : 0;
+  a30=arg[0]? arg[0][2] : 0;
+  a26=(a26*a30);
+  a31=arg[8]? arg[8][8] : 0;
+  a32=(a31*a04);
+  a33=arg[8]? arg[8][9] : 0;
+  a34=(a33*a07);
+  a32=(a32+a34);
+  a34=arg[8]? arg[8][10] : 0;
+  a35=(a34*a09);
+  a32=(a32+a35);
+  a35=arg[8]? arg[8][11] : 0;
+  a36=arg[1]? arg[1][5] : 0;
+  a37=(a35*a36);
+  a32=(a32+a37);
+  a26=(a26+a32);
+  a32=arg[4]? arg[4][8] : 0;
+  a37=(a32*a12);
+  a38=arg[4]? arg[4][9] : 0;
+  a39=(a38*a15);
+  a37=(a37+a39);
+  a39=arg[4]? arg[4][10] : 0;
+  a40=(a39*a17);
+  a37=(a37+a40);
+  a40=arg[4]? arg[4][11] : 0;
+  a41=arg[2]? arg[2][5] : 0;
+  a42=(a40*a41);
+  a37=(a37+a42);
+  a26=(a26+a37);
+  a37=arg[10]? arg[10][2] : 0;
+  a26=(a26-a37);
+  a13=(a13*a26);
+  a26=(-a13);
+  if (res[0]!=0) res[0][2]=a26;
+  a26=arg[3]? arg[3][3] : 0;
+  a37=arg[7]? arg[7][3] : 0;
+  a42=arg[0]? arg[0][3] : 0;
+  a37=(a37*a42);
+  a43=arg[8]? arg[8][12] : 0;
+  a44=(a43*a04);
+  a45=arg[8]? arg[8][13] : 0;
+  a46=(a45*a07);
+  a44=(a44+a46);
+  a46=arg[8]? arg[8][14] : 0;
+  a47=(a46*a09);
+  a44=(a44+a47);
+  a47=arg[8]? arg[8][15] : 0;
+  a48=(a47*a36);
+  a44=(a44+a48);
+  a37=(a37+a44);
+  a44=arg[4]? arg[4][12] : 0;
+  a48=(a44*a12);
+  a49=arg[4]? arg[4][13] : 0;
+  a50=(a49*a15);
+  a48=(a48+a50);
+  a50=arg[4]? arg[4][14] : 0;
+  a51=(a50*a17);
+  a48=(a48+a51);
+  a51=arg[4]? arg[4][15] : 0;
+  a52=(a51*a41);
+  a48=(a48+a52);
+  a37=(a37+a48);
+  a48=arg[10]? arg[10][3] : 0;
+  a37=(a37-a48);
+  a26=(a26*a37);
+  a37=(-a26);
+  if (res[0]!=0) res[0][3]=a37;
+  a37=(a05*a00);
+  a48=(a22*a01);
+  a37=(a37+a48);
+  a48=(a32*a13);
+  a37=(a37+a48);
+  a48=(a44*a26);
+  a37=(a37+a48);
+  a03=(a03*a02);
+  a21=(a21*a20);
+  a03=(a03+a21);
+  a31=(a31*a30);
+  a03=(a03+a31);
+  a43=(a43*a42);
+  a03=(a03+a43);
+  a43=arg[9]? arg[9][0] : 0;
   a43=(a43*a04);
-  a27=(a27+a43);
-  a56=(a56*a05);
-  a27=(a27+a56);
-  a69=(a69*a06);
-  a27=(a27+a69);
-  a63=(a63*a07);
-  a37=(a37*a10);
-  a63=(a63+a37);
-  a13=(a13*a12);
-  a63=(a63+a13);
-  a49=(a49*a14);
-  a63=(a63+a49);
-  a79=(a79*a16);
-  a63=(a63+a79);
-  a80=(a80*a18);
-  a63=(a63+a80);
-  a27=(a27+a63);
-  a63=arg[6]? arg[6][4] : 0;
-  a27=(a27-a63);
-  if (res[2]!=0) res[2][4]=a27;
-  a29=(a29*a02);
-  a44=(a44*a04);
-  a29=(a29+a44);
-  a57=(a57*a05);
-  a29=(a29+a57);
-  a70=(a70*a06);
-  a29=(a29+a70);
-  a64=(a64*a07);
-  a51=(a51*a10);
-  a64=(a64+a51);
-  a22=(a22*a12);
-  a64=(a64+a22);
-  a24=(a24*a14);
-  a64=(a64+a24);
-  a26=(a26*a16);
-  a64=(a64+a26);
-  a28=(a28*a18);
-  a64=(a64+a28);
-  a29=(a29+a64);
-  a64=arg[6]? arg[6][5] : 0;
-  a29=(a29-a64);
-  if (res[2]!=0) res[2][5]=a29;
+  a31=arg[9]? arg[9][5] : 0;
+  a31=(a31*a07);
+  a43=(a43+a31);
+  a31=arg[9]? arg[9][10] : 0;
+  a31=(a31*a09);
+  a43=(a43+a31);
+  a31=arg[9]? arg[9][17] : 0;
+  a31=(a31*a11);
+  a43=(a43+a31);
+  a31=arg[9]? arg[9][19] : 0;
+  a31=(a31*a36);
+  a43=(a43+a31);
+  a03=(a03+a43);
+  a43=arg[5]? arg[5][0] : 0;
+  a31=(a43*a12);
+  a21=arg[5]? arg[5][5] : 0;
+  a48=(a21*a15);
+  a31=(a31+a48);
+  a48=arg[5]? arg[5][10] : 0;
+  a52=(a48*a17);
+  a31=(a31+a52);
+  a52=arg[5]? arg[5][17] : 0;
+  a53=(a52*a19);
+  a31=(a31+a53);
+  a53=arg[5]? arg[5][19] : 0;
+  a54=(a53*a41);
+  a31=(a31+a54);
+  a03=(a03+a31);
+  a31=arg[11]? arg[11][0] : 0;
+  a03=(a03-a31);
+  a37=(a37-a03);
+  if (res[1]!=0) res[1][0]=a37;
+  a37=(a14*a00);
+  a03=(a27*a01);
+  a37=(a37+a03);
+  a03=(a38*a13);
+  a37=(a37+a03);
+  a03=(a49*a26);
+  a37=(a37+a03);
+  a06=(a06*a02);
+  a23=(a23*a20);
+  a06=(a06+a23);
+  a33=(a33*a30);
+  a06=(a06+a33);
+  a45=(a45*a42);
+  a06=(a06+a45);
+  a45=arg[9]? arg[9][1] : 0;
+  a45=(a45*a04);
+  a33=arg[9]? arg[9][6] : 0;
+  a33=(a33*a07);
+  a45=(a45+a33);
+  a33=arg[9]? arg[9][11] : 0;
+  a33=(a33*a09);
+  a45=(a45+a33);
+  a33=arg[9]? arg[9][15] : 0;
+  a23=arg[1]? arg[1][3] : 0;
+  a33=(a33*a23);
+  a45=(a45+a33);
+  a33=arg[9]? arg[9][20] : 0;
+  a33=(a33*a36);
+  a45=(a45+a33);
+  a06=(a06+a45);
+  a45=arg[5]? arg[5][1] : 0;
+  a33=(a45*a12);
+  a03=arg[5]? arg[5][6] : 0;
+  a31=(a03*a15);
+  a33=(a33+a31);
+  a31=arg[5]? arg[5][11] : 0;
+  a54=(a31*a17);
+  a33=(a33+a54);
+  a54=arg[5]? arg[5][15] : 0;
+  a55=arg[2]? arg[2][3] : 0;
+  a56=(a54*a55);
+  a33=(a33+a56);
+  a56=arg[5]? arg[5][20] : 0;
+  a41=(a56*a41);
+  a33=(a33+a41);
+  a06=(a06+a33);
+  a33=arg[11]? arg[11][1] : 0;
+  a06=(a06-a33);
+  a37=(a37-a06);
+  if (res[1]!=0) res[1][1]=a37;
+  a37=(a16*a00);
+  a06=(a28*a01);
+  a37=(a37+a06);
+  a06=(a39*a13);
+  a37=(a37+a06);
+  a06=(a50*a26);
+  a37=(a37+a06);
+  a08=(a08*a02);
+  a24=(a24*a20);
+  a08=(a08+a24);
+  a34=(a34*a30);
+  a08=(a08+a34);
+  a46=(a46*a42);
+  a08=(a08+a46);
+  a46=arg[9]? arg[9][2] : 0;
+  a46=(a46*a04);
+  a34=arg[9]? arg[9][7] : 0;
+  a34=(a34*a07);
+  a46=(a46+a34);
+  a34=arg[9]? arg[9][12] : 0;
+  a34=(a34*a09);
+  a46=(a46+a34);
+  a34=arg[9]? arg[9][16] : 0;
+  a34=(a34*a23);
+  a46=(a46+a34);
+  a34=arg[9]? arg[9][18] : 0;
+  a34=(a34*a11);
+  a46=(a46+a34);
+  a08=(a08+a46);
+  a46=arg[5]? arg[5][2] : 0;
+  a34=(a46*a12);
+  a24=arg[5]? arg[5][7] : 0;
+  a06=(a24*a15);
+  a34=(a34+a06);
+  a06=arg[5]? arg[5][12] : 0;
+  a33=(a06*a17);
+  a34=(a34+a33);
+  a33=arg[5]? arg[5][16] : 0;
+  a55=(a33*a55);
+  a34=(a34+a55);
+  a55=arg[5]? arg[5][18] : 0;
+  a19=(a55*a19);
+  a34=(a34+a19);
+  a08=(a08+a34);
+  a34=arg[11]? arg[11][2] : 0;
+  a08=(a08-a34);
+  a37=(a37-a08);
+  if (res[1]!=0) res[1][2]=a37;
+  a37=arg[9]? arg[9][8] : 0;
+  a37=(a37*a07);
+  a08=arg[9]? arg[9][13] : 0;
+  a08=(a08*a09);
+  a37=(a37+a08);
+  a08=arg[5]? arg[5][8] : 0;
+  a34=(a08*a15);
+  a19=arg[5]? arg[5][13] : 0;
+  a41=(a19*a17);
+  a34=(a34+a41);
+  a37=(a37+a34);
+  a34=arg[11]? arg[11][3] : 0;
+  a37=(a37-a34);
+  a37=(-a37);
+  if (res[1]!=0) res[1][3]=a37;
+  a00=(a18*a00);
+  a01=(a29*a01);
+  a00=(a00+a01);
+  a10=(a10*a02);
+  a25=(a25*a20);
+  a10=(a10+a25);
+  a25=arg[9]? arg[9][3] : 0;
+  a25=(a25*a04);
+  a01=arg[9]? arg[9][14] : 0;
+  a01=(a01*a09);
+  a25=(a25+a01);
+  a10=(a10+a25);
+  a25=arg[5]? arg[5][3] : 0;
+  a01=(a25*a12);
+  a37=arg[5]? arg[5][14] : 0;
+  a17=(a37*a17);
+  a01=(a01+a17);
+  a10=(a10+a01);
+  a01=arg[11]? arg[11][4] : 0;
+  a10=(a10-a01);
+  a00=(a00-a10);
+  if (res[1]!=0) res[1][4]=a00;
+  a13=(a40*a13);
+  a26=(a51*a26);
+  a13=(a13+a26);
+  a35=(a35*a30);
+  a47=(a47*a42);
+  a35=(a35+a47);
+  a47=arg[9]? arg[9][4] : 0;
+  a47=(a47*a04);
+  a26=arg[9]? arg[9][9] : 0;
+  a26=(a26*a07);
+  a47=(a47+a26);
+  a35=(a35+a47);
+  a47=arg[5]? arg[5][4] : 0;
+  a12=(a47*a12);
+  a26=arg[5]? arg[5][9] : 0;
+  a15=(a26*a15);
+  a12=(a12+a15);
+  a35=(a35+a12);
+  a12=arg[11]? arg[11][5] : 0;
+  a35=(a35-a12);
+  a13=(a13-a35);
+  if (res[1]!=0) res[1][5]=a13;
+  a05=(a05*a02);
+  a22=(a22*a20);
+  a05=(a05+a22);
+  a32=(a32*a30);
+  a05=(a05+a32);
+  a44=(a44*a42);
+  a05=(a05+a44);
+  a43=(a43*a04);
+  a21=(a21*a07);
+  a43=(a43+a21);
+  a48=(a48*a09);
+  a43=(a43+a48);
+  a52=(a52*a11);
+  a43=(a43+a52);
+  a53=(a53*a36);
+  a43=(a43+a53);
+  a05=(a05+a43);
+  a43=arg[6]? arg[6][0] : 0;
+  a05=(a05-a43);
+  if (res[2]!=0) res[2][0]=a05;
+  a14=(a14*a02);
+  a27=(a27*a20);
+  a14=(a14+a27);
+  a38=(a38*a30);
+  a14=(a14+a38);
+  a49=(a49*a42);
+  a14=(a14+a49);
+  a45=(a45*a04);
+  a03=(a03*a07);
+  a45=(a45+a03);
+  a31=(a31*a09);
+  a45=(a45+a31);
+  a54=(a54*a23);
+  a45=(a45+a54);
+  a56=(a56*a36);
+  a45=(a45+a56);
+  a14=(a14+a45);
+  a45=arg[6]? arg[6][1] : 0;
+  a14=(a14-a45);
+  if (res[2]!=0) res[2][1]=a14;
+  a16=(a16*a02);
+  a28=(a28*a20);
+  a16=(a16+a28);
+  a39=(a39*a30);
+  a16=(a16+a39);
+  a50=(a50*a42);
+  a16=(a16+a50);
+  a46=(a46*a04);
+  a24=(a24*a07);
+  a46=(a46+a24);
+  a06=(a06*a09);
+  a46=(a46+a06);
+  a33=(a33*a23);
+  a46=(a46+a33);
+  a55=(a55*a11);
+  a46=(a46+a55);
+  a16=(a16+a46);
+  a46=arg[6]? arg[6][2] : 0;
+  a16=(a16-a46);
+  if (res[2]!=0) res[2][2]=a16;
+  a08=(a08*a07);
+  a19=(a19*a09);
+  a08=(a08+a19);
+  a19=arg[6]? arg[6][3] : 0;
+  a08=(a08-a19);
+  if (res[2]!=0) res[2][3]=a08;
+  a18=(a18*a02);
+  a29=(a29*a20);
+  a18=(a18+a29);
+  a25=(a25*a04);
+  a37=(a37*a09);
+  a25=(a25+a37);
+  a18=(a18+a25);
+  a25=arg[6]? arg[6][4] : 0;
+  a18=(a18-a25);
+  if (res[2]!=0) res[2][4]=a18;
+  a40=(a40*a30);
+  a51=(a51*a42);
+  a40=(a40+a51);
+  a47=(a47*a04);
+  a26=(a26*a07);
+  a47=(a47+a26);
+  a40=(a40+a47);
+  a47=arg[6]? arg[6][5] : 0;
+  a40=(a40-a47);
+  if (res[2]!=0) res[2][5]=a40;
   return 0;
 }
 
-/* map6_modi_deploying_casadi_jvp_finish0:(a_e[4x6],alpha[6x6],d_alpha[6x6],M_ee_inv[4x24],M_we[6x24],M_ww[6x36],f_w0[6x6],dM_ee[4x24],dM_we[6x24],dM_ww[6x36],df_e0[4x6],df_w0[6x6])->(Y[4x6],Q[6x6],r_w[6x6]) */
+/* map6_modi_deploying_casadi_jvp_finish0:(a_e[4x6],alpha[6x6],d_alpha[6x6],M_ee_inv[4x24,24nz],M_we[6x24,96nz],M_ww[6x36,126nz],f_w0[6x6],dM_ee[4x24,24nz],dM_we[6x24,96nz],dM_ww[6x36,126nz],df_e0[4x6],df_w0[6x6])->(Y[4x6],Q[6x6],r_w[6x6]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -11489,13 +11252,13 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
     if (arg1[0]) arg1[0]+=4;
     if (arg1[1]) arg1[1]+=6;
     if (arg1[2]) arg1[2]+=6;
-    if (arg1[3]) arg1[3]+=16;
-    if (arg1[4]) arg1[4]+=24;
-    if (arg1[5]) arg1[5]+=36;
+    if (arg1[3]) arg1[3]+=4;
+    if (arg1[4]) arg1[4]+=16;
+    if (arg1[5]) arg1[5]+=21;
     if (arg1[6]) arg1[6]+=6;
-    if (arg1[7]) arg1[7]+=16;
-    if (arg1[8]) arg1[8]+=24;
-    if (arg1[9]) arg1[9]+=36;
+    if (arg1[7]) arg1[7]+=4;
+    if (arg1[8]) arg1[8]+=16;
+    if (arg1[9]) arg1[9]+=21;
     if (arg1[10]) arg1[10]+=4;
     if (arg1[11]) arg1[11]+=6;
     if (res1[0]) res1[0]+=4;
@@ -14531,9 +14294,9 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* modi_deploying_casadi_jvp_back_jvp0:(X[4x7],Y[4],b[6])->(a_e[4]) */
+/* modi_deploying_casadi_jvp_back_jvp0:(X[4x7,20nz],Y[4],b[6])->(a_e[4]) */
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=arg[1]? arg[1][0] : 0;
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[2]? arg[2][0] : 0;
@@ -14547,16 +14310,8 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=(a3*a5);
   a1=(a1+a3);
   a3=arg[0]? arg[0][12] : 0;
-  a6=arg[2]? arg[2][3] : 0;
+  a6=arg[2]? arg[2][4] : 0;
   a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][16] : 0;
-  a7=arg[2]? arg[2][4] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][20] : 0;
-  a8=arg[2]? arg[2][5] : 0;
-  a3=(a3*a8);
   a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][0]=a0;
@@ -14572,12 +14327,6 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=arg[0]? arg[0][13] : 0;
   a3=(a3*a6);
   a1=(a1+a3);
-  a3=arg[0]? arg[0][17] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][21] : 0;
-  a3=(a3*a8);
-  a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][1]=a0;
   a0=arg[1]? arg[1][2] : 0;
@@ -14590,13 +14339,8 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=(a3*a5);
   a1=(a1+a3);
   a3=arg[0]? arg[0][14] : 0;
+  a6=arg[2]? arg[2][5] : 0;
   a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][18] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][22] : 0;
-  a3=(a3*a8);
   a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][2]=a0;
@@ -14612,18 +14356,12 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][15] : 0;
   a2=(a2*a6);
   a1=(a1+a2);
-  a2=arg[0]? arg[0][19] : 0;
-  a2=(a2*a7);
-  a1=(a1+a2);
-  a2=arg[0]? arg[0][23] : 0;
-  a2=(a2*a8);
-  a1=(a1+a2);
   a0=(a0-a1);
   if (res[0]!=0) res[0][3]=a0;
   return 0;
 }
 
-/* map6_modi_deploying_casadi_jvp_back_jvp0:(X[4x42],Y[4x6],b[6x6])->(a_e[4x6]) */
+/* map6_modi_deploying_casadi_jvp_back_jvp0:(X[4x42,120nz],Y[4x6],b[6x6])->(a_e[4x6]) */
 static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -14634,7 +14372,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
     if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
-    if (arg1[0]) arg1[0]+=28;
+    if (arg1[0]) arg1[0]+=20;
     if (arg1[1]) arg1[1]+=4;
     if (arg1[2]) arg1[2]+=6;
     if (res1[0]) res1[0]+=4;
@@ -14646,10 +14384,10 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+4, *rr, w00, *w06=w+529, *w07=w+597, *w08=w+633, *w09=w+753, *w10=w+789, *w11=w+816, *w12=w+852, *w13=w+972, *w14=w+1008;
-  casadi_real *w15=w+1029, *w16=w+1059, *w17=w+1275, *w19=w+1299, *w20=w+1305, *w21=w+1329, *w22=w+1365, *w23=w+1389, *w24=w+1413, *w25=w+1437, *w26=w+1557, *w27=w+1785;
-  casadi_real *w28=w+2013, *w29=w+2175, *w30=w+2301, *w31=w+2319, *w32=w+2415, *w33=w+2439, *w34=w+2535, *w35=w+2661, *w36=w+2685, *w37=w+2721, *w38=w+2739, *w39=w+2775;
-  casadi_real *w40=w+2796, *w41=w+2922, *w42=w+2928, *w43=w+2934, *w44=w+2940, *w45=w+2946, *w46=w+2949, *w47=w+3117, *w48=w+3213, *w49=w+3357, *w50=w+3501;
-  const casadi_real **arg1=arg+7, *cs, *wr01, *wr03, *wr04, *wr05, *wr16, *wr17, *wr18, *wr22, *wr38;
+  casadi_real *w15=w+1029, *w16=w+1053, *w17=w+1077, *w18=w+1083, *w19=w+1107, *w20=w+1143, *w21=w+1167, *w22=w+1191, *w23=w+1215, *w24=w+1335, *w25=w+1563, *w26=w+1791;
+  casadi_real *w27=w+1953, *w28=w+2079, *w29=w+2097, *w30=w+2193, *w31=w+2217, *w32=w+2313, *w33=w+2439, *w34=w+2463, *w35=w+2499, *w36=w+2517, *w37=w+2523, *w38=w+2529;
+  casadi_real *w39=w+2535, *w40=w+2541, *w41=w+2577;
+  const casadi_real **arg1=arg+7, *cs, *wr01, *wr03, *wr04, *wr05, *wr15, *wr16, *wr20;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -14673,166 +14411,146 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1[7]=w14;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w10, 27, res[0]);
-  casadi_clear(w15, 30);
-  wr16 = casadi_c0;
-  wr17 = wr01+3;
-  wr18 = wr01+30;
+  wr15 = wr01+3;
+  wr16 = wr01+30;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w19+ i*1);
+    casadi_copy((&w00), 1, w17+ i*1);
   }
+  casadi_clear(w18, 24);
+  for (i=0, rr=w19, cs=w11; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
+  wr20 = wr04+3;
+  for (i=0, rr=w21, cs=wr20; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
+  wr20 = wr04+30;
+  for (i=0, rr=w22, cs=wr20; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
+  for (i=0, rr=w23, cs=w12; i<6; ++i) for (j=0; j<20; ++j) rr[i+j*6] = *cs++;
   casadi_clear(w20, 24);
-  for (i=0, rr=w21, cs=w11; i<6; ++i) for (j=0; j<6; ++j) rr[i+j*6] = *cs++;
-  wr22 = wr04+3;
-  for (i=0, rr=w23, cs=wr22; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
-  wr22 = wr04+30;
-  for (i=0, rr=w24, cs=wr22; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
-  for (i=0, rr=w25, cs=w12; i<6; ++i) for (j=0; j<20; ++j) rr[i+j*6] = *cs++;
-  casadi_clear(w22, 24);
-  rr=w26;
-  for (i=0, cs=w21; i<36; ++i) *rr++ = *cs++;
-  for (i=0, cs=w23; i<24; ++i) *rr++ = *cs++;
-  for (i=0, cs=w24; i<24; ++i) *rr++ = *cs++;
-  for (i=0, cs=w25; i<120; ++i) *rr++ = *cs++;
+  rr=w24;
+  for (i=0, cs=w19; i<36; ++i) *rr++ = *cs++;
+  for (i=0, cs=w21; i<24; ++i) *rr++ = *cs++;
   for (i=0, cs=w22; i<24; ++i) *rr++ = *cs++;
-  for (i=0, rr=w27, cs=w26; i<38; ++i) for (j=0; j<6; ++j) rr[i+j*38] = *cs++;
+  for (i=0, cs=w23; i<120; ++i) *rr++ = *cs++;
+  for (i=0, cs=w20; i<24; ++i) *rr++ = *cs++;
+  for (i=0, rr=w25, cs=w24; i<38; ++i) for (j=0; j<6; ++j) rr[i+j*38] = *cs++;
   arg1[0]=w07;
-  arg1[1]=wr17;
-  arg1[2]=wr18;
-  arg1[3]=w19;
+  arg1[1]=wr15;
+  arg1[2]=wr16;
+  arg1[3]=w17;
   arg1[4]=w08;
-  arg1[5]=w20;
+  arg1[5]=w18;
   arg1[6]=w09;
-  arg1[7]=w27;
-  res1[0]=w28;
-  res1[1]=w21;
-  res1[2]=w25;
-  res1[3]=w23;
-  res1[4]=w24;
-  res1[5]=w29;
-  res1[6]=w30;
-  res1[7]=w22;
-  res1[8]=w31;
+  arg1[7]=w25;
+  res1[0]=w26;
+  res1[1]=w19;
+  res1[2]=w23;
+  res1[3]=w21;
+  res1[4]=w22;
+  res1[5]=w27;
+  res1[6]=w28;
+  res1[7]=w20;
+  res1[8]=w29;
   res1[9]=w11;
-  res1[10]=w32;
-  res1[11]=w33;
-  res1[12]=w34;
-  res1[13]=w35;
-  res1[14]=w36;
-  res1[15]=w37;
+  res1[10]=w30;
+  res1[11]=w31;
+  res1[12]=w32;
+  res1[13]=w33;
+  res1[14]=w34;
+  res1[15]=w35;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  casadi_mtimes(wr16, casadi_s2, w28, casadi_s1, w15, casadi_s0, w, 0);
-  casadi_densify(w15, casadi_s3, w07, 0);
-  casadi_clear(w19, 6);
-  wr38 = casadi_c1;
-  casadi_mtimes(wr38, casadi_s6, w21, casadi_s5, w19, casadi_s4, w, 0);
-  casadi_clear(w39, 21);
-  wr16 = casadi_c0;
-  casadi_copy(w29, 126, w40);
-  casadi_mtimes(wr16, casadi_s2, w40, casadi_s8, w39, casadi_s7, w, 0);
-  casadi_densify(w39, casadi_s9, w38, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w07;
+  arg1[4]=w26;
   arg1[5]=w19;
-  arg1[6]=w38;
-  res1[0]=w21;
-  res1[1]=w41;
-  res1[2]=w42;
+  arg1[6]=w27;
+  res1[0]=w07;
+  res1[1]=w17;
+  res1[2]=w36;
   if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w21;
-  arg1[5]=w41;
-  arg1[6]=w42;
-  arg1[7]=w30;
+  arg1[4]=w07;
+  arg1[5]=w17;
+  arg1[6]=w36;
+  arg1[7]=w28;
   arg1[8]=w14;
-  res1[0]=w19;
-  res1[1]=w43;
-  res1[2]=w44;
-  res1[3]=w07;
-  res1[4]=w38;
+  res1[0]=w37;
+  res1[1]=w38;
+  res1[2]=w39;
+  res1[3]=w19;
+  res1[4]=w40;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  for (rr=w45, cs=w19+3; cs!=w19+6; cs+=1) *rr++ = *cs;
-  if (res[0]) casadi_copy(w45, 3, res[0]+27);
-  casadi_densify(w25, casadi_s10, w46, 0);
-  arg1[0]=w46;
-  arg1[1]=w38;
-  res1[0]=w17;
+  for (rr=w41, cs=w37+3; cs!=w37+6; cs+=1) *rr++ = *cs;
+  if (res[0]) casadi_copy(w41, 3, res[0]+27);
+  arg1[0]=w23;
+  arg1[1]=w40;
+  res1[0]=w15;
   if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w17, 24, res[0]+30);
+  if (res[0]) casadi_copy(w15, 24, res[0]+30);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w19;
+  arg1[4]=w37;
   arg1[5]=w06;
-  res1[0]=w38;
-  res1[1]=w21;
+  res1[0]=w40;
+  res1[1]=w07;
   if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w09, cs=w38; i<36; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w13, cs=w21; i<36; ++i) (*rr++) += (*cs++);
-  casadi_densify(w22, casadi_s11, w47, 0);
-  casadi_densify(w31, casadi_s12, w48, 0);
-  casadi_densify(w29, casadi_s13, w16, 0);
-  casadi_densify(w32, casadi_s11, w31, 0);
-  casadi_densify(w33, casadi_s12, w49, 0);
-  casadi_densify(w34, casadi_s13, w50, 0);
-  arg1[0]=w17;
+  for (i=0, rr=w09, cs=w40; i<36; ++i) (*rr++) += (*cs++);
+  for (i=0, rr=w13, cs=w07; i<36; ++i) (*rr++) += (*cs++);
+  arg1[0]=w15;
   arg1[1]=w09;
   arg1[2]=w13;
-  arg1[3]=w47;
-  arg1[4]=w48;
-  arg1[5]=w16;
+  arg1[3]=w20;
+  arg1[4]=w29;
+  arg1[5]=w27;
   arg1[6]=w11;
-  arg1[7]=w31;
-  arg1[8]=w49;
-  arg1[9]=w50;
-  arg1[10]=w35;
-  arg1[11]=w36;
-  res1[0]=w32;
-  res1[1]=w21;
-  res1[2]=w38;
+  arg1[7]=w30;
+  arg1[8]=w31;
+  arg1[9]=w32;
+  arg1[10]=w33;
+  arg1[11]=w34;
+  res1[0]=w16;
+  res1[1]=w07;
+  res1[2]=w40;
   if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w19;
+  arg1[4]=w37;
   arg1[5]=w06;
-  arg1[6]=w07;
-  arg1[7]=w21;
-  arg1[8]=w38;
-  arg1[9]=w30;
-  arg1[10]=w37;
-  res1[0]=w41;
+  arg1[6]=w19;
+  arg1[7]=w07;
+  arg1[8]=w40;
+  arg1[9]=w28;
+  arg1[10]=w35;
+  res1[0]=w17;
   res1[1]=w10;
   res1[2]=w09;
   if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w10, 27, res[1]);
-  for (rr=w45, cs=w41+3; cs!=w41+6; cs+=1) *rr++ = *cs;
-  if (res[1]) casadi_copy(w45, 3, res[1]+27);
-  casadi_densify(w25, casadi_s10, w46, 0);
-  arg1[0]=w46;
-  arg1[1]=w32;
+  for (rr=w41, cs=w17+3; cs!=w17+6; cs+=1) *rr++ = *cs;
+  if (res[1]) casadi_copy(w41, 3, res[1]+27);
+  arg1[0]=w23;
+  arg1[1]=w16;
   arg1[2]=w09;
-  res1[0]=w17;
+  res1[0]=w15;
   if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
-  if (res[1]) casadi_copy(w17, 24, res[1]+30);
-  for (rr=w45, cs=w43+3; cs!=w43+6; cs+=1) *rr++ = *cs;
-  casadi_copy(w45, 3, res[2]);
-  if (res[2]) casadi_copy(w23, 24, res[2]+3);
-  for (rr=w45, cs=w43+0; cs!=w43+3; cs+=1) *rr++ = *cs;
-  if (res[2]) casadi_copy(w45, 3, res[2]+27);
-  for (rr=w45, cs=w44+3; cs!=w44+6; cs+=1) *rr++ = *cs;
-  casadi_copy(w45, 3, res[3]);
-  for (i=0, rr=w24, cs=w24; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[3]) casadi_copy(w24, 24, res[3]+3);
-  for (rr=w45, cs=w44+0; cs!=w44+3; cs+=1) *rr++ = *cs;
-  if (res[3]) casadi_copy(w45, 3, res[3]+27);
+  if (res[1]) casadi_copy(w15, 24, res[1]+30);
+  for (rr=w41, cs=w38+3; cs!=w38+6; cs+=1) *rr++ = *cs;
+  casadi_copy(w41, 3, res[2]);
+  if (res[2]) casadi_copy(w21, 24, res[2]+3);
+  for (rr=w41, cs=w38+0; cs!=w38+3; cs+=1) *rr++ = *cs;
+  if (res[2]) casadi_copy(w41, 3, res[2]+27);
+  for (rr=w41, cs=w39+3; cs!=w39+6; cs+=1) *rr++ = *cs;
+  casadi_copy(w41, 3, res[3]);
+  for (i=0, rr=w22, cs=w22; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[3]) casadi_copy(w22, 24, res[3]+3);
+  for (rr=w41, cs=w39+0; cs!=w39+3; cs+=1) *rr++ = *cs;
+  if (res[3]) casadi_copy(w41, 3, res[3]+27);
   return 0;
 }
 
@@ -14888,23 +14606,23 @@ const char* modi_deploying_casadi_jvp_name_out(casadi_int i) {
 
 const casadi_int* modi_deploying_casadi_jvp_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s14;
-    case 1: return casadi_s15;
-    case 2: return casadi_s16;
-    case 3: return casadi_s17;
-    case 4: return casadi_s15;
-    case 5: return casadi_s16;
-    case 6: return casadi_s17;
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s1;
+    case 5: return casadi_s2;
+    case 6: return casadi_s3;
     default: return 0;
   }
 }
 
 const casadi_int* modi_deploying_casadi_jvp_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s15;
-    case 1: return casadi_s15;
-    case 2: return casadi_s18;
-    case 3: return casadi_s18;
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s4;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }
@@ -14913,7 +14631,7 @@ int modi_deploying_casadi_jvp_work(casadi_int *sz_arg, casadi_int* sz_res, casad
   if (sz_arg) *sz_arg = 31;
   if (sz_res) *sz_res = 36;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 3717;
+  if (sz_w) *sz_w = 2580;
   return 0;
 }
 
@@ -14921,7 +14639,7 @@ int modi_deploying_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   if (sz_arg) *sz_arg = 31*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 36*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 3717*sizeof(casadi_real);
+  if (sz_w) *sz_w = 2580*sizeof(casadi_real);
   return 0;
 }
 

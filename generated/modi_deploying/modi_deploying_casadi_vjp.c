@@ -727,9 +727,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_casadi_vjp_back_vjp0:(X[4x7],Y[4],b[6])->(a_e[4]) */
+/* modi_deploying_casadi_vjp_back_vjp0:(X[4x7,20nz],Y[4],b[6])->(a_e[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=arg[1]? arg[1][0] : 0;
   a1=arg[0]? arg[0][0] : 0;
   a2=arg[2]? arg[2][0] : 0;
@@ -743,16 +743,8 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a3*a5);
   a1=(a1+a3);
   a3=arg[0]? arg[0][12] : 0;
-  a6=arg[2]? arg[2][3] : 0;
+  a6=arg[2]? arg[2][4] : 0;
   a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][16] : 0;
-  a7=arg[2]? arg[2][4] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][20] : 0;
-  a8=arg[2]? arg[2][5] : 0;
-  a3=(a3*a8);
   a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][0]=a0;
@@ -768,12 +760,6 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=arg[0]? arg[0][13] : 0;
   a3=(a3*a6);
   a1=(a1+a3);
-  a3=arg[0]? arg[0][17] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][21] : 0;
-  a3=(a3*a8);
-  a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][1]=a0;
   a0=arg[1]? arg[1][2] : 0;
@@ -786,13 +772,8 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a3=(a3*a5);
   a1=(a1+a3);
   a3=arg[0]? arg[0][14] : 0;
+  a6=arg[2]? arg[2][5] : 0;
   a3=(a3*a6);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][18] : 0;
-  a3=(a3*a7);
-  a1=(a1+a3);
-  a3=arg[0]? arg[0][22] : 0;
-  a3=(a3*a8);
   a1=(a1+a3);
   a0=(a0-a1);
   if (res[0]!=0) res[0][2]=a0;
@@ -808,18 +789,12 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=arg[0]? arg[0][15] : 0;
   a2=(a2*a6);
   a1=(a1+a2);
-  a2=arg[0]? arg[0][19] : 0;
-  a2=(a2*a7);
-  a1=(a1+a2);
-  a2=arg[0]? arg[0][23] : 0;
-  a2=(a2*a8);
-  a1=(a1+a2);
   a0=(a0-a1);
   if (res[0]!=0) res[0][3]=a0;
   return 0;
 }
 
-/* map6_modi_deploying_casadi_vjp_back_vjp0:(X[4x42],Y[4x6],b[6x6])->(a_e[4x6]) */
+/* map6_modi_deploying_casadi_vjp_back_vjp0:(X[4x42,120nz],Y[4x6],b[6x6])->(a_e[4x6]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -830,7 +805,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   for (i=0; i<1; ++i) res1[i]=res[i];
   for (i=0; i<6; ++i) {
     if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-    if (arg1[0]) arg1[0]+=28;
+    if (arg1[0]) arg1[0]+=20;
     if (arg1[1]) arg1[1]+=4;
     if (arg1[2]) arg1[2]+=6;
     if (res1[0]) res1[0]+=4;
@@ -10244,7 +10219,6 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   wr22 = wr04+456;
   for (i=0, rr=w22, cr=wr12, cs=wr22; i<36; ++i) (*rr++)  = ((*cr++)+(*cs++));
   wr23 = wr04+312;
-  casadi_densify(wr09, casadi_s0, w10, 0);
   for (i=0;i<6;++i) {
     casadi_copy((&w00), 1, w24+ i*1);
   }
@@ -10258,7 +10232,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   arg1[7]=wr11;
   res1[0]=w25;
   if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w10;
+  arg1[0]=wr09;
   arg1[1]=w25;
   arg1[2]=w14;
   res1[0]=w11;

@@ -148,8 +148,8 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 971;
-  psc = work + 998;
+  piv = work + 899;
+  psc = work + 926;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -201,7 +201,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_rhs(double t, const double *x, const double *u, const double *p, double *xdot)
 {
-  double work[1025];
+  double work[953];
   return modi_deploying_cm_shiftoff_rhs_w(t, x, u, p, xdot, work);
 }
 
@@ -372,8 +372,8 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 2083;
-  psc = work + 2110;
+  piv = work + 2020;
+  psc = work + 2047;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(u, 0) || !modi_deploying_cm_shiftoff_finite_(p, 14) || !modi_deploying_cm_shiftoff_finite_(dx, 54) || !modi_deploying_cm_shiftoff_finite_(du, 0) || !modi_deploying_cm_shiftoff_finite_(dp, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;
@@ -451,7 +451,7 @@ int modi_deploying_cm_shiftoff_jvp_w(double t, const double *x, const double *u,
 
 int modi_deploying_cm_shiftoff_jvp(double t, const double *x, const double *u, const double *p, const double *dx, const double *du, const double *dp, double *xdot, double *dxdot)
 {
-  double work[2137];
+  double work[2074];
   return modi_deploying_cm_shiftoff_jvp_w(t, x, u, p, dx, du, dp, xdot, dxdot, work);
 }
 
@@ -587,8 +587,8 @@ int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const do
   double *piv;
   double *psc;
   if (x == 0 || p == 0 || work == 0) return FLEXGEN_BAD_ARG;
-  piv = work + 4335;
-  psc = work + 4362;
+  piv = work + 4218;
+  psc = work + 4245;
   if (!isfinite(t) || !modi_deploying_cm_shiftoff_finite_(x, 54) || !modi_deploying_cm_shiftoff_finite_(p, 14)) return FLEXGEN_NONFINITE;
   cs_arg[0] = &t;
   cs_arg[1] = x;

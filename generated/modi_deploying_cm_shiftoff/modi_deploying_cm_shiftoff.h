@@ -352,7 +352,7 @@ int modi_deploying_cm_shiftoff_vjp_w(double t, const double *x, const double *u,
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_mass_matrix: it needs 4389 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_mass_matrix: it needs 4272 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_mass_matrix_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_mass_matrix_w(double t, const double *x, const double *p, double *M, double *work);
 
@@ -474,7 +474,7 @@ int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const doub
  *   FLEXGEN_NONFINITE (the operating point is not finite), FLEXGEN_BAD_ARG
  *   (p or work NULL).
  */
-/* No plain modi_deploying_cm_shiftoff_check_params: it needs 4448 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_check_params: it needs 4331 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_check_params_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_check_params_w(const double *p, int *bad_index, double *work);
 
@@ -495,7 +495,7 @@ int modi_deploying_cm_shiftoff_check_params_w(const double *p, int *bad_index, d
  *   (FLEXGEN_BAD_PARAM, FLEXGEN_MASS_NOT_PD, FLEXGEN_NONFINITE,
  *   FLEXGEN_BAD_ARG).
  */
-/* No plain modi_deploying_cm_shiftoff_operating_point: it needs 4448 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_operating_point: it needs 4331 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_operating_point_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_operating_point_w(const double *p, double *x0, double *u0, double *work);
 

@@ -39,8 +39,6 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
-#define casadi_c0 CASADI_PREFIX(c0)
-#define casadi_c1 CASADI_PREFIX(c1)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
 #define casadi_densify CASADI_PREFIX(densify)
@@ -72,17 +70,10 @@ extern "C" {
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
 #define casadi_s11 CASADI_PREFIX(s11)
-#define casadi_s12 CASADI_PREFIX(s12)
-#define casadi_s13 CASADI_PREFIX(s13)
-#define casadi_s14 CASADI_PREFIX(s14)
-#define casadi_s15 CASADI_PREFIX(s15)
-#define casadi_s16 CASADI_PREFIX(s16)
-#define casadi_s17 CASADI_PREFIX(s17)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -135,49 +126,6 @@ static casadi_real casadi_fabs(casadi_real x) {
 #endif
 }
 
-static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
-  casadi_int ncol_x, ncol_y, ncol_z, cc;
-  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
-  ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
-  ncol_y = sp_y[1];
-  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
-  ncol_z = sp_z[1];
-  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
-  if (tr) {
-    for (cc=0; cc<ncol_z; ++cc) {
-      casadi_int kk;
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        w[row_y[kk]] = y[kk];
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_z[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          z[kk] += x[kk1] * w[row_x[kk1]];
-        }
-      }
-    }
-  } else {
-    for (cc=0; cc<ncol_y; ++cc) {
-      casadi_int kk;
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        w[row_z[kk]] = z[kk];
-      }
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_y[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          w[row_x[kk1]] += x[kk1]*y[kk];
-        }
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        z[kk] = w[row_z[kk]];
-      }
-    }
-  }
-}
-
 #define CASADI_CAST(x,y) ((x) y)
 
 static void casadi_densify(const casadi_real* x, const casadi_int* sp_x, casadi_real* y, casadi_int tr) {
@@ -220,34 +168,7 @@ static const casadi_int casadi_s3[3] = {54, 1, 1};
 static const casadi_int casadi_s4[3] = {4, 1, 1};
 static const casadi_int casadi_s5[3] = {0, 1, 1};
 static const casadi_int casadi_s6[3] = {27, 1, 1};
-static const casadi_int casadi_s7[13] = 
-  {9, 1, 0, 9, 0, 1, 2, 3,
-  4, 5, 6, 7, 8};
-static const casadi_int casadi_s8[58] = 
-  {54, 1, 0, 54, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 25, 26, 27,
-  28, 29, 30, 31, 32, 33, 34, 35,
-  36, 37, 38, 39, 40, 41, 42, 43,
-  44, 45, 46, 47, 48, 49, 50, 51,
-  52, 53};
-static const casadi_int casadi_s9[111] = 
-  {9, 54, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 25, 26, 27, 28, 29,
-  30, 31, 32, 33, 34, 35, 36, 37,
-  38, 39, 40, 41, 42, 43, 44, 45,
-  46, 47, 48, 49, 50, 51, 52, 53,
-  54, 4, 5, 3, 7, 8, 6, 1,
-  2, 0, 4, 5, 3, 7, 8, 6,
-  1, 2, 0, 8, 6, 7, 2, 0,
-  1, 5, 3, 4, 8, 6, 7, 2,
-  0, 1, 5, 3, 4, 0, 1, 2,
-  3, 4, 5, 6, 7, 8, 0, 1,
-  2, 3, 4, 5, 6, 7, 8};
-static const casadi_int casadi_s10[51] = 
+static const casadi_int casadi_s7[51] = 
   {24, 24, 0, 1, 2, 3, 4, 5,
   6, 7, 8, 9, 10, 11, 12, 13,
   14, 15, 16, 17, 18, 19, 20, 21,
@@ -255,34 +176,10 @@ static const casadi_int casadi_s10[51] =
   5, 6, 7, 8, 9, 10, 11, 12,
   13, 14, 15, 16, 17, 18, 19, 20,
   21, 22, 23};
-static const casadi_int casadi_s11[3] = {27, 27, 1};
-static const casadi_int casadi_s12[3] = {3, 1, 1};
-static const casadi_int casadi_s13[3] = {26, 1, 1};
-static const casadi_int casadi_s14[7] = {3, 1, 0, 3, 0, 1, 2};
-static const casadi_int casadi_s15[22] = 
-  {18, 1, 0, 18, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17};
-static const casadi_int casadi_s16[39] = 
-  {3, 18, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 1, 2, 0,
-  1, 2, 0, 2, 0, 1, 2, 0,
-  1, 0, 1, 2, 0, 1, 2};
-static const casadi_int casadi_s17[3] = {354, 1, 1};
-
-static const casadi_real casadi_c0[54] = 
-  {1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., -1., 1., -1., 1., -1., 1.,
-  -1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., -1., 1., -1., 1.,
-  -1., 1., -1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., -1., 1.,
-  -1., 1., -1., 1., -1., 1.};
-static const casadi_real casadi_c1[18] = 
-  {1., 1., 1., -1., 1., -1., 1., 1.,
-  1., -1., 1., -1., 1., 1., 1., -1.,
-  1., -1.};
+static const casadi_int casadi_s8[3] = {27, 27, 1};
+static const casadi_int casadi_s9[3] = {3, 1, 1};
+static const casadi_int casadi_s10[3] = {26, 1, 1};
+static const casadi_int casadi_s11[3] = {354, 1, 1};
 
 static const casadi_real casadi_zeros[54] = 
   {0.};
@@ -6075,7 +5972,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x3],b[3],C[3x3])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
+/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x18],b[3x6],C[3x18])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18;
@@ -6084,34 +5981,124 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a02=arg[1]? arg[1][1] : 0;
   a03=cos(a02);
   a04=(a01*a03);
-  a05=arg[4]? arg[4][4] : 0;
+  a05=arg[4]? arg[4][0] : 0;
+  a06=arg[4]? arg[4][9] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][26] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][35] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][40] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][49] : 0;
+  a05=(a05+a06);
   a06=(a04*a05);
   a02=sin(a02);
-  a07=arg[4]? arg[4][3] : 0;
+  a07=arg[4]? arg[4][2] : 0;
+  a08=arg[4]? arg[4][11] : 0;
+  a07=(a07+a08);
+  a08=arg[4]? arg[4][25] : 0;
+  a07=(a07+a08);
+  a08=arg[4]? arg[4][34] : 0;
+  a07=(a07-a08);
+  a08=arg[4]? arg[4][39] : 0;
+  a07=(a07+a08);
+  a08=arg[4]? arg[4][48] : 0;
+  a07=(a07-a08);
   a08=(a02*a07);
   a06=(a06-a08);
   a00=cos(a00);
   a03=(a00*a03);
-  a08=arg[4]? arg[4][5] : 0;
+  a08=arg[4]? arg[4][1] : 0;
+  a09=arg[4]? arg[4][10] : 0;
+  a08=(a08-a09);
+  a09=arg[4]? arg[4][24] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][33] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][41] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][50] : 0;
+  a08=(a08-a09);
   a09=(a03*a08);
   a06=(a06+a09);
   a09=(a06*a04);
-  a10=arg[4]? arg[4][1] : 0;
+  a10=arg[4]? arg[4][6] : 0;
+  a11=arg[4]? arg[4][15] : 0;
+  a10=(a10+a11);
+  a11=arg[4]? arg[4][23] : 0;
+  a10=(a10+a11);
+  a11=arg[4]? arg[4][32] : 0;
+  a10=(a10-a11);
+  a11=arg[4]? arg[4][37] : 0;
+  a10=(a10+a11);
+  a11=arg[4]? arg[4][46] : 0;
+  a10=(a10-a11);
   a11=(a04*a10);
-  a12=arg[4]? arg[4][0] : 0;
+  a12=arg[4]? arg[4][8] : 0;
+  a13=arg[4]? arg[4][17] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][22] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][31] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][36] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][45] : 0;
+  a12=(a12+a13);
   a13=(a02*a12);
   a11=(a11-a13);
-  a13=arg[4]? arg[4][2] : 0;
+  a13=arg[4]? arg[4][7] : 0;
+  a14=arg[4]? arg[4][16] : 0;
+  a13=(a13-a14);
+  a14=arg[4]? arg[4][21] : 0;
+  a13=(a13+a14);
+  a14=arg[4]? arg[4][30] : 0;
+  a13=(a13-a14);
+  a14=arg[4]? arg[4][38] : 0;
+  a13=(a13+a14);
+  a14=arg[4]? arg[4][47] : 0;
+  a13=(a13+a14);
   a14=(a03*a13);
   a11=(a11+a14);
   a14=(a11*a02);
   a09=(a09-a14);
-  a14=arg[4]? arg[4][7] : 0;
+  a14=arg[4]? arg[4][3] : 0;
+  a15=arg[4]? arg[4][12] : 0;
+  a14=(a14-a15);
+  a15=arg[4]? arg[4][20] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][29] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][43] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][52] : 0;
+  a14=(a14-a15);
   a15=(a04*a14);
-  a16=arg[4]? arg[4][6] : 0;
+  a16=arg[4]? arg[4][5] : 0;
+  a17=arg[4]? arg[4][14] : 0;
+  a16=(a16-a17);
+  a17=arg[4]? arg[4][19] : 0;
+  a16=(a16+a17);
+  a17=arg[4]? arg[4][28] : 0;
+  a16=(a16-a17);
+  a17=arg[4]? arg[4][42] : 0;
+  a16=(a16+a17);
+  a17=arg[4]? arg[4][51] : 0;
+  a16=(a16+a17);
   a17=(a02*a16);
   a15=(a15-a17);
-  a17=arg[4]? arg[4][8] : 0;
+  a17=arg[4]? arg[4][4] : 0;
+  a18=arg[4]? arg[4][13] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][18] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][27] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][44] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][53] : 0;
+  a17=(a17+a18);
   a18=(a03*a17);
   a15=(a15+a18);
   a18=(a15*a03);
@@ -6153,12 +6140,42 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   if (res[0]!=0) res[0][6]=a11;
   if (res[0]!=0) res[0][7]=a10;
   if (res[0]!=0) res[0][8]=a12;
-  a12=arg[5]? arg[5][1] : 0;
+  a12=arg[5]? arg[5][0] : 0;
+  a10=arg[5]? arg[5][3] : 0;
+  a12=(a12-a10);
+  a10=arg[5]? arg[5][8] : 0;
+  a12=(a12+a10);
+  a10=arg[5]? arg[5][11] : 0;
+  a12=(a12-a10);
+  a10=arg[5]? arg[5][13] : 0;
+  a12=(a12+a10);
+  a10=arg[5]? arg[5][16] : 0;
+  a12=(a12+a10);
   a10=(a04*a12);
-  a11=arg[5]? arg[5][0] : 0;
+  a11=arg[5]? arg[5][2] : 0;
+  a07=arg[5]? arg[5][5] : 0;
+  a11=(a11-a07);
+  a07=arg[5]? arg[5][7] : 0;
+  a11=(a11+a07);
+  a07=arg[5]? arg[5][10] : 0;
+  a11=(a11+a07);
+  a07=arg[5]? arg[5][12] : 0;
+  a11=(a11+a07);
+  a07=arg[5]? arg[5][15] : 0;
+  a11=(a11-a07);
   a07=(a02*a11);
   a10=(a10-a07);
-  a07=arg[5]? arg[5][2] : 0;
+  a07=arg[5]? arg[5][1] : 0;
+  a16=arg[5]? arg[5][4] : 0;
+  a07=(a07+a16);
+  a16=arg[5]? arg[5][6] : 0;
+  a07=(a07+a16);
+  a16=arg[5]? arg[5][9] : 0;
+  a07=(a07-a16);
+  a16=arg[5]? arg[5][14] : 0;
+  a07=(a07+a16);
+  a16=arg[5]? arg[5][17] : 0;
+  a07=(a07-a16);
   a16=(a03*a07);
   a10=(a10+a16);
   if (res[1]!=0) res[1][0]=a10;
@@ -6167,31 +6184,121 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a12=(a12-a07);
   if (res[1]!=0) res[1][1]=a12;
   if (res[1]!=0) res[1][2]=a11;
-  a11=arg[6]? arg[6][4] : 0;
+  a11=arg[6]? arg[6][0] : 0;
+  a12=arg[6]? arg[6][9] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][26] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][35] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][40] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][49] : 0;
+  a11=(a11+a12);
   a12=(a04*a11);
-  a07=arg[6]? arg[6][3] : 0;
+  a07=arg[6]? arg[6][2] : 0;
+  a10=arg[6]? arg[6][11] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][25] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][34] : 0;
+  a07=(a07-a10);
+  a10=arg[6]? arg[6][39] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][48] : 0;
+  a07=(a07-a10);
   a07=(a02*a07);
   a12=(a12-a07);
-  a07=arg[6]? arg[6][5] : 0;
+  a07=arg[6]? arg[6][1] : 0;
+  a10=arg[6]? arg[6][10] : 0;
+  a07=(a07-a10);
+  a10=arg[6]? arg[6][24] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][33] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][41] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][50] : 0;
+  a07=(a07-a10);
   a10=(a03*a07);
   a12=(a12+a10);
   a12=(a12*a04);
-  a10=arg[6]? arg[6][1] : 0;
+  a10=arg[6]? arg[6][6] : 0;
+  a16=arg[6]? arg[6][15] : 0;
+  a10=(a10+a16);
+  a16=arg[6]? arg[6][23] : 0;
+  a10=(a10+a16);
+  a16=arg[6]? arg[6][32] : 0;
+  a10=(a10-a16);
+  a16=arg[6]? arg[6][37] : 0;
+  a10=(a10+a16);
+  a16=arg[6]? arg[6][46] : 0;
+  a10=(a10-a16);
   a10=(a04*a10);
-  a16=arg[6]? arg[6][0] : 0;
+  a16=arg[6]? arg[6][8] : 0;
+  a05=arg[6]? arg[6][17] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][22] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][31] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][36] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][45] : 0;
+  a16=(a16+a05);
   a05=(a02*a16);
   a10=(a10-a05);
-  a05=arg[6]? arg[6][2] : 0;
+  a05=arg[6]? arg[6][7] : 0;
+  a14=arg[6]? arg[6][16] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][21] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][30] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][38] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][47] : 0;
+  a05=(a05+a14);
   a05=(a03*a05);
   a10=(a10+a05);
   a10=(a10*a02);
   a12=(a12-a10);
-  a10=arg[6]? arg[6][7] : 0;
+  a10=arg[6]? arg[6][3] : 0;
+  a05=arg[6]? arg[6][12] : 0;
+  a10=(a10-a05);
+  a05=arg[6]? arg[6][20] : 0;
+  a10=(a10+a05);
+  a05=arg[6]? arg[6][29] : 0;
+  a10=(a10+a05);
+  a05=arg[6]? arg[6][43] : 0;
+  a10=(a10+a05);
+  a05=arg[6]? arg[6][52] : 0;
+  a10=(a10-a05);
   a04=(a04*a10);
-  a05=arg[6]? arg[6][6] : 0;
+  a05=arg[6]? arg[6][5] : 0;
+  a14=arg[6]? arg[6][14] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][19] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][28] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][42] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][51] : 0;
+  a05=(a05+a14);
   a02=(a02*a05);
   a04=(a04-a02);
-  a02=arg[6]? arg[6][8] : 0;
+  a02=arg[6]? arg[6][4] : 0;
+  a05=arg[6]? arg[6][13] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][18] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][27] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][44] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][53] : 0;
+  a02=(a02+a05);
   a05=(a03*a02);
   a04=(a04+a05);
   a04=(a04*a03);
@@ -6529,76 +6636,61 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 /* modi_deploying_cm_shiftoff_casadi_mass_matrix:(t,x[54],p[14])->(M[27x27],pivots[27],pivot_scale[27]) */
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
-  casadi_real **res1=res+3, *rr, w00, *w04=w+105, *w05=w+114, *w06=w+168, *w07=w+186, *w10=w+282, *w11=w+288, *w12=w+312, *w13=w+384, *w14=w+438;
-  casadi_real *w15=w+462, *w16=w+486, *w17=w+540, *w18=w+594, *w19=w+597, *w20=w+606, *w21=w+615, *w22=w+618, *w23=w+627, *w24=w+630, *w25=w+702, *w26=w+783;
-  casadi_real *w27=w+864, *w28=w+868, *w29=w+872, *w30=w+876, *w31=w+880, *w32=w+884, *w33=w+888, *w34=w+1464, *w35=w+2112, *w36=w+2760, *w37=w+3489;
-  const casadi_real **arg1=arg+3, *cs, *wr01, *wr03, *wr05, *wr08, *wr09;
+  casadi_real **res1=res+3, *rr, w00, *w04=w+105, *w05=w+123, *w08=w+219, *w09=w+225, *w10=w+249, *w11=w+321, *w12=w+375, *w13=w+399, *w14=w+423;
+  casadi_real *w15=w+477, *w16=w+486, *w17=w+489, *w18=w+498, *w19=w+507, *w20=w+510, *w21=w+513, *w22=w+585, *w23=w+666, *w24=w+747, *w25=w+751, *w26=w+755;
+  casadi_real *w27=w+759, *w28=w+763, *w29=w+767, *w30=w+771, *w31=w+1347, *w32=w+1995, *w33=w+2643, *w34=w+3372;
+  const casadi_real **arg1=arg+3, *cs, *wr01, *wr03, *wr06, *wr07;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[2] ? arg[2] : casadi_zeros;
-  casadi_clear(w04, 9);
-  wr05 = casadi_c0;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  res1[0]=w06;
-  res1[1]=w07;
+  res1[0]=w04;
+  res1[1]=w05;
   res1[2]=0;
   res1[3]=0;
   res1[4]=0;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr08 = wr01+3;
-  wr09 = wr01+30;
+  wr06 = wr01+3;
+  wr07 = wr01+30;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w10+ i*1);
+    casadi_copy((&w00), 1, w08+ i*1);
   }
-  arg1[0]=w06;
-  arg1[1]=wr08;
-  arg1[2]=wr09;
-  arg1[3]=w10;
-  arg1[4]=w07;
-  res1[0]=w11;
-  res1[1]=w12;
-  res1[2]=w13;
+  arg1[0]=w04;
+  arg1[1]=wr06;
+  arg1[2]=wr07;
+  arg1[3]=w08;
+  arg1[4]=w05;
+  res1[0]=w09;
+  res1[1]=w10;
+  res1[2]=w11;
   res1[3]=0;
-  res1[4]=w14;
-  res1[5]=w15;
-  res1[6]=w16;
+  res1[4]=w12;
+  res1[5]=w13;
+  res1[6]=w14;
   if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
-  casadi_copy(w13, 54, w17);
-  casadi_mtimes(wr05, casadi_s9, w17, casadi_s8, w04, casadi_s7, w, 0);
-  casadi_clear(w18, 3);
-  casadi_clear(w19, 9);
-  wr05 = casadi_c0;
-  casadi_mtimes(wr05, casadi_s9, w13, casadi_s8, w19, casadi_s7, w, 0);
+  casadi_clear(w04, 18);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w04;
-  arg1[5]=w18;
-  arg1[6]=w19;
-  res1[0]=w20;
+  arg1[4]=w11;
+  arg1[5]=w04;
+  arg1[6]=w11;
+  res1[0]=w15;
   res1[1]=0;
-  res1[2]=w21;
+  res1[2]=w16;
   if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
-  casadi_clear(w04, 9);
-  wr05 = casadi_c0;
-  casadi_copy(w16, 54, w13);
-  casadi_mtimes(wr05, casadi_s9, w13, casadi_s8, w04, casadi_s7, w, 0);
-  casadi_clear(w18, 3);
-  casadi_clear(w19, 9);
-  wr05 = casadi_c0;
-  casadi_mtimes(wr05, casadi_s9, w16, casadi_s8, w19, casadi_s7, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w04;
-  arg1[5]=w18;
-  arg1[6]=w19;
-  res1[0]=w22;
+  arg1[4]=w14;
+  arg1[5]=w04;
+  arg1[6]=w14;
+  res1[0]=w17;
   res1[1]=0;
   res1[2]=0;
   if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
@@ -6606,56 +6698,56 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w20;
-  arg1[5]=w22;
-  arg1[6]=w21;
-  res1[0]=w04;
-  res1[1]=w18;
-  res1[2]=w23;
+  arg1[4]=w15;
+  arg1[5]=w17;
+  arg1[6]=w16;
+  res1[0]=w18;
+  res1[1]=w19;
+  res1[2]=w20;
   if (casadi_f14(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  res1[0]=w05;
+  res1[0]=w14;
   if (casadi_f15(arg1, res1, iw, w, 0)) return 1;
-  arg1[0]=w05;
-  arg1[1]=w12;
-  res1[0]=w24;
+  arg1[0]=w14;
+  arg1[1]=w10;
+  res1[0]=w21;
   if (casadi_f16(arg1, res1, iw, w, 0)) return 1;
-  rr=w25;
-  for (i=0, cs=w04; i<9; ++i) *rr++ = *cs++;
-  for (i=0, cs=w24; i<72; ++i) *rr++ = *cs++;
-  for (i=0, rr=w26, cs=w25; i<27; ++i) for (j=0; j<3; ++j) rr[i+j*27] = *cs++;
-  for (i=0, rr=w12, cs=w24; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
-  casadi_copy(w11, 4, w27);
-  casadi_copy(w11+4, 4, w28);
-  casadi_copy(w11+8, 4, w29);
-  casadi_copy(w11+12, 4, w30);
-  casadi_copy(w11+16, 4, w31);
-  casadi_copy(w11+20, 4, w32);
-  rr=w11;
+  rr=w22;
+  for (i=0, cs=w18; i<9; ++i) *rr++ = *cs++;
+  for (i=0, cs=w21; i<72; ++i) *rr++ = *cs++;
+  for (i=0, rr=w23, cs=w22; i<27; ++i) for (j=0; j<3; ++j) rr[i+j*27] = *cs++;
+  for (i=0, rr=w10, cs=w21; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
+  casadi_copy(w09, 4, w24);
+  casadi_copy(w09+4, 4, w25);
+  casadi_copy(w09+8, 4, w26);
+  casadi_copy(w09+12, 4, w27);
+  casadi_copy(w09+16, 4, w28);
+  casadi_copy(w09+20, 4, w29);
+  rr=w09;
+  for (i=0, cs=w24; i<4; ++i) *rr++ = *cs++;
+  for (i=0, cs=w25; i<4; ++i) *rr++ = *cs++;
+  for (i=0, cs=w26; i<4; ++i) *rr++ = *cs++;
   for (i=0, cs=w27; i<4; ++i) *rr++ = *cs++;
   for (i=0, cs=w28; i<4; ++i) *rr++ = *cs++;
   for (i=0, cs=w29; i<4; ++i) *rr++ = *cs++;
-  for (i=0, cs=w30; i<4; ++i) *rr++ = *cs++;
-  for (i=0, cs=w31; i<4; ++i) *rr++ = *cs++;
-  for (i=0, cs=w32; i<4; ++i) *rr++ = *cs++;
-  casadi_densify(w11, casadi_s10, w33, 0);
-  rr=w34;
-  for (i=0, cs=w12; i<72; ++i) *rr++ = *cs++;
-  for (i=0, cs=w33; i<576; ++i) *rr++ = *cs++;
-  for (i=0, rr=w35, cs=w34; i<27; ++i) for (j=0; j<24; ++j) rr[i+j*27] = *cs++;
-  rr=w36;
-  for (i=0, cs=w26; i<81; ++i) *rr++ = *cs++;
-  for (i=0, cs=w35; i<648; ++i) *rr++ = *cs++;
-  for (i=0, rr=w37, cs=w36; i<27; ++i) for (j=0; j<27; ++j) rr[i+j*27] = *cs++;
-  casadi_copy(w37, 729, res[0]);
-  casadi_copy(w18, 3, res[1]);
-  if (res[1]) casadi_copy(w14, 24, res[1]+3);
-  casadi_copy(w23, 3, res[2]);
-  for (i=0, rr=w15, cs=w15; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[2]) casadi_copy(w15, 24, res[2]+3);
+  casadi_densify(w09, casadi_s7, w30, 0);
+  rr=w31;
+  for (i=0, cs=w10; i<72; ++i) *rr++ = *cs++;
+  for (i=0, cs=w30; i<576; ++i) *rr++ = *cs++;
+  for (i=0, rr=w32, cs=w31; i<27; ++i) for (j=0; j<24; ++j) rr[i+j*27] = *cs++;
+  rr=w33;
+  for (i=0, cs=w23; i<81; ++i) *rr++ = *cs++;
+  for (i=0, cs=w32; i<648; ++i) *rr++ = *cs++;
+  for (i=0, rr=w34, cs=w33; i<27; ++i) for (j=0; j<27; ++j) rr[i+j*27] = *cs++;
+  casadi_copy(w34, 729, res[0]);
+  casadi_copy(w19, 3, res[1]);
+  if (res[1]) casadi_copy(w12, 24, res[1]+3);
+  casadi_copy(w20, 3, res[2]);
+  for (i=0, rr=w13, cs=w13; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[2]) casadi_copy(w13, 24, res[2]+3);
   return 0;
 }
 
@@ -6715,7 +6807,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_mass_matrix_sparsity_in(casa
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_mass_matrix_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s11;
+    case 0: return casadi_s8;
     case 1: return casadi_s6;
     case 2: return casadi_s6;
     default: return 0;
@@ -6726,7 +6818,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work(casadi_int *sz_arg, casad
   if (sz_arg) *sz_arg = 13;
   if (sz_res) *sz_res = 17;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 4218;
+  if (sz_w) *sz_w = 4101;
   return 0;
 }
 
@@ -6734,7 +6826,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work_bytes(casadi_int *sz_arg,
   if (sz_arg) *sz_arg = 13*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 17*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 4218*sizeof(casadi_real);
+  if (sz_w) *sz_w = 4101*sizeof(casadi_real);
   return 0;
 }
 
@@ -9069,7 +9161,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_momentum_sparsity_in(casadi_
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_momentum_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s12;
+    case 0: return casadi_s9;
     default: return 0;
   }
 }
@@ -10266,7 +10358,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_outputs_sparsity_in(casadi_i
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_outputs_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s13;
+    case 0: return casadi_s10;
     default: return 0;
   }
 }
@@ -10612,10 +10704,9 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 /* modi_deploying_cm_shiftoff_casadi_rhs:(t,x[54],u[0],p[14])->(xdot[54],pivots[27],pivot_scale[27]) */
 static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
-  casadi_real **res1=res+3, *rr, w00, *w04=w+261, *w05=w+279, *w06=w+375, *w07=w+393, *w08=w+420, *w09=w+440, *w11=w+449, *w13=w+473, *w14=w+479;
-  casadi_real *w15=w+503, *w16=w+557, *w17=w+575, *w18=w+671, *w19=w+695, *w20=w+719, *w21=w+773, *w22=w+791, *w23=w+794, *w24=w+803, *w25=w+812, *w26=w+815;
-  casadi_real *w27=w+818, *w28=w+821;
-  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr04, *wr10, *wr11, *wr12;
+  casadi_real **res1=res+3, *rr, w00, *w04=w+261, *w05=w+279, *w06=w+375, *w07=w+393, *w08=w+420, *w09=w+440, *w11=w+464, *w12=w+470, *w13=w+494;
+  casadi_real *w14=w+548, *w15=w+566, *w16=w+662, *w17=w+686, *w18=w+710, *w19=w+764, *w20=w+782, *w21=w+791, *w22=w+794, *w23=w+797, *w24=w+800, *w25=w+803;
+  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr09, *wr10;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -10630,76 +10721,67 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   res1[4]=w08;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w07, 27, res[0]);
-  casadi_clear(w09, 9);
-  wr10 = casadi_c0;
-  wr11 = wr01+3;
-  wr12 = wr01+30;
+  wr09 = wr01+3;
+  wr10 = wr01+30;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w13+ i*1);
+    casadi_copy((&w00), 1, w11+ i*1);
   }
-  casadi_clear(w14, 24);
+  casadi_clear(w12, 24);
   arg1[0]=w04;
-  arg1[1]=wr11;
-  arg1[2]=wr12;
-  arg1[3]=w13;
+  arg1[1]=wr09;
+  arg1[2]=wr10;
+  arg1[3]=w11;
   arg1[4]=w05;
-  arg1[5]=w14;
+  arg1[5]=w12;
   arg1[6]=w06;
-  res1[0]=w15;
-  res1[1]=w16;
-  res1[2]=w17;
-  res1[3]=w18;
-  res1[4]=w19;
-  res1[5]=w20;
-  res1[6]=w21;
+  res1[0]=w13;
+  res1[1]=w14;
+  res1[2]=w15;
+  res1[3]=w16;
+  res1[4]=w17;
+  res1[5]=w18;
+  res1[6]=w19;
   res1[7]=0;
   res1[8]=0;
   res1[9]=0;
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  casadi_mtimes(wr10, casadi_s9, w15, casadi_s8, w09, casadi_s7, w, 0);
-  casadi_clear(w22, 3);
-  wr04 = casadi_c1;
-  casadi_mtimes(wr04, casadi_s16, w16, casadi_s15, w22, casadi_s14, w, 0);
-  casadi_clear(w23, 9);
-  wr10 = casadi_c0;
-  casadi_mtimes(wr10, casadi_s9, w20, casadi_s8, w23, casadi_s7, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w09;
-  arg1[5]=w22;
-  arg1[6]=w23;
-  res1[0]=w24;
-  res1[1]=w25;
-  res1[2]=w26;
+  arg1[4]=w13;
+  arg1[5]=w14;
+  arg1[6]=w18;
+  res1[0]=w20;
+  res1[1]=w21;
+  res1[2]=w22;
   if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w24;
-  arg1[5]=w25;
-  arg1[6]=w26;
-  arg1[7]=w21;
+  arg1[4]=w20;
+  arg1[5]=w21;
+  arg1[6]=w22;
+  arg1[7]=w19;
   arg1[8]=w08;
-  res1[0]=w22;
-  res1[1]=w27;
-  res1[2]=w28;
+  res1[0]=w23;
+  res1[1]=w24;
+  res1[2]=w25;
   res1[3]=0;
-  res1[4]=w04;
+  res1[4]=w14;
   if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w22, 3, res[0]+27);
-  arg1[0]=w17;
-  arg1[1]=w04;
-  res1[0]=w11;
+  if (res[0]) casadi_copy(w23, 3, res[0]+27);
+  arg1[0]=w15;
+  arg1[1]=w14;
+  res1[0]=w09;
   if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w11, 24, res[0]+30);
-  casadi_copy(w27, 3, res[1]);
-  if (res[1]) casadi_copy(w18, 24, res[1]+3);
-  casadi_copy(w28, 3, res[2]);
-  for (i=0, rr=w19, cs=w19; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[2]) casadi_copy(w19, 24, res[2]+3);
+  if (res[0]) casadi_copy(w09, 24, res[0]+30);
+  casadi_copy(w24, 3, res[1]);
+  if (res[1]) casadi_copy(w16, 24, res[1]+3);
+  casadi_copy(w25, 3, res[2]);
+  for (i=0, rr=w17, cs=w17; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[2]) casadi_copy(w17, 24, res[2]+3);
   return 0;
 }
 
@@ -10772,7 +10854,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work(casadi_int *sz_arg, casadi_int* s
   if (sz_arg) *sz_arg = 18;
   if (sz_res) *sz_res = 23;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 824;
+  if (sz_w) *sz_w = 806;
   return 0;
 }
 
@@ -10780,107 +10862,97 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 23*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 824*sizeof(casadi_real);
+  if (sz_w) *sz_w = 806*sizeof(casadi_real);
   return 0;
 }
 
 /* modi_deploying_cm_shiftoff_casadi_forward:(t,x[54],u[0],p[14])->(fw[354]) */
 static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
-  casadi_real **res1=res+1, *rr, w00, *w04=w+261, *w06=w+270, *w07=w+288, *w08=w+384, *w09=w+402, *w12=w+422, *w13=w+428, *w14=w+452, *w15=w+506;
-  casadi_real *w16=w+524, *w17=w+620, *w18=w+644, *w19=w+668, *w20=w+722, *w21=w+740, *w22=w+743, *w23=w+761, *w24=w+770, *w25=w+779, *w26=w+782, *w27=w+785;
-  casadi_real *w28=w+788;
-  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr05, *wr10, *wr11, *wr22;
+  casadi_real **res1=res+1, *rr, w00, *w04=w+261, *w05=w+279, *w06=w+375, *w07=w+393, *w10=w+413, *w11=w+419, *w12=w+443, *w13=w+497, *w14=w+515;
+  casadi_real *w15=w+611, *w16=w+635, *w17=w+659, *w18=w+713, *w19=w+731, *w20=w+740, *w21=w+743, *w22=w+746, *w23=w+749, *w24=w+752, *w25=w+755;
+  const casadi_real **arg1=arg+4, *cs, *wr01, *wr03, *wr08, *wr09;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
-  casadi_clear(w04, 9);
-  wr05 = casadi_c0;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  res1[0]=w06;
-  res1[1]=w07;
-  res1[2]=w08;
+  res1[0]=w04;
+  res1[1]=w05;
+  res1[2]=w06;
   res1[3]=0;
-  res1[4]=w09;
+  res1[4]=w07;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  wr10 = wr01+3;
-  wr11 = wr01+30;
+  wr08 = wr01+3;
+  wr09 = wr01+30;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w12+ i*1);
+    casadi_copy((&w00), 1, w10+ i*1);
   }
-  casadi_clear(w13, 24);
-  arg1[0]=w06;
-  arg1[1]=wr10;
-  arg1[2]=wr11;
-  arg1[3]=w12;
-  arg1[4]=w07;
-  arg1[5]=w13;
-  arg1[6]=w08;
-  res1[0]=w14;
-  res1[1]=w15;
-  res1[2]=w16;
-  res1[3]=w17;
-  res1[4]=w18;
-  res1[5]=w19;
-  res1[6]=w20;
+  casadi_clear(w11, 24);
+  arg1[0]=w04;
+  arg1[1]=wr08;
+  arg1[2]=wr09;
+  arg1[3]=w10;
+  arg1[4]=w05;
+  arg1[5]=w11;
+  arg1[6]=w06;
+  res1[0]=w12;
+  res1[1]=w13;
+  res1[2]=w14;
+  res1[3]=w15;
+  res1[4]=w16;
+  res1[5]=w17;
+  res1[6]=w18;
   res1[7]=0;
   res1[8]=0;
   res1[9]=0;
   if (casadi_f7(arg1, res1, iw, w, 0)) return 1;
-  casadi_mtimes(wr05, casadi_s9, w14, casadi_s8, w04, casadi_s7, w, 0);
-  casadi_clear(w21, 3);
-  wr22 = casadi_c1;
-  casadi_mtimes(wr22, casadi_s16, w15, casadi_s15, w21, casadi_s14, w, 0);
-  casadi_clear(w23, 9);
-  wr05 = casadi_c0;
-  casadi_mtimes(wr05, casadi_s9, w19, casadi_s8, w23, casadi_s7, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w04;
-  arg1[5]=w21;
-  arg1[6]=w23;
-  res1[0]=w24;
-  res1[1]=w25;
-  res1[2]=w26;
+  arg1[4]=w12;
+  arg1[5]=w13;
+  arg1[6]=w17;
+  res1[0]=w19;
+  res1[1]=w20;
+  res1[2]=w21;
   if (casadi_f13(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w24;
-  arg1[5]=w25;
-  arg1[6]=w26;
-  arg1[7]=w20;
-  arg1[8]=w09;
-  res1[0]=w21;
-  res1[1]=w27;
-  res1[2]=w28;
-  res1[3]=w04;
-  res1[4]=w22;
+  arg1[4]=w19;
+  arg1[5]=w20;
+  arg1[6]=w21;
+  arg1[7]=w18;
+  arg1[8]=w07;
+  res1[0]=w22;
+  res1[1]=w23;
+  res1[2]=w24;
+  res1[3]=w25;
+  res1[4]=w13;
   if (casadi_f22(arg1, res1, iw, w, 0)) return 1;
-  casadi_copy(w21, 3, res[0]);
-  if (res[0]) casadi_copy(w04, 9, res[0]+3);
-  if (res[0]) casadi_copy(w27, 3, res[0]+12);
-  if (res[0]) casadi_copy(w17, 24, res[0]+15);
-  if (res[0]) casadi_copy(w28, 3, res[0]+39);
-  for (i=0, rr=w18, cs=w18; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[0]) casadi_copy(w18, 24, res[0]+42);
-  if (res[0]) casadi_copy(w20, 18, res[0]+66);
-  if (res[0]) casadi_copy(w06, 18, res[0]+84);
-  if (res[0]) casadi_copy(w07, 96, res[0]+102);
-  if (res[0]) casadi_copy(w08, 18, res[0]+198);
-  arg1[0]=w16;
-  arg1[1]=w22;
-  res1[0]=w18;
+  casadi_copy(w22, 3, res[0]);
+  if (res[0]) casadi_copy(w25, 9, res[0]+3);
+  if (res[0]) casadi_copy(w23, 3, res[0]+12);
+  if (res[0]) casadi_copy(w15, 24, res[0]+15);
+  if (res[0]) casadi_copy(w24, 3, res[0]+39);
+  for (i=0, rr=w16, cs=w16; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[0]) casadi_copy(w16, 24, res[0]+42);
+  if (res[0]) casadi_copy(w18, 18, res[0]+66);
+  if (res[0]) casadi_copy(w04, 18, res[0]+84);
+  if (res[0]) casadi_copy(w05, 96, res[0]+102);
+  if (res[0]) casadi_copy(w06, 18, res[0]+198);
+  arg1[0]=w14;
+  arg1[1]=w13;
+  res1[0]=w16;
   if (casadi_f23(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w18, 24, res[0]+216);
-  if (res[0]) casadi_copy(w16, 96, res[0]+240);
-  if (res[0]) casadi_copy(w22, 18, res[0]+336);
+  if (res[0]) casadi_copy(w16, 24, res[0]+216);
+  if (res[0]) casadi_copy(w14, 96, res[0]+240);
+  if (res[0]) casadi_copy(w13, 18, res[0]+336);
   return 0;
 }
 
@@ -10940,7 +11012,7 @@ const casadi_int* modi_deploying_cm_shiftoff_casadi_forward_sparsity_in(casadi_i
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_forward_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s17;
+    case 0: return casadi_s11;
     default: return 0;
   }
 }
@@ -10949,7 +11021,7 @@ int modi_deploying_cm_shiftoff_casadi_forward_work(casadi_int *sz_arg, casadi_in
   if (sz_arg) *sz_arg = 18;
   if (sz_res) *sz_res = 21;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 791;
+  if (sz_w) *sz_w = 764;
   return 0;
 }
 
@@ -10957,7 +11029,7 @@ int modi_deploying_cm_shiftoff_casadi_forward_work_bytes(casadi_int *sz_arg, cas
   if (sz_arg) *sz_arg = 18*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 21*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 791*sizeof(casadi_real);
+  if (sz_w) *sz_w = 764*sizeof(casadi_real);
   return 0;
 }
 

@@ -90,7 +90,7 @@ int modi_deploying_cm_shiftoff_casadi_mass_matrix_work_bytes(casadi_int *sz_arg,
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_ARG 13
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_RES 17
 #define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4218
+#define modi_deploying_cm_shiftoff_casadi_mass_matrix_SZ_W 4101
 int modi_deploying_cm_shiftoff_casadi_momentum(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_momentum_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_momentum_release(int mem);
@@ -162,7 +162,7 @@ int modi_deploying_cm_shiftoff_casadi_rhs_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_RES 23
 #define modi_deploying_cm_shiftoff_casadi_rhs_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 824
+#define modi_deploying_cm_shiftoff_casadi_rhs_SZ_W 806
 int modi_deploying_cm_shiftoff_casadi_forward(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int modi_deploying_cm_shiftoff_casadi_forward_checkout(void);
 void modi_deploying_cm_shiftoff_casadi_forward_release(int mem);
@@ -180,7 +180,7 @@ int modi_deploying_cm_shiftoff_casadi_forward_work_bytes(casadi_int *sz_arg, cas
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_ARG 18
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_RES 21
 #define modi_deploying_cm_shiftoff_casadi_forward_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_forward_SZ_W 791
+#define modi_deploying_cm_shiftoff_casadi_forward_SZ_W 764
 void modi_deploying_cm_shiftoff_casadi__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi__casadi_real_size(void);
@@ -252,7 +252,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_ARG 31
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_RES 36
 #define modi_deploying_cm_shiftoff_casadi_jvp_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1922
+#define modi_deploying_cm_shiftoff_casadi_jvp_SZ_W 1937
 void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_real_size(void);

@@ -39,11 +39,8 @@ extern "C" {
 #endif
 
 /* Add prefix to internal symbols */
-#define casadi_c0 CASADI_PREFIX(c0)
-#define casadi_c1 CASADI_PREFIX(c1)
 #define casadi_clear CASADI_PREFIX(clear)
 #define casadi_copy CASADI_PREFIX(copy)
-#define casadi_densify CASADI_PREFIX(densify)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
@@ -60,19 +57,11 @@ extern "C" {
 #define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmin CASADI_PREFIX(fmin)
-#define casadi_mtimes CASADI_PREFIX(mtimes)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
-#define casadi_s10 CASADI_PREFIX(s10)
-#define casadi_s11 CASADI_PREFIX(s11)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
-#define casadi_s5 CASADI_PREFIX(s5)
-#define casadi_s6 CASADI_PREFIX(s6)
-#define casadi_s7 CASADI_PREFIX(s7)
-#define casadi_s8 CASADI_PREFIX(s8)
-#define casadi_s9 CASADI_PREFIX(s9)
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 #define casadi_zeros CASADI_PREFIX(zeros)
@@ -117,75 +106,6 @@ static void casadi_clear(casadi_real* x, casadi_int n) {
   }
 }
 
-static void casadi_mtimes(const casadi_real* x, const casadi_int* sp_x, const casadi_real* y, const casadi_int* sp_y, casadi_real* z, const casadi_int* sp_z, casadi_real* w, casadi_int tr) {
-  casadi_int ncol_x, ncol_y, ncol_z, cc;
-  const casadi_int *colind_x, *row_x, *colind_y, *row_y, *colind_z, *row_z;
-  ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x + 2 + ncol_x+1;
-  ncol_y = sp_y[1];
-  colind_y = sp_y+2; row_y = sp_y + 2 + ncol_y+1;
-  ncol_z = sp_z[1];
-  colind_z = sp_z+2; row_z = sp_z + 2 + ncol_z+1;
-  if (tr) {
-    for (cc=0; cc<ncol_z; ++cc) {
-      casadi_int kk;
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        w[row_y[kk]] = y[kk];
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_z[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          z[kk] += x[kk1] * w[row_x[kk1]];
-        }
-      }
-    }
-  } else {
-    for (cc=0; cc<ncol_y; ++cc) {
-      casadi_int kk;
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        w[row_z[kk]] = z[kk];
-      }
-      for (kk=colind_y[cc]; kk<colind_y[cc+1]; ++kk) {
-        casadi_int kk1;
-        casadi_int rr = row_y[kk];
-        for (kk1=colind_x[rr]; kk1<colind_x[rr+1]; ++kk1) {
-          w[row_x[kk1]] += x[kk1]*y[kk];
-        }
-      }
-      for (kk=colind_z[cc]; kk<colind_z[cc+1]; ++kk) {
-        z[kk] = w[row_z[kk]];
-      }
-    }
-  }
-}
-
-#define CASADI_CAST(x,y) ((x) y)
-
-static void casadi_densify(const casadi_real* x, const casadi_int* sp_x, casadi_real* y, casadi_int tr) {
-  casadi_int nrow_x, ncol_x, i, el;
-  const casadi_int *colind_x, *row_x;
-  if (!y) return;
-  nrow_x = sp_x[0]; ncol_x = sp_x[1];
-  colind_x = sp_x+2; row_x = sp_x+ncol_x+3;
-  casadi_clear(y, nrow_x*ncol_x);
-  if (!x) return;
-  if (tr) {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el!=colind_x[i+1]; ++el) {
-        y[i + row_x[el]*ncol_x] = CASADI_CAST(casadi_real, *x++);
-      }
-    }
-  } else {
-    for (i=0; i<ncol_x; ++i) {
-      for (el=colind_x[i]; el!=colind_x[i+1]; ++el) {
-        y[row_x[el]] = CASADI_CAST(casadi_real, *x++);
-      }
-      y += nrow_x;
-    }
-  }
-}
-
 /* Configuration this file was compiled with */
 void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
@@ -195,70 +115,11 @@ void modi_deploying_cm_shiftoff_casadi_jvp__casadi_version(int* major, int* mino
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int modi_deploying_cm_shiftoff_casadi_jvp__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[13] = 
-  {9, 1, 0, 9, 0, 1, 2, 3,
-  4, 5, 6, 7, 8};
-static const casadi_int casadi_s1[58] = 
-  {54, 1, 0, 54, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17, 18, 19,
-  20, 21, 22, 23, 24, 25, 26, 27,
-  28, 29, 30, 31, 32, 33, 34, 35,
-  36, 37, 38, 39, 40, 41, 42, 43,
-  44, 45, 46, 47, 48, 49, 50, 51,
-  52, 53};
-static const casadi_int casadi_s2[111] = 
-  {9, 54, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 25, 26, 27, 28, 29,
-  30, 31, 32, 33, 34, 35, 36, 37,
-  38, 39, 40, 41, 42, 43, 44, 45,
-  46, 47, 48, 49, 50, 51, 52, 53,
-  54, 4, 5, 3, 7, 8, 6, 1,
-  2, 0, 4, 5, 3, 7, 8, 6,
-  1, 2, 0, 8, 6, 7, 2, 0,
-  1, 5, 3, 4, 8, 6, 7, 2,
-  0, 1, 5, 3, 4, 0, 1, 2,
-  3, 4, 5, 6, 7, 8, 0, 1,
-  2, 3, 4, 5, 6, 7, 8};
-static const casadi_int casadi_s3[7] = {3, 1, 0, 3, 0, 1, 2};
-static const casadi_int casadi_s4[22] = 
-  {18, 1, 0, 18, 0, 1, 2, 3,
-  4, 5, 6, 7, 8, 9, 10, 11,
-  12, 13, 14, 15, 16, 17};
-static const casadi_int casadi_s5[39] = 
-  {3, 18, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 1, 2, 0,
-  1, 2, 0, 2, 0, 1, 2, 0,
-  1, 0, 1, 2, 0, 1, 2};
-static const casadi_int casadi_s6[51] = 
-  {4, 24, 0, 1, 2, 3, 4, 5,
-  6, 7, 8, 9, 10, 11, 12, 13,
-  14, 15, 16, 17, 18, 19, 20, 21,
-  22, 23, 24, 0, 1, 2, 3, 0,
-  1, 2, 3, 0, 1, 2, 3, 0,
-  1, 2, 3, 0, 1, 2, 3, 0,
-  1, 2, 3};
-static const casadi_int casadi_s7[3] = {1, 1, 1};
-static const casadi_int casadi_s8[3] = {54, 1, 1};
-static const casadi_int casadi_s9[3] = {0, 1, 1};
-static const casadi_int casadi_s10[3] = {14, 1, 1};
-static const casadi_int casadi_s11[3] = {27, 1, 1};
-
-static const casadi_real casadi_c0[54] = 
-  {1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., -1., 1., -1., 1., -1., 1.,
-  -1., 1., 1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., -1., 1., -1., 1.,
-  -1., 1., -1., 1., 1., 1., 1., 1.,
-  1., 1., 1., 1., 1., 1., -1., 1.,
-  -1., 1., -1., 1., -1., 1.};
-static const casadi_real casadi_c1[18] = 
-  {1., 1., 1., -1., 1., -1., 1., 1.,
-  1., -1., 1., -1., 1., 1., 1., -1.,
-  1., -1.};
+static const casadi_int casadi_s0[3] = {1, 1, 1};
+static const casadi_int casadi_s1[3] = {54, 1, 1};
+static const casadi_int casadi_s2[3] = {0, 1, 1};
+static const casadi_int casadi_s3[3] = {14, 1, 1};
+static const casadi_int casadi_s4[3] = {27, 1, 1};
 
 static const casadi_real casadi_zeros[54] = 
   {0.};
@@ -7462,7 +7323,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x3],b[3],C[3x3])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
+/* modi_deploying_cm_shiftoff_casadi_frame_lift0:(t,x[54],u[0],p[14],A[3x18],b[3x6],C[3x18])->(EtAE[3x3],Etb[3],diag_EtCE[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18;
@@ -7471,34 +7332,124 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=arg[1]? arg[1][1] : 0;
   a03=cos(a02);
   a04=(a01*a03);
-  a05=arg[4]? arg[4][4] : 0;
+  a05=arg[4]? arg[4][0] : 0;
+  a06=arg[4]? arg[4][9] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][26] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][35] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][40] : 0;
+  a05=(a05+a06);
+  a06=arg[4]? arg[4][49] : 0;
+  a05=(a05+a06);
   a06=(a04*a05);
   a02=sin(a02);
-  a07=arg[4]? arg[4][3] : 0;
+  a07=arg[4]? arg[4][2] : 0;
+  a08=arg[4]? arg[4][11] : 0;
+  a07=(a07+a08);
+  a08=arg[4]? arg[4][25] : 0;
+  a07=(a07+a08);
+  a08=arg[4]? arg[4][34] : 0;
+  a07=(a07-a08);
+  a08=arg[4]? arg[4][39] : 0;
+  a07=(a07+a08);
+  a08=arg[4]? arg[4][48] : 0;
+  a07=(a07-a08);
   a08=(a02*a07);
   a06=(a06-a08);
   a00=cos(a00);
   a03=(a00*a03);
-  a08=arg[4]? arg[4][5] : 0;
+  a08=arg[4]? arg[4][1] : 0;
+  a09=arg[4]? arg[4][10] : 0;
+  a08=(a08-a09);
+  a09=arg[4]? arg[4][24] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][33] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][41] : 0;
+  a08=(a08+a09);
+  a09=arg[4]? arg[4][50] : 0;
+  a08=(a08-a09);
   a09=(a03*a08);
   a06=(a06+a09);
   a09=(a06*a04);
-  a10=arg[4]? arg[4][1] : 0;
+  a10=arg[4]? arg[4][6] : 0;
+  a11=arg[4]? arg[4][15] : 0;
+  a10=(a10+a11);
+  a11=arg[4]? arg[4][23] : 0;
+  a10=(a10+a11);
+  a11=arg[4]? arg[4][32] : 0;
+  a10=(a10-a11);
+  a11=arg[4]? arg[4][37] : 0;
+  a10=(a10+a11);
+  a11=arg[4]? arg[4][46] : 0;
+  a10=(a10-a11);
   a11=(a04*a10);
-  a12=arg[4]? arg[4][0] : 0;
+  a12=arg[4]? arg[4][8] : 0;
+  a13=arg[4]? arg[4][17] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][22] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][31] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][36] : 0;
+  a12=(a12+a13);
+  a13=arg[4]? arg[4][45] : 0;
+  a12=(a12+a13);
   a13=(a02*a12);
   a11=(a11-a13);
-  a13=arg[4]? arg[4][2] : 0;
+  a13=arg[4]? arg[4][7] : 0;
+  a14=arg[4]? arg[4][16] : 0;
+  a13=(a13-a14);
+  a14=arg[4]? arg[4][21] : 0;
+  a13=(a13+a14);
+  a14=arg[4]? arg[4][30] : 0;
+  a13=(a13-a14);
+  a14=arg[4]? arg[4][38] : 0;
+  a13=(a13+a14);
+  a14=arg[4]? arg[4][47] : 0;
+  a13=(a13+a14);
   a14=(a03*a13);
   a11=(a11+a14);
   a14=(a11*a02);
   a09=(a09-a14);
-  a14=arg[4]? arg[4][7] : 0;
+  a14=arg[4]? arg[4][3] : 0;
+  a15=arg[4]? arg[4][12] : 0;
+  a14=(a14-a15);
+  a15=arg[4]? arg[4][20] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][29] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][43] : 0;
+  a14=(a14+a15);
+  a15=arg[4]? arg[4][52] : 0;
+  a14=(a14-a15);
   a15=(a04*a14);
-  a16=arg[4]? arg[4][6] : 0;
+  a16=arg[4]? arg[4][5] : 0;
+  a17=arg[4]? arg[4][14] : 0;
+  a16=(a16-a17);
+  a17=arg[4]? arg[4][19] : 0;
+  a16=(a16+a17);
+  a17=arg[4]? arg[4][28] : 0;
+  a16=(a16-a17);
+  a17=arg[4]? arg[4][42] : 0;
+  a16=(a16+a17);
+  a17=arg[4]? arg[4][51] : 0;
+  a16=(a16+a17);
   a17=(a02*a16);
   a15=(a15-a17);
-  a17=arg[4]? arg[4][8] : 0;
+  a17=arg[4]? arg[4][4] : 0;
+  a18=arg[4]? arg[4][13] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][18] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][27] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][44] : 0;
+  a17=(a17+a18);
+  a18=arg[4]? arg[4][53] : 0;
+  a17=(a17+a18);
   a18=(a03*a17);
   a15=(a15+a18);
   a18=(a15*a03);
@@ -7540,12 +7491,42 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][6]=a11;
   if (res[0]!=0) res[0][7]=a10;
   if (res[0]!=0) res[0][8]=a12;
-  a12=arg[5]? arg[5][1] : 0;
+  a12=arg[5]? arg[5][0] : 0;
+  a10=arg[5]? arg[5][3] : 0;
+  a12=(a12-a10);
+  a10=arg[5]? arg[5][8] : 0;
+  a12=(a12+a10);
+  a10=arg[5]? arg[5][11] : 0;
+  a12=(a12-a10);
+  a10=arg[5]? arg[5][13] : 0;
+  a12=(a12+a10);
+  a10=arg[5]? arg[5][16] : 0;
+  a12=(a12+a10);
   a10=(a04*a12);
-  a11=arg[5]? arg[5][0] : 0;
+  a11=arg[5]? arg[5][2] : 0;
+  a07=arg[5]? arg[5][5] : 0;
+  a11=(a11-a07);
+  a07=arg[5]? arg[5][7] : 0;
+  a11=(a11+a07);
+  a07=arg[5]? arg[5][10] : 0;
+  a11=(a11+a07);
+  a07=arg[5]? arg[5][12] : 0;
+  a11=(a11+a07);
+  a07=arg[5]? arg[5][15] : 0;
+  a11=(a11-a07);
   a07=(a02*a11);
   a10=(a10-a07);
-  a07=arg[5]? arg[5][2] : 0;
+  a07=arg[5]? arg[5][1] : 0;
+  a16=arg[5]? arg[5][4] : 0;
+  a07=(a07+a16);
+  a16=arg[5]? arg[5][6] : 0;
+  a07=(a07+a16);
+  a16=arg[5]? arg[5][9] : 0;
+  a07=(a07-a16);
+  a16=arg[5]? arg[5][14] : 0;
+  a07=(a07+a16);
+  a16=arg[5]? arg[5][17] : 0;
+  a07=(a07-a16);
   a16=(a03*a07);
   a10=(a10+a16);
   if (res[1]!=0) res[1][0]=a10;
@@ -7554,31 +7535,121 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a12=(a12-a07);
   if (res[1]!=0) res[1][1]=a12;
   if (res[1]!=0) res[1][2]=a11;
-  a11=arg[6]? arg[6][4] : 0;
+  a11=arg[6]? arg[6][0] : 0;
+  a12=arg[6]? arg[6][9] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][26] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][35] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][40] : 0;
+  a11=(a11+a12);
+  a12=arg[6]? arg[6][49] : 0;
+  a11=(a11+a12);
   a12=(a04*a11);
-  a07=arg[6]? arg[6][3] : 0;
+  a07=arg[6]? arg[6][2] : 0;
+  a10=arg[6]? arg[6][11] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][25] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][34] : 0;
+  a07=(a07-a10);
+  a10=arg[6]? arg[6][39] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][48] : 0;
+  a07=(a07-a10);
   a07=(a02*a07);
   a12=(a12-a07);
-  a07=arg[6]? arg[6][5] : 0;
+  a07=arg[6]? arg[6][1] : 0;
+  a10=arg[6]? arg[6][10] : 0;
+  a07=(a07-a10);
+  a10=arg[6]? arg[6][24] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][33] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][41] : 0;
+  a07=(a07+a10);
+  a10=arg[6]? arg[6][50] : 0;
+  a07=(a07-a10);
   a10=(a03*a07);
   a12=(a12+a10);
   a12=(a12*a04);
-  a10=arg[6]? arg[6][1] : 0;
+  a10=arg[6]? arg[6][6] : 0;
+  a16=arg[6]? arg[6][15] : 0;
+  a10=(a10+a16);
+  a16=arg[6]? arg[6][23] : 0;
+  a10=(a10+a16);
+  a16=arg[6]? arg[6][32] : 0;
+  a10=(a10-a16);
+  a16=arg[6]? arg[6][37] : 0;
+  a10=(a10+a16);
+  a16=arg[6]? arg[6][46] : 0;
+  a10=(a10-a16);
   a10=(a04*a10);
-  a16=arg[6]? arg[6][0] : 0;
+  a16=arg[6]? arg[6][8] : 0;
+  a05=arg[6]? arg[6][17] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][22] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][31] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][36] : 0;
+  a16=(a16+a05);
+  a05=arg[6]? arg[6][45] : 0;
+  a16=(a16+a05);
   a05=(a02*a16);
   a10=(a10-a05);
-  a05=arg[6]? arg[6][2] : 0;
+  a05=arg[6]? arg[6][7] : 0;
+  a14=arg[6]? arg[6][16] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][21] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][30] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][38] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][47] : 0;
+  a05=(a05+a14);
   a05=(a03*a05);
   a10=(a10+a05);
   a10=(a10*a02);
   a12=(a12-a10);
-  a10=arg[6]? arg[6][7] : 0;
+  a10=arg[6]? arg[6][3] : 0;
+  a05=arg[6]? arg[6][12] : 0;
+  a10=(a10-a05);
+  a05=arg[6]? arg[6][20] : 0;
+  a10=(a10+a05);
+  a05=arg[6]? arg[6][29] : 0;
+  a10=(a10+a05);
+  a05=arg[6]? arg[6][43] : 0;
+  a10=(a10+a05);
+  a05=arg[6]? arg[6][52] : 0;
+  a10=(a10-a05);
   a04=(a04*a10);
-  a05=arg[6]? arg[6][6] : 0;
+  a05=arg[6]? arg[6][5] : 0;
+  a14=arg[6]? arg[6][14] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][19] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][28] : 0;
+  a05=(a05-a14);
+  a14=arg[6]? arg[6][42] : 0;
+  a05=(a05+a14);
+  a14=arg[6]? arg[6][51] : 0;
+  a05=(a05+a14);
   a02=(a02*a05);
   a04=(a04-a02);
-  a02=arg[6]? arg[6][8] : 0;
+  a02=arg[6]? arg[6][4] : 0;
+  a05=arg[6]? arg[6][13] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][18] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][27] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][44] : 0;
+  a02=(a02+a05);
+  a05=arg[6]? arg[6][53] : 0;
+  a02=(a02+a05);
   a05=(a03*a02);
   a04=(a04+a05);
   a04=(a04*a03);
@@ -8008,358 +8079,286 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* modi_deploying_cm_shiftoff_casadi_jvp_finish0:(a_e[4],alpha[3],d_alpha[3],M_ee_inv[4x4],M_we[3x4],M_ww[3x3],f_w0[3],dM_ee[4x4],dM_we[3x4],dM_ww[3x3],df_e0[4],df_w0[3])->(Y[4],Q[3],r_w[3]) */
+/* modi_deploying_cm_shiftoff_casadi_jvp_finish0:(a_e[4],alpha[3],d_alpha[3],M_ee_inv[4x4,4nz],M_we[3x4],M_ww[3x3],f_w0[3],dM_ee[4x4,4nz],dM_we[3x4],dM_ww[3x3],df_e0[4],df_w0[3])->(Y[4],Q[3],r_w[3]) */
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41;
+  casadi_real a36, a37, a38, a39, a40;
   a00=arg[3]? arg[3][0] : 0;
   a01=arg[7]? arg[7][0] : 0;
   a02=arg[0]? arg[0][0] : 0;
   a01=(a01*a02);
-  a03=arg[7]? arg[7][4] : 0;
-  a04=arg[0]? arg[0][1] : 0;
-  a03=(a03*a04);
-  a01=(a01+a03);
-  a03=arg[7]? arg[7][8] : 0;
-  a05=arg[0]? arg[0][2] : 0;
-  a03=(a03*a05);
-  a01=(a01+a03);
-  a03=arg[7]? arg[7][12] : 0;
-  a06=arg[0]? arg[0][3] : 0;
-  a03=(a03*a06);
-  a01=(a01+a03);
   a03=arg[8]? arg[8][0] : 0;
-  a07=arg[1]? arg[1][0] : 0;
-  a08=(a03*a07);
-  a09=arg[8]? arg[8][1] : 0;
-  a10=arg[1]? arg[1][1] : 0;
-  a11=(a09*a10);
-  a08=(a08+a11);
-  a11=arg[8]? arg[8][2] : 0;
-  a12=arg[1]? arg[1][2] : 0;
-  a13=(a11*a12);
-  a08=(a08+a13);
-  a01=(a01+a08);
-  a08=arg[4]? arg[4][0] : 0;
-  a13=arg[2]? arg[2][0] : 0;
-  a14=(a08*a13);
-  a15=arg[4]? arg[4][1] : 0;
-  a16=arg[2]? arg[2][1] : 0;
-  a17=(a15*a16);
-  a14=(a14+a17);
-  a17=arg[4]? arg[4][2] : 0;
-  a18=arg[2]? arg[2][2] : 0;
-  a19=(a17*a18);
-  a14=(a14+a19);
-  a01=(a01+a14);
-  a14=arg[10]? arg[10][0] : 0;
-  a01=(a01-a14);
+  a04=arg[1]? arg[1][0] : 0;
+  a05=(a03*a04);
+  a06=arg[8]? arg[8][1] : 0;
+  a07=arg[1]? arg[1][1] : 0;
+  a08=(a06*a07);
+  a05=(a05+a08);
+  a08=arg[8]? arg[8][2] : 0;
+  a09=arg[1]? arg[1][2] : 0;
+  a10=(a08*a09);
+  a05=(a05+a10);
+  a01=(a01+a05);
+  a05=arg[4]? arg[4][0] : 0;
+  a10=arg[2]? arg[2][0] : 0;
+  a11=(a05*a10);
+  a12=arg[4]? arg[4][1] : 0;
+  a13=arg[2]? arg[2][1] : 0;
+  a14=(a12*a13);
+  a11=(a11+a14);
+  a14=arg[4]? arg[4][2] : 0;
+  a15=arg[2]? arg[2][2] : 0;
+  a16=(a14*a15);
+  a11=(a11+a16);
+  a01=(a01+a11);
+  a11=arg[10]? arg[10][0] : 0;
+  a01=(a01-a11);
   a00=(a00*a01);
-  a14=arg[3]? arg[3][4] : 0;
-  a19=arg[7]? arg[7][1] : 0;
-  a19=(a19*a02);
-  a20=arg[7]? arg[7][5] : 0;
-  a20=(a20*a04);
-  a19=(a19+a20);
-  a20=arg[7]? arg[7][9] : 0;
-  a20=(a20*a05);
-  a19=(a19+a20);
-  a20=arg[7]? arg[7][13] : 0;
-  a20=(a20*a06);
-  a19=(a19+a20);
-  a20=arg[8]? arg[8][3] : 0;
-  a21=(a20*a07);
-  a22=arg[8]? arg[8][4] : 0;
-  a23=(a22*a10);
+  a01=(-a00);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=arg[3]? arg[3][1] : 0;
+  a11=arg[7]? arg[7][1] : 0;
+  a16=arg[0]? arg[0][1] : 0;
+  a11=(a11*a16);
+  a17=arg[8]? arg[8][3] : 0;
+  a18=(a17*a04);
+  a19=arg[8]? arg[8][4] : 0;
+  a20=(a19*a07);
+  a18=(a18+a20);
+  a20=arg[8]? arg[8][5] : 0;
+  a21=(a20*a09);
+  a18=(a18+a21);
+  a11=(a11+a18);
+  a18=arg[4]? arg[4][3] : 0;
+  a21=(a18*a10);
+  a22=arg[4]? arg[4][4] : 0;
+  a23=(a22*a13);
   a21=(a21+a23);
-  a23=arg[8]? arg[8][5] : 0;
-  a24=(a23*a12);
+  a23=arg[4]? arg[4][5] : 0;
+  a24=(a23*a15);
   a21=(a21+a24);
-  a19=(a19+a21);
-  a21=arg[4]? arg[4][3] : 0;
-  a24=(a21*a13);
-  a25=arg[4]? arg[4][4] : 0;
-  a26=(a25*a16);
-  a24=(a24+a26);
-  a26=arg[4]? arg[4][5] : 0;
-  a27=(a26*a18);
-  a24=(a24+a27);
-  a19=(a19+a24);
-  a24=arg[10]? arg[10][1] : 0;
-  a19=(a19-a24);
-  a14=(a14*a19);
-  a00=(a00+a14);
-  a14=arg[3]? arg[3][8] : 0;
-  a24=arg[7]? arg[7][2] : 0;
-  a24=(a24*a02);
-  a27=arg[7]? arg[7][6] : 0;
-  a27=(a27*a04);
-  a24=(a24+a27);
-  a27=arg[7]? arg[7][10] : 0;
-  a27=(a27*a05);
-  a24=(a24+a27);
-  a27=arg[7]? arg[7][14] : 0;
-  a27=(a27*a06);
-  a24=(a24+a27);
-  a27=arg[8]? arg[8][6] : 0;
+  a11=(a11+a21);
+  a21=arg[10]? arg[10][1] : 0;
+  a11=(a11-a21);
+  a01=(a01*a11);
+  a11=(-a01);
+  if (res[0]!=0) res[0][1]=a11;
+  a11=arg[3]? arg[3][2] : 0;
+  a21=arg[7]? arg[7][2] : 0;
+  a24=arg[0]? arg[0][2] : 0;
+  a21=(a21*a24);
+  a25=arg[8]? arg[8][6] : 0;
+  a26=(a25*a04);
+  a27=arg[8]? arg[8][7] : 0;
   a28=(a27*a07);
-  a29=arg[8]? arg[8][7] : 0;
-  a30=(a29*a10);
-  a28=(a28+a30);
-  a30=arg[8]? arg[8][8] : 0;
-  a31=(a30*a12);
-  a28=(a28+a31);
-  a24=(a24+a28);
-  a28=arg[4]? arg[4][6] : 0;
-  a31=(a28*a13);
-  a32=arg[4]? arg[4][7] : 0;
-  a33=(a32*a16);
-  a31=(a31+a33);
-  a33=arg[4]? arg[4][8] : 0;
-  a34=(a33*a18);
-  a31=(a31+a34);
-  a24=(a24+a31);
-  a31=arg[10]? arg[10][2] : 0;
-  a24=(a24-a31);
-  a14=(a14*a24);
-  a00=(a00+a14);
-  a14=arg[3]? arg[3][12] : 0;
-  a31=arg[7]? arg[7][3] : 0;
-  a31=(a31*a02);
-  a34=arg[7]? arg[7][7] : 0;
-  a34=(a34*a04);
-  a31=(a31+a34);
-  a34=arg[7]? arg[7][11] : 0;
-  a34=(a34*a05);
-  a31=(a31+a34);
-  a34=arg[7]? arg[7][15] : 0;
-  a34=(a34*a06);
-  a31=(a31+a34);
-  a34=arg[8]? arg[8][9] : 0;
-  a35=(a34*a07);
-  a36=arg[8]? arg[8][10] : 0;
-  a37=(a36*a10);
-  a35=(a35+a37);
-  a37=arg[8]? arg[8][11] : 0;
-  a38=(a37*a12);
-  a35=(a35+a38);
-  a31=(a31+a35);
-  a35=arg[4]? arg[4][9] : 0;
-  a38=(a35*a13);
-  a39=arg[4]? arg[4][10] : 0;
-  a40=(a39*a16);
-  a38=(a38+a40);
-  a40=arg[4]? arg[4][11] : 0;
-  a41=(a40*a18);
-  a38=(a38+a41);
-  a31=(a31+a38);
-  a38=arg[10]? arg[10][3] : 0;
-  a31=(a31-a38);
-  a14=(a14*a31);
-  a00=(a00+a14);
-  a14=(-a00);
-  if (res[0]!=0) res[0][0]=a14;
-  a14=arg[3]? arg[3][1] : 0;
-  a14=(a14*a01);
-  a38=arg[3]? arg[3][5] : 0;
-  a38=(a38*a19);
-  a14=(a14+a38);
-  a38=arg[3]? arg[3][9] : 0;
-  a38=(a38*a24);
-  a14=(a14+a38);
-  a38=arg[3]? arg[3][13] : 0;
-  a38=(a38*a31);
-  a14=(a14+a38);
-  a38=(-a14);
-  if (res[0]!=0) res[0][1]=a38;
-  a38=arg[3]? arg[3][2] : 0;
-  a38=(a38*a01);
-  a41=arg[3]? arg[3][6] : 0;
-  a41=(a41*a19);
-  a38=(a38+a41);
-  a41=arg[3]? arg[3][10] : 0;
-  a41=(a41*a24);
-  a38=(a38+a41);
-  a41=arg[3]? arg[3][14] : 0;
-  a41=(a41*a31);
-  a38=(a38+a41);
-  a41=(-a38);
-  if (res[0]!=0) res[0][2]=a41;
-  a41=arg[3]? arg[3][3] : 0;
-  a41=(a41*a01);
-  a01=arg[3]? arg[3][7] : 0;
-  a01=(a01*a19);
-  a41=(a41+a01);
-  a01=arg[3]? arg[3][11] : 0;
-  a01=(a01*a24);
-  a41=(a41+a01);
-  a01=arg[3]? arg[3][15] : 0;
-  a01=(a01*a31);
-  a41=(a41+a01);
-  a01=(-a41);
-  if (res[0]!=0) res[0][3]=a01;
-  a01=(a08*a00);
-  a31=(a21*a14);
-  a01=(a01+a31);
-  a31=(a28*a38);
-  a01=(a01+a31);
-  a31=(a35*a41);
-  a01=(a01+a31);
+  a26=(a26+a28);
+  a28=arg[8]? arg[8][8] : 0;
+  a29=(a28*a09);
+  a26=(a26+a29);
+  a21=(a21+a26);
+  a26=arg[4]? arg[4][6] : 0;
+  a29=(a26*a10);
+  a30=arg[4]? arg[4][7] : 0;
+  a31=(a30*a13);
+  a29=(a29+a31);
+  a31=arg[4]? arg[4][8] : 0;
+  a32=(a31*a15);
+  a29=(a29+a32);
+  a21=(a21+a29);
+  a29=arg[10]? arg[10][2] : 0;
+  a21=(a21-a29);
+  a11=(a11*a21);
+  a21=(-a11);
+  if (res[0]!=0) res[0][2]=a21;
+  a21=arg[3]? arg[3][3] : 0;
+  a29=arg[7]? arg[7][3] : 0;
+  a32=arg[0]? arg[0][3] : 0;
+  a29=(a29*a32);
+  a33=arg[8]? arg[8][9] : 0;
+  a34=(a33*a04);
+  a35=arg[8]? arg[8][10] : 0;
+  a36=(a35*a07);
+  a34=(a34+a36);
+  a36=arg[8]? arg[8][11] : 0;
+  a37=(a36*a09);
+  a34=(a34+a37);
+  a29=(a29+a34);
+  a34=arg[4]? arg[4][9] : 0;
+  a37=(a34*a10);
+  a38=arg[4]? arg[4][10] : 0;
+  a39=(a38*a13);
+  a37=(a37+a39);
+  a39=arg[4]? arg[4][11] : 0;
+  a40=(a39*a15);
+  a37=(a37+a40);
+  a29=(a29+a37);
+  a37=arg[10]? arg[10][3] : 0;
+  a29=(a29-a37);
+  a21=(a21*a29);
+  a29=(-a21);
+  if (res[0]!=0) res[0][3]=a29;
+  a29=(a05*a00);
+  a37=(a18*a01);
+  a29=(a29+a37);
+  a37=(a26*a11);
+  a29=(a29+a37);
+  a37=(a34*a21);
+  a29=(a29+a37);
   a03=(a03*a02);
-  a20=(a20*a04);
-  a03=(a03+a20);
-  a27=(a27*a05);
-  a03=(a03+a27);
-  a34=(a34*a06);
-  a03=(a03+a34);
-  a34=arg[9]? arg[9][0] : 0;
-  a34=(a34*a07);
-  a27=arg[9]? arg[9][3] : 0;
-  a27=(a27*a10);
-  a34=(a34+a27);
-  a27=arg[9]? arg[9][6] : 0;
-  a27=(a27*a12);
-  a34=(a34+a27);
-  a03=(a03+a34);
-  a34=arg[5]? arg[5][0] : 0;
-  a27=(a34*a13);
-  a20=arg[5]? arg[5][3] : 0;
-  a31=(a20*a16);
-  a27=(a27+a31);
-  a31=arg[5]? arg[5][6] : 0;
-  a24=(a31*a18);
-  a27=(a27+a24);
-  a03=(a03+a27);
-  a27=arg[11]? arg[11][0] : 0;
-  a03=(a03-a27);
-  a01=(a01-a03);
-  if (res[1]!=0) res[1][0]=a01;
-  a01=(a15*a00);
-  a03=(a25*a14);
-  a01=(a01+a03);
-  a03=(a32*a38);
-  a01=(a01+a03);
-  a03=(a39*a41);
-  a01=(a01+a03);
-  a09=(a09*a02);
-  a22=(a22*a04);
-  a09=(a09+a22);
-  a29=(a29*a05);
-  a09=(a09+a29);
-  a36=(a36*a06);
-  a09=(a09+a36);
-  a36=arg[9]? arg[9][1] : 0;
-  a36=(a36*a07);
-  a29=arg[9]? arg[9][4] : 0;
-  a29=(a29*a10);
-  a36=(a36+a29);
-  a29=arg[9]? arg[9][7] : 0;
-  a29=(a29*a12);
-  a36=(a36+a29);
-  a09=(a09+a36);
-  a36=arg[5]? arg[5][1] : 0;
-  a29=(a36*a13);
-  a22=arg[5]? arg[5][4] : 0;
-  a03=(a22*a16);
+  a17=(a17*a16);
+  a03=(a03+a17);
+  a25=(a25*a24);
+  a03=(a03+a25);
+  a33=(a33*a32);
+  a03=(a03+a33);
+  a33=arg[9]? arg[9][0] : 0;
+  a33=(a33*a04);
+  a25=arg[9]? arg[9][3] : 0;
+  a25=(a25*a07);
+  a33=(a33+a25);
+  a25=arg[9]? arg[9][6] : 0;
+  a25=(a25*a09);
+  a33=(a33+a25);
+  a03=(a03+a33);
+  a33=arg[5]? arg[5][0] : 0;
+  a25=(a33*a10);
+  a17=arg[5]? arg[5][3] : 0;
+  a37=(a17*a13);
+  a25=(a25+a37);
+  a37=arg[5]? arg[5][6] : 0;
+  a40=(a37*a15);
+  a25=(a25+a40);
+  a03=(a03+a25);
+  a25=arg[11]? arg[11][0] : 0;
+  a03=(a03-a25);
+  a29=(a29-a03);
+  if (res[1]!=0) res[1][0]=a29;
+  a29=(a12*a00);
+  a03=(a22*a01);
   a29=(a29+a03);
+  a03=(a30*a11);
+  a29=(a29+a03);
+  a03=(a38*a21);
+  a29=(a29+a03);
+  a06=(a06*a02);
+  a19=(a19*a16);
+  a06=(a06+a19);
+  a27=(a27*a24);
+  a06=(a06+a27);
+  a35=(a35*a32);
+  a06=(a06+a35);
+  a35=arg[9]? arg[9][1] : 0;
+  a35=(a35*a04);
+  a27=arg[9]? arg[9][4] : 0;
+  a27=(a27*a07);
+  a35=(a35+a27);
+  a27=arg[9]? arg[9][7] : 0;
+  a27=(a27*a09);
+  a35=(a35+a27);
+  a06=(a06+a35);
+  a35=arg[5]? arg[5][1] : 0;
+  a27=(a35*a10);
+  a19=arg[5]? arg[5][4] : 0;
+  a03=(a19*a13);
+  a27=(a27+a03);
   a03=arg[5]? arg[5][7] : 0;
-  a27=(a03*a18);
-  a29=(a29+a27);
-  a09=(a09+a29);
-  a29=arg[11]? arg[11][1] : 0;
-  a09=(a09-a29);
-  a01=(a01-a09);
-  if (res[1]!=0) res[1][1]=a01;
-  a00=(a17*a00);
-  a14=(a26*a14);
-  a00=(a00+a14);
-  a38=(a33*a38);
-  a00=(a00+a38);
-  a41=(a40*a41);
-  a00=(a00+a41);
-  a11=(a11*a02);
-  a23=(a23*a04);
-  a11=(a11+a23);
-  a30=(a30*a05);
-  a11=(a11+a30);
-  a37=(a37*a06);
-  a11=(a11+a37);
-  a37=arg[9]? arg[9][2] : 0;
-  a37=(a37*a07);
-  a30=arg[9]? arg[9][5] : 0;
-  a30=(a30*a10);
-  a37=(a37+a30);
-  a30=arg[9]? arg[9][8] : 0;
-  a30=(a30*a12);
-  a37=(a37+a30);
-  a11=(a11+a37);
-  a37=arg[5]? arg[5][2] : 0;
-  a13=(a37*a13);
-  a30=arg[5]? arg[5][5] : 0;
-  a16=(a30*a16);
-  a13=(a13+a16);
-  a16=arg[5]? arg[5][8] : 0;
-  a18=(a16*a18);
-  a13=(a13+a18);
-  a11=(a11+a13);
-  a13=arg[11]? arg[11][2] : 0;
-  a11=(a11-a13);
-  a00=(a00-a11);
-  if (res[1]!=0) res[1][2]=a00;
+  a25=(a03*a15);
+  a27=(a27+a25);
+  a06=(a06+a27);
+  a27=arg[11]? arg[11][1] : 0;
+  a06=(a06-a27);
+  a29=(a29-a06);
+  if (res[1]!=0) res[1][1]=a29;
+  a00=(a14*a00);
+  a01=(a23*a01);
+  a00=(a00+a01);
+  a11=(a31*a11);
+  a00=(a00+a11);
+  a21=(a39*a21);
+  a00=(a00+a21);
   a08=(a08*a02);
-  a21=(a21*a04);
-  a08=(a08+a21);
-  a28=(a28*a05);
+  a20=(a20*a16);
+  a08=(a08+a20);
+  a28=(a28*a24);
   a08=(a08+a28);
-  a35=(a35*a06);
-  a08=(a08+a35);
-  a34=(a34*a07);
-  a20=(a20*a10);
-  a34=(a34+a20);
-  a31=(a31*a12);
-  a34=(a34+a31);
-  a08=(a08+a34);
-  a34=arg[6]? arg[6][0] : 0;
-  a08=(a08-a34);
-  if (res[2]!=0) res[2][0]=a08;
-  a15=(a15*a02);
-  a25=(a25*a04);
-  a15=(a15+a25);
-  a32=(a32*a05);
-  a15=(a15+a32);
-  a39=(a39*a06);
-  a15=(a15+a39);
-  a36=(a36*a07);
-  a22=(a22*a10);
-  a36=(a36+a22);
-  a03=(a03*a12);
-  a36=(a36+a03);
-  a15=(a15+a36);
-  a36=arg[6]? arg[6][1] : 0;
-  a15=(a15-a36);
-  if (res[2]!=0) res[2][1]=a15;
-  a17=(a17*a02);
-  a26=(a26*a04);
-  a17=(a17+a26);
-  a33=(a33*a05);
-  a17=(a17+a33);
-  a40=(a40*a06);
-  a17=(a17+a40);
-  a37=(a37*a07);
-  a30=(a30*a10);
-  a37=(a37+a30);
-  a16=(a16*a12);
-  a37=(a37+a16);
-  a17=(a17+a37);
-  a37=arg[6]? arg[6][2] : 0;
-  a17=(a17-a37);
-  if (res[2]!=0) res[2][2]=a17;
+  a36=(a36*a32);
+  a08=(a08+a36);
+  a36=arg[9]? arg[9][2] : 0;
+  a36=(a36*a04);
+  a28=arg[9]? arg[9][5] : 0;
+  a28=(a28*a07);
+  a36=(a36+a28);
+  a28=arg[9]? arg[9][8] : 0;
+  a28=(a28*a09);
+  a36=(a36+a28);
+  a08=(a08+a36);
+  a36=arg[5]? arg[5][2] : 0;
+  a10=(a36*a10);
+  a28=arg[5]? arg[5][5] : 0;
+  a13=(a28*a13);
+  a10=(a10+a13);
+  a13=arg[5]? arg[5][8] : 0;
+  a15=(a13*a15);
+  a10=(a10+a15);
+  a08=(a08+a10);
+  a10=arg[11]? arg[11][2] : 0;
+  a08=(a08-a10);
+  a00=(a00-a08);
+  if (res[1]!=0) res[1][2]=a00;
+  a05=(a05*a02);
+  a18=(a18*a16);
+  a05=(a05+a18);
+  a26=(a26*a24);
+  a05=(a05+a26);
+  a34=(a34*a32);
+  a05=(a05+a34);
+  a33=(a33*a04);
+  a17=(a17*a07);
+  a33=(a33+a17);
+  a37=(a37*a09);
+  a33=(a33+a37);
+  a05=(a05+a33);
+  a33=arg[6]? arg[6][0] : 0;
+  a05=(a05-a33);
+  if (res[2]!=0) res[2][0]=a05;
+  a12=(a12*a02);
+  a22=(a22*a16);
+  a12=(a12+a22);
+  a30=(a30*a24);
+  a12=(a12+a30);
+  a38=(a38*a32);
+  a12=(a12+a38);
+  a35=(a35*a04);
+  a19=(a19*a07);
+  a35=(a35+a19);
+  a03=(a03*a09);
+  a35=(a35+a03);
+  a12=(a12+a35);
+  a35=arg[6]? arg[6][1] : 0;
+  a12=(a12-a35);
+  if (res[2]!=0) res[2][1]=a12;
+  a14=(a14*a02);
+  a23=(a23*a16);
+  a14=(a14+a23);
+  a31=(a31*a24);
+  a14=(a14+a31);
+  a39=(a39*a32);
+  a14=(a14+a39);
+  a36=(a36*a04);
+  a28=(a28*a07);
+  a36=(a36+a28);
+  a13=(a13*a09);
+  a36=(a36+a13);
+  a14=(a14+a36);
+  a36=arg[6]? arg[6][2] : 0;
+  a14=(a14-a36);
+  if (res[2]!=0) res[2][2]=a14;
   return 0;
 }
 
-/* map6_modi_deploying_cm_shiftoff_casadi_jvp_finish0:(a_e[4x6],alpha[3x6],d_alpha[3x6],M_ee_inv[4x24],M_we[3x24],M_ww[3x18],f_w0[3x6],dM_ee[4x24],dM_we[3x24],dM_ww[3x18],df_e0[4x6],df_w0[3x6])->(Y[4x6],Q[3x6],r_w[3x6]) */
+/* map6_modi_deploying_cm_shiftoff_casadi_jvp_finish0:(a_e[4x6],alpha[3x6],d_alpha[3x6],M_ee_inv[4x24,24nz],M_we[3x24],M_ww[3x18],f_w0[3x6],dM_ee[4x24,24nz],dM_we[3x24],dM_ww[3x18],df_e0[4x6],df_w0[3x6])->(Y[4x6],Q[3x6],r_w[3x6]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i;
   casadi_real* *res1;
@@ -8373,11 +8372,11 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
     if (arg1[0]) arg1[0]+=4;
     if (arg1[1]) arg1[1]+=3;
     if (arg1[2]) arg1[2]+=3;
-    if (arg1[3]) arg1[3]+=16;
+    if (arg1[3]) arg1[3]+=4;
     if (arg1[4]) arg1[4]+=12;
     if (arg1[5]) arg1[5]+=9;
     if (arg1[6]) arg1[6]+=3;
-    if (arg1[7]) arg1[7]+=16;
+    if (arg1[7]) arg1[7]+=4;
     if (arg1[8]) arg1[8]+=12;
     if (arg1[9]) arg1[9]+=9;
     if (arg1[10]) arg1[10]+=4;
@@ -10714,10 +10713,10 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+4, *rr, w00, *w04=w+481, *w06=w+535, *w07=w+603, *w08=w+621, *w09=w+717, *w10=w+735, *w11=w+762, *w12=w+780, *w13=w+876;
-  casadi_real *w14=w+894, *w15=w+914, *w17=w+923, *w19=w+947, *w20=w+953, *w21=w+977, *w22=w+995, *w23=w+1019, *w24=w+1043, *w25=w+1067, *w26=w+1163, *w27=w+1349;
-  casadi_real *w28=w+1535, *w29=w+1589, *w30=w+1661, *w31=w+1679, *w32=w+1703, *w33=w+1775, *w34=w+1829, *w35=w+1853, *w36=w+1871, *w37=w+1889, *w38=w+1892, *w39=w+1901;
-  casadi_real *w40=w+1910, *w41=w+1913, *w42=w+1916, *w43=w+1919;
-  const casadi_real **arg1=arg+7, *cs, *wr01, *wr03, *wr04, *wr05, *wr07, *wr16, *wr17, *wr18, *wr22;
+  casadi_real *w14=w+894, *w15=w+914, *w16=w+938, *w17=w+962, *w18=w+968, *w19=w+992, *w20=w+1010, *w21=w+1034, *w22=w+1058, *w23=w+1082, *w24=w+1178, *w25=w+1364;
+  casadi_real *w26=w+1550, *w27=w+1604, *w28=w+1676, *w29=w+1694, *w30=w+1718, *w31=w+1790, *w32=w+1844, *w33=w+1868, *w34=w+1886, *w35=w+1904, *w36=w+1913, *w37=w+1916;
+  casadi_real *w38=w+1919, *w39=w+1922, *w40=w+1925, *w41=w+1928;
+  const casadi_real **arg1=arg+7, *cs, *wr01, *wr03, *wr04, *wr05, *wr15, *wr16, *wr20;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -10741,150 +10740,138 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1[7]=w14;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w10, 27, res[0]);
-  casadi_clear(w15, 9);
-  wr16 = casadi_c0;
-  wr17 = wr01+3;
-  wr18 = wr01+30;
+  wr15 = wr01+3;
+  wr16 = wr01+30;
   for (i=0;i<6;++i) {
-    casadi_copy((&w00), 1, w19+ i*1);
+    casadi_copy((&w00), 1, w17+ i*1);
   }
+  casadi_clear(w18, 24);
+  for (i=0, rr=w19, cs=w11; i<6; ++i) for (j=0; j<3; ++j) rr[i+j*6] = *cs++;
+  wr20 = wr04+3;
+  for (i=0, rr=w21, cs=wr20; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
+  wr20 = wr04+30;
+  for (i=0, rr=w22, cs=wr20; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
+  for (i=0, rr=w23, cs=w12; i<6; ++i) for (j=0; j<16; ++j) rr[i+j*6] = *cs++;
   casadi_clear(w20, 24);
-  for (i=0, rr=w21, cs=w11; i<6; ++i) for (j=0; j<3; ++j) rr[i+j*6] = *cs++;
-  wr22 = wr04+3;
-  for (i=0, rr=w23, cs=wr22; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
-  wr22 = wr04+30;
-  for (i=0, rr=w24, cs=wr22; i<6; ++i) for (j=0; j<4; ++j) rr[i+j*6] = *cs++;
-  for (i=0, rr=w25, cs=w12; i<6; ++i) for (j=0; j<16; ++j) rr[i+j*6] = *cs++;
-  casadi_clear(w22, 24);
-  rr=w26;
-  for (i=0, cs=w21; i<18; ++i) *rr++ = *cs++;
-  for (i=0, cs=w23; i<24; ++i) *rr++ = *cs++;
-  for (i=0, cs=w24; i<24; ++i) *rr++ = *cs++;
-  for (i=0, cs=w25; i<96; ++i) *rr++ = *cs++;
+  rr=w24;
+  for (i=0, cs=w19; i<18; ++i) *rr++ = *cs++;
+  for (i=0, cs=w21; i<24; ++i) *rr++ = *cs++;
   for (i=0, cs=w22; i<24; ++i) *rr++ = *cs++;
-  for (i=0, rr=w27, cs=w26; i<31; ++i) for (j=0; j<6; ++j) rr[i+j*31] = *cs++;
+  for (i=0, cs=w23; i<96; ++i) *rr++ = *cs++;
+  for (i=0, cs=w20; i<24; ++i) *rr++ = *cs++;
+  for (i=0, rr=w25, cs=w24; i<31; ++i) for (j=0; j<6; ++j) rr[i+j*31] = *cs++;
   arg1[0]=w07;
-  arg1[1]=wr17;
-  arg1[2]=wr18;
-  arg1[3]=w19;
+  arg1[1]=wr15;
+  arg1[2]=wr16;
+  arg1[3]=w17;
   arg1[4]=w08;
-  arg1[5]=w20;
+  arg1[5]=w18;
   arg1[6]=w09;
-  arg1[7]=w27;
+  arg1[7]=w25;
   res1[0]=w04;
-  res1[1]=w21;
-  res1[2]=w25;
-  res1[3]=w23;
-  res1[4]=w24;
-  res1[5]=w28;
+  res1[1]=w19;
+  res1[2]=w23;
+  res1[3]=w21;
+  res1[4]=w22;
+  res1[5]=w26;
   res1[6]=w11;
-  res1[7]=w22;
-  res1[8]=w29;
-  res1[9]=w30;
-  res1[10]=w31;
-  res1[11]=w32;
-  res1[12]=w33;
-  res1[13]=w34;
-  res1[14]=w35;
-  res1[15]=w36;
+  res1[7]=w20;
+  res1[8]=w27;
+  res1[9]=w28;
+  res1[10]=w29;
+  res1[11]=w30;
+  res1[12]=w31;
+  res1[13]=w32;
+  res1[14]=w33;
+  res1[15]=w34;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  casadi_mtimes(wr16, casadi_s2, w04, casadi_s1, w15, casadi_s0, w, 0);
-  casadi_clear(w37, 3);
-  wr07 = casadi_c1;
-  casadi_mtimes(wr07, casadi_s5, w21, casadi_s4, w37, casadi_s3, w, 0);
-  casadi_clear(w38, 9);
-  wr16 = casadi_c0;
-  casadi_copy(w28, 54, w04);
-  casadi_mtimes(wr16, casadi_s2, w04, casadi_s1, w38, casadi_s0, w, 0);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w15;
-  arg1[5]=w37;
-  arg1[6]=w38;
-  res1[0]=w39;
-  res1[1]=w40;
-  res1[2]=w41;
+  arg1[4]=w04;
+  arg1[5]=w19;
+  arg1[6]=w26;
+  res1[0]=w35;
+  res1[1]=w36;
+  res1[2]=w37;
   if (casadi_f4(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w39;
-  arg1[5]=w40;
-  arg1[6]=w41;
+  arg1[4]=w35;
+  arg1[5]=w36;
+  arg1[6]=w37;
   arg1[7]=w11;
   arg1[8]=w14;
-  res1[0]=w37;
-  res1[1]=w42;
-  res1[2]=w43;
-  res1[3]=w15;
-  res1[4]=w07;
+  res1[0]=w38;
+  res1[1]=w39;
+  res1[2]=w40;
+  res1[3]=w41;
+  res1[4]=w19;
   if (casadi_f5(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w37, 3, res[0]+27);
-  arg1[0]=w25;
-  arg1[1]=w07;
-  res1[0]=w17;
+  if (res[0]) casadi_copy(w38, 3, res[0]+27);
+  arg1[0]=w23;
+  arg1[1]=w19;
+  res1[0]=w15;
   if (casadi_f6(arg1, res1, iw, w, 0)) return 1;
-  if (res[0]) casadi_copy(w17, 24, res[0]+30);
+  if (res[0]) casadi_copy(w15, 24, res[0]+30);
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w37;
+  arg1[4]=w38;
   arg1[5]=w06;
-  res1[0]=w07;
-  res1[1]=w21;
+  res1[0]=w19;
+  res1[1]=w07;
   if (casadi_f8(arg1, res1, iw, w, 0)) return 1;
-  for (i=0, rr=w09, cs=w07; i<18; ++i) (*rr++) += (*cs++);
-  for (i=0, rr=w13, cs=w21; i<18; ++i) (*rr++) += (*cs++);
-  casadi_densify(w22, casadi_s6, w08, 0);
-  casadi_densify(w31, casadi_s6, w12, 0);
-  arg1[0]=w17;
+  for (i=0, rr=w09, cs=w19; i<18; ++i) (*rr++) += (*cs++);
+  for (i=0, rr=w13, cs=w07; i<18; ++i) (*rr++) += (*cs++);
+  arg1[0]=w15;
   arg1[1]=w09;
   arg1[2]=w13;
-  arg1[3]=w08;
-  arg1[4]=w29;
-  arg1[5]=w28;
-  arg1[6]=w30;
-  arg1[7]=w12;
-  arg1[8]=w32;
-  arg1[9]=w33;
-  arg1[10]=w34;
-  arg1[11]=w35;
-  res1[0]=w31;
-  res1[1]=w21;
-  res1[2]=w07;
+  arg1[3]=w20;
+  arg1[4]=w27;
+  arg1[5]=w26;
+  arg1[6]=w28;
+  arg1[7]=w29;
+  arg1[8]=w30;
+  arg1[9]=w31;
+  arg1[10]=w32;
+  arg1[11]=w33;
+  res1[0]=w16;
+  res1[1]=w07;
+  res1[2]=w19;
   if (casadi_f9(arg1, res1, iw, w, 0)) return 1;
   arg1[0]=(&w00);
   arg1[1]=wr01;
   arg1[2]=0;
   arg1[3]=wr03;
-  arg1[4]=w37;
+  arg1[4]=w38;
   arg1[5]=w06;
-  arg1[6]=w15;
-  arg1[7]=w21;
-  arg1[8]=w07;
+  arg1[6]=w41;
+  arg1[7]=w07;
+  arg1[8]=w19;
   arg1[9]=w11;
-  arg1[10]=w36;
-  res1[0]=w40;
+  arg1[10]=w34;
+  res1[0]=w36;
   res1[1]=w10;
   res1[2]=w09;
   if (casadi_f11(arg1, res1, iw, w, 0)) return 1;
   casadi_copy(w10, 27, res[1]);
-  if (res[1]) casadi_copy(w40, 3, res[1]+27);
-  arg1[0]=w25;
-  arg1[1]=w31;
+  if (res[1]) casadi_copy(w36, 3, res[1]+27);
+  arg1[0]=w23;
+  arg1[1]=w16;
   arg1[2]=w09;
-  res1[0]=w17;
+  res1[0]=w15;
   if (casadi_f12(arg1, res1, iw, w, 0)) return 1;
-  if (res[1]) casadi_copy(w17, 24, res[1]+30);
-  casadi_copy(w42, 3, res[2]);
-  if (res[2]) casadi_copy(w23, 24, res[2]+3);
-  casadi_copy(w43, 3, res[3]);
-  for (i=0, rr=w24, cs=w24; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
-  if (res[3]) casadi_copy(w24, 24, res[3]+3);
+  if (res[1]) casadi_copy(w15, 24, res[1]+30);
+  casadi_copy(w39, 3, res[2]);
+  if (res[2]) casadi_copy(w21, 24, res[2]+3);
+  casadi_copy(w40, 3, res[3]);
+  for (i=0, rr=w22, cs=w22; i<24; ++i) *rr++ = casadi_fabs( *cs++ );
+  if (res[3]) casadi_copy(w22, 24, res[3]+3);
   return 0;
 }
 
@@ -10940,23 +10927,23 @@ const char* modi_deploying_cm_shiftoff_casadi_jvp_name_out(casadi_int i) {
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jvp_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s7;
-    case 1: return casadi_s8;
-    case 2: return casadi_s9;
-    case 3: return casadi_s10;
-    case 4: return casadi_s8;
-    case 5: return casadi_s9;
-    case 6: return casadi_s10;
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    case 3: return casadi_s3;
+    case 4: return casadi_s1;
+    case 5: return casadi_s2;
+    case 6: return casadi_s3;
     default: return 0;
   }
 }
 
 const casadi_int* modi_deploying_cm_shiftoff_casadi_jvp_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s8;
-    case 1: return casadi_s8;
-    case 2: return casadi_s11;
-    case 3: return casadi_s11;
+    case 0: return casadi_s1;
+    case 1: return casadi_s1;
+    case 2: return casadi_s4;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }
@@ -10965,7 +10952,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work(casadi_int *sz_arg, casadi_int* s
   if (sz_arg) *sz_arg = 31;
   if (sz_res) *sz_res = 36;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 1922;
+  if (sz_w) *sz_w = 1937;
   return 0;
 }
 
@@ -10973,7 +10960,7 @@ int modi_deploying_cm_shiftoff_casadi_jvp_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_arg) *sz_arg = 31*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 36*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 1922*sizeof(casadi_real);
+  if (sz_w) *sz_w = 1937*sizeof(casadi_real);
   return 0;
 }
 

@@ -178,15 +178,20 @@ class Local:
         return self.function("type_t", [dy], outs, ["dl"], list(F.name_out()) + [
             "M_ee_inv", "M_we", "f_w0", "dM_ee", "dM_we", "dM_ww", "df_e0", "df_w0"] + (["dg_field"] if self.nf else []))
 
-    def jvp_finish(self):
+    def jvp_finish(self, Ft, Fe):
         """(a_e, alpha, d alpha, and the outputs of eliminate_tangent) ->
-        Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w (module docstring)."""
+        Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w (module docstring).  Its
+        inputs have the patterns of the outputs of ``Ft`` (eliminate_tangent)
+        and ``Fe`` (eliminate, M_ww) they take: no densifying copies, and
+        no products with structural zeros."""
         ne, nw = self.ne, self.nw
         a_e, al, dal = ca.SX.sym("a_e", ne), ca.SX.sym("alpha", nw), ca.SX.sym("d_alpha", nw)
-        Minv, Mwe, Mww, fw0 = ca.SX.sym("Mi", ne, ne), ca.SX.sym("Mwe", nw, ne), ca.SX.sym("Mww", nw, nw), \
-            ca.SX.sym("fw0", nw)
-        dMee, dMwe, dMww = ca.SX.sym("dMee", ne, ne), ca.SX.sym("dMwe", nw, ne), ca.SX.sym("dMww", nw, nw)
-        dfe0, dfw0 = ca.SX.sym("dfe0", ne), ca.SX.sym("dfw0", nw)
+
+        def sym(name, F=Ft):
+            return ca.SX.sym(name, F.sparsity_out(name))
+        Minv, Mwe, Mww, fw0 = sym("M_ee_inv"), sym("M_we"), sym("M_ww", Fe), sym("f_w0")
+        dMee, dMwe, dMww = sym("dM_ee"), sym("dM_we"), sym("dM_ww")
+        dfe0, dfw0 = sym("df_e0"), sym("df_w0")
         dre = ca.mtimes(dMee, a_e) + ca.mtimes(dMwe.T, al) + ca.mtimes(Mwe.T, dal) - dfe0
         drw = ca.mtimes(dMwe, a_e) + ca.mtimes(dMww, al) + ca.mtimes(Mww, dal) - dfw0
         Y = -ca.mtimes(Minv, dre)
@@ -411,8 +416,11 @@ class Assembly:
     def _eliminated(self, j, cols):
         """Type j's :meth:`Local.eliminate` over its instances at ``cols``:
         one Function for every public function of a unit (rhs, forcing)."""
-        F = self._common(f"type{j}", lambda full: self._per_type(j, self.locals[j].eliminate(), "", full))
-        return self._call_mapped(j, F, cols)
+        return self._call_mapped(j, self._type_fn(j), cols)
+
+    def _type_fn(self, j):
+        """The mapped :meth:`Local.eliminate` of type j (one Function in every unit)."""
+        return self._common(f"type{j}", lambda full: self._per_type(j, self.locals[j].eliminate(), "", full))
 
     def _call_type(self, j, F, suffix, cols, *extra):
         return self._call_mapped(j, self._per_type(j, F, suffix), cols, *extra)
@@ -670,10 +678,8 @@ class Assembly:
             n, nw = len(self.pl.types[j].members), self.locals[j].nw
             fa = self._frame_axes(j)
             if fa is not None:     # the sums in the frame's axes, lifted once
-                K, k, _ = fa
                 SA, Sb, SC = self._common(f"frame_lift{j}", lambda full: self._frame_lift(j, full)).call(
-                    [*std, ca.reshape(ca.mtimes(K, ca.vec(A)), nw, nw), ca.mtimes(k, ca.vec(b)),
-                     ca.reshape(ca.mtimes(K, ca.vec(C)), nw, nw)])
+                    [*std, A, b, C])
                 out = [out[0] + SA, out[1] + Sb, out[2] + SC]
                 continue
             SA, Sb, SC = self._common(f"lift{j}", lambda full: self._per_type(
@@ -718,11 +724,20 @@ class Assembly:
         return K, k, E
 
     def _frame_lift(self, j, full):
-        """(t, x, u, p, A, b, C) -> E^T A E, E^T b, diag(E^T C E) in the hub unknowns (:meth:`_frame_axes`)."""
-        nw, E = self.locals[j].nw, self._frame_axes(j)[2]
-        As, bs, Cs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw)
-        return self._sx("", [As, bs, Cs], [ca.densify(ca.mtimes([E.T, As, E])), ca.densify(ca.mtimes(E.T, bs)),
-                                            ca.densify(ca.diag(ca.mtimes([E.T, Cs, E])))],
+        """(t, x, u, p, A, b, C) -> E^T A' E, E^T b', diag(E^T C' E) in the hub
+        unknowns for the instances' side-by-side A, b, C, with ``A' = sum Ch
+        A_k Ch^T`` and the like (:meth:`_frame_axes`): the constant maps in
+        straight-line code (signed copies and additions; as a sparse product
+        in the MX graph they cost a tenth of the rhs)."""
+        K, k, E = self._frame_axes(j)
+        nw, n = self.locals[j].nw, len(self.pl.types[j].members)
+        # on the patterns of the elimination's S, g and M_ww: no densifying copies
+        F = self._type_fn(j)
+        As, bs, Cs = (ca.SX.sym(k, F.sparsity_out(o)) for k, o in (("A", "S"), ("b", "g"), ("C", "M_ww")))
+        Ak, Ck = (ca.reshape(ca.mtimes(K, ca.vec(a)), nw, nw) for a in (As, Cs))
+        bk = ca.mtimes(k, ca.vec(bs))
+        return self._sx("", [As, bs, Cs], [ca.densify(ca.mtimes([E.T, Ak, E])), ca.densify(ca.mtimes(E.T, bk)),
+                                            ca.densify(ca.diag(ca.mtimes([E.T, Ck, E])))],
                         ["A", "b", "C"], ["EtAE", "Etb", "diag_EtCE"], full)
 
     def _lift_type(self, j):
@@ -737,7 +752,7 @@ class Assembly:
     def _back(self, j, suffix, X, Y, b):
         """Per instance ``Y - X_w b`` (``Y`` None: ``X_f``), mapped."""
         ne, nw = self.locals[j].ne, self.locals[j].nw
-        Xs, bs = ca.SX.sym("X", ne, nw + 1), ca.SX.sym("b", nw)
+        Xs, bs = ca.SX.sym("X", ca.SX(self._type_fn(j).sparsity_out("X"))[:, :nw + 1].sparsity()), ca.SX.sym("b", nw)
         if Y is None:
             F = ca.Function("back", [Xs, bs], [Xs[:, nw] - ca.mtimes(Xs[:, :nw], bs)], ["X", "b"], ["a_e"])
             return self._per_type(j, F, suffix)(X, b)
@@ -770,7 +785,7 @@ class Assembly:
             Mi, Mwe, fw0, dMee, dMwe, dMww, dfe0, dfw0 = r["tangents"][j][:8]
             if L.nf:
                 dgf.append(r["tangents"][j][8])
-            F = self._per_type(j, L.jvp_finish(), "finish")
+            F = self._per_type(j, L.jvp_finish(L.eliminate_tangent(), L.eliminate(forcing=False)), "finish")
             outs.append(F.call([r["a_e"][j], A[j], A[len(T) + j], Mi, Mwe, r["M_ww"][j], fw0,
                                 dMee, dMwe, dMww, dfe0, dfw0]))
         S_in = [ca.SX.sym("S_hub", self.nHe, self.nHe)]
