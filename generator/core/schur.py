@@ -1001,17 +1001,17 @@ class Assembly:
                     Vg = Vg + ca.reshape(ca.sum2(ca.reshape(res[6], nH * ng, n)), nH, ng)
                 else:
                     UgT.append(ca.MX.zeros(ng, ne * n))
-        Ysh, Um = ca.horzcat(*YsT).T, ca.horzcat(*UT).T
-        Row = Row + ca.horzcat(*Ro)
-        Yow = ca.densify(ca.diagcat(*Yo))
+        Um = ca.horzcat(*UT).T
+        # the columns [shared, own] side by side, and the rank-6 updates as
+        # outer products (:func:`_mac_rank`)
+        R = ca.horzcat(Rsh, Row + ca.horzcat(*Ro))
+        Y = ca.horzcat(ca.horzcat(*YsT).T, ca.densify(ca.diagcat(*Yo)))
         if self.cp is not None:
-            Dg_sh, Dg, Ug = Ho[k_ex], Ho[k_ex + 1], ca.horzcat(*UgT).T
-            Rsh, Row = Rsh + ca.mtimes(Vg, Dg_sh), Row + ca.mtimes(Vg, Dg)
-            Ysh, Yow = Ysh + ca.mtimes(Ug, Dg_sh), Yow + ca.mtimes(Ug, Dg)
-        dah_s, dah_o = ca.mtimes(Si, Rsh), ca.mtimes(Si, Row)
+            Dg, Ug = ca.horzcat(Ho[k_ex], Ho[k_ex + 1]), ca.horzcat(*UgT).T
+            R, Y = _mac_rank(Vg, Dg, R), _mac_rank(Ug, Dg, Y)
+        dah = _mac_rank(Si, R, ca.MX.zeros(R.shape))
         na = self.na
-        Jv = ca.vertcat(ca.horzcat(dah_s[na:, :], dah_o[na:, :]),
-                        ca.horzcat(Ysh - ca.mtimes(Um, dah_s), Yow - ca.mtimes(Um, dah_o)))
+        Jv = ca.vertcat(dah[na:, :], _mac_rank(-Um, dah, Y))
         # rows [hub, instances] -> v, columns [shared, own] -> z: contiguous
         # runs of rows and columns (copy loops in C, no index tables)
         Jv = _runs(Jv, self._order(), 0)
@@ -1263,6 +1263,17 @@ def _signed_copies(lj, z, ah, grows=()):
             vals.append(hit[1])
         maps.append(ca.DM.triplet(rows, cols, ca.DM(vals), n, n))     # values in the triplets' order
     return maps
+
+
+def _mac_rank(U, D, Z):
+    """MX ``Z + U D`` for a narrow ``U`` (dense m x r, r small) as ``r`` outer
+    products accumulated in place: CasADi's dense product runs its inner
+    loop over ``r`` with a strided ``U`` and the sum in memory, the outer
+    products over the contiguous columns of ``Z`` (2-3x faster at the
+    headline's 24 x 12 x 68)."""
+    for k in range(U.size2()):
+        Z = ca.mac(U[:, k], D[k, :], Z)
+    return Z
 
 
 def _union(mats):
