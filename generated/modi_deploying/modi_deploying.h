@@ -198,7 +198,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_MODEL_HASH "0f6f2dfda600c992305c6df562674194739357fa5c75e96bf00c90b840409401"  /* sha256 of modi_deploying.json */
+#define MODI_DEPLOYING_MODEL_HASH "f7029ce094725eb427ca3e02d163ae4b3fdead4bdd800df3b7f3ac317891b34e"  /* sha256 of modi_deploying.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_NX 54  /* states: coordinates then speeds */
@@ -216,7 +216,7 @@ enum flexgen_status {
    augmented matrix is positive definite exactly when M is; the pivot test
    covers its NV + 3 pivots. */
 /* doubles of work for every *_w function */
-#define MODI_DEPLOYING_WORK_SIZE 40037
+#define MODI_DEPLOYING_WORK_SIZE 37445
 /* the most doubles of temporaries a call keeps on the stack beyond the work */
 #define MODI_DEPLOYING_STACK_DOUBLES 668
 #define MODI_DEPLOYING_HAS_MOMENTUM 1
@@ -284,7 +284,7 @@ int modi_deploying_rhs_w(double t, const double *x, const double *u, const doubl
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_jac: it needs 40037 doubles of work, more than the
+/* No plain modi_deploying_jac: it needs 37445 doubles of work, more than the
    4096-double stack bound; call modi_deploying_jac_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work);
 
@@ -454,7 +454,7 @@ int modi_deploying_outputs_w(double t, const double *x, const double *u, const d
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_linearize: it needs 40037 doubles of work, more than the
+/* No plain modi_deploying_linearize: it needs 37445 doubles of work, more than the
    4096-double stack bound; call modi_deploying_linearize_w with a buffer of MODI_DEPLOYING_WORK_SIZE. */
 int modi_deploying_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 

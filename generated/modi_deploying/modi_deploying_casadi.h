@@ -216,7 +216,7 @@ int modi_deploying_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
 #define modi_deploying_casadi_jac_SZ_ARG 26
 #define modi_deploying_casadi_jac_SZ_RES 19
 #define modi_deploying_casadi_jac_SZ_IW 0
-#define modi_deploying_casadi_jac_SZ_W 31220
+#define modi_deploying_casadi_jac_SZ_W 28628
 void modi_deploying_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_casadi_jac__casadi_int_size(void);
 int modi_deploying_casadi_jac__casadi_real_size(void);

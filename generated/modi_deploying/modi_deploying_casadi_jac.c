@@ -212,20 +212,15 @@ void modi_deploying_casadi_jac__casadi_version(int* major, int* minor, int* patc
 int modi_deploying_casadi_jac__casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int modi_deploying_casadi_jac__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[98] = 
-  {27, 68, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 1, 2,
-  3, 4, 5, 6, 7, 8, 9, 10,
-  11, 12, 13, 14, 15, 16, 17, 18,
-  19, 20, 21, 22, 23, 24, 25, 26,
-  27, 27, 27, 27, 27, 27, 27, 27,
-  27, 27, 27, 27, 27, 27, 27, 0,
-  1, 2, 3, 4, 5, 6, 7, 8,
-  9, 10, 11, 12, 13, 14, 15, 16,
-  17, 18, 19, 20, 21, 22, 23, 24,
-  25, 26};
+static const casadi_int casadi_s0[57] = 
+  {68, 27, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 25, 26, 27, 3, 4,
+  5, 24, 25, 26, 27, 32, 33, 34,
+  35, 40, 41, 42, 43, 48, 49, 50,
+  51, 56, 57, 58, 59, 64, 65, 66,
+  67};
 static const casadi_int casadi_s1[88] = 
   {6, 20, 0, 3, 6, 9, 12, 15,
   17, 20, 23, 26, 32, 35, 38, 41,
@@ -459,7 +454,7 @@ static const casadi_real casadi_c0[348] =
 static const casadi_real casadi_zeros[2436] = 
   {0.};
 
-/* modi_deploying_casadi_jac_hub_jac:(t,x[54],u[0],p[14],a_h[6],r_w_0[6x6],S_hub[6x6],g_field_0[3x6])->(R_shared[6x20,65nz],R_own[6x48,72nz],S_inv[6x6],dqdot[27x68,27nz],G_shared_0[42x20,88nz],G_own_0[42x48,48nz],B_0[6x36,108nz],B_field_0[3x36,102nz],dg_shared[6x20],dg_own[6x48],C_T_0[3x18]) */
+/* modi_deploying_casadi_jac_hub_jac:(t,x[54],u[0],p[14],a_h[6],r_w_0[6x6],S_hub[6x6],g_field_0[3x6])->(R_shared[6x20,65nz],R_own[6x48,72nz],S_inv[6x6],dqdot_T[68x27,27nz],G_shared_0[42x20,88nz],G_own_0[42x48,48nz],B_0[6x36,108nz],B_field_0[3x36,102nz],dg_shared[6x20],dg_own[6x48],C_T_0[3x18]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -14527,13 +14522,13 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+5, *rr, w00, *w05=w+402, *w07=w+408, *w10=w+444, *w11=w+509, *w12=w+581, *w13=w+617, *w14=w+644, *w15=w+732, *w16=w+780;
-  casadi_real *w17=w+888, *w18=w+990, *w19=w+1110, *w20=w+1398, *w21=w+1452, *w22=w+3288, *w23=w+5124, *w24=w+5532, *w25=w+5652, *w26=w+5754, *w29=w+6006, *w30=w+6534;
-  casadi_real *w31=w+6654, *w33=w+6822, *w35=w+6930, *w36=w+7410, *w37=w+7602, *w38=w+9114, *w39=w+9402, *w40=w+9546, *w41=w+9690, *w42=w+9906, *w43=w+9912, *w44=w+10200;
-  casadi_real *w45=w+10608, *w46=w+11016, *w47=w+11084, *w48=w+11288, *w49=w+11492, *w50=w+11972, *w51=w+12004, *w52=w+12036, *w53=w+12068, *w54=w+12100, *w55=w+12132, *w56=w+12164;
-  casadi_real *w57=w+13316, *w58=w+14948, *w59=w+15092, *w60=w+15116, *w61=w+16748, *w62=w+18584, *w63=w+18665, *w64=w+18773, *w65=w+18881, *w66=w+18989, *w67=w+19097, *w68=w+19178;
-  casadi_real *w69=w+19286, *w70=w+19394, *w71=w+19502, *w72=w+19610, *w73=w+19718, *w74=w+19826, *w75=w+20204, *w76=w+23876, *w77=w+27548, *w78=w+30464;
-  const casadi_real **arg1=arg+6, *cs, *ct, *wr01, *wr03, *wr04, *wr05, *wr06, *wr07, *wr08, *wr09, *wr27;
-  const casadi_real *wr28, *wr30, *wr32, *wr34, *wr79;
+  casadi_real *w17=w+888, *w18=w+990, *w19=w+1110, *w20=w+1398, *w21=w+1452, *w22=w+3288, *w23=w+3696, *w24=w+3816, *w25=w+3918, *w28=w+4170, *w29=w+4698, *w30=w+4818;
+  casadi_real *w32=w+4986, *w34=w+5094, *w35=w+5574, *w36=w+5766, *w37=w+7278, *w38=w+7566, *w39=w+7710, *w40=w+7854, *w41=w+8070, *w42=w+8076, *w43=w+8364, *w44=w+8772;
+  casadi_real *w45=w+9180, *w46=w+9248, *w47=w+9452, *w48=w+9656, *w49=w+10136, *w50=w+10168, *w51=w+10200, *w52=w+10232, *w53=w+10264, *w54=w+10296, *w55=w+10328, *w56=w+11480;
+  casadi_real *w57=w+13112, *w58=w+13256, *w59=w+13280, *w60=w+14912, *w61=w+18584, *w62=w+22256, *w63=w+22418, *w64=w+22634, *w65=w+22850, *w66=w+23066, *w67=w+23282, *w68=w+23498;
+  casadi_real *w69=w+23660, *w70=w+23876, *w71=w+24092, *w72=w+24308, *w73=w+24524, *w74=w+24740, *w75=w+24956, *w76=w+25712;
+  const casadi_real **arg1=arg+6, *cs, *ct, *wr01, *wr03, *wr04, *wr05, *wr06, *wr07, *wr08, *wr09, *wr26;
+  const casadi_real *wr27, *wr29, *wr31, *wr33, *wr77;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -14564,199 +14559,194 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1[10]=w20;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   casadi_densify(w13, casadi_s0, w21, 0);
-  for (i=0, rr=w22, cs=w21; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
-  casadi_clear(w23, 408);
+  casadi_clear(w22, 408);
   for (rr=w05, cs=w12+0; cs!=w12+6; cs+=1) *rr++ = *cs;
-  casadi_densify(w10, casadi_s1, w24, 0);
-  casadi_clear(w25, 102);
-  casadi_clear(w26, 252);
-  wr27 = wr06+0;
-  wr28 = wr06+720;
+  casadi_densify(w10, casadi_s1, w23, 0);
+  casadi_clear(w24, 102);
+  casadi_clear(w25, 252);
+  wr26 = wr06+0;
+  wr27 = wr06+720;
   for (i=0;i<6;++i) {
-    casadi_copy(w14, 88, w29+ i*88);
+    casadi_copy(w14, 88, w28+ i*88);
   }
-  wr30 = wr04+336;
-  casadi_densify(wr30, casadi_s2, w31, 0);
-  wr32 = wr06+2040;
-  casadi_densify(w17, casadi_s3, w33, 0);
-  wr34 = casadi_c0;
-  arg1[0]=wr27;
-  arg1[1]=wr28;
-  arg1[2]=w29;
+  wr29 = wr04+336;
+  casadi_densify(wr29, casadi_s2, w30, 0);
+  wr31 = wr06+2040;
+  casadi_densify(w17, casadi_s3, w32, 0);
+  wr33 = casadi_c0;
+  arg1[0]=wr26;
+  arg1[1]=wr27;
+  arg1[2]=w28;
   arg1[3]=w15;
   arg1[4]=w16;
-  arg1[5]=w31;
-  arg1[6]=wr32;
-  arg1[7]=w33;
+  arg1[5]=w30;
+  arg1[6]=wr31;
+  arg1[7]=w32;
   arg1[8]=w20;
-  arg1[9]=wr34;
-  res1[0]=w35;
-  res1[1]=w36;
-  res1[2]=w37;
-  res1[3]=w38;
-  res1[4]=w39;
-  res1[5]=w40;
-  res1[6]=w41;
+  arg1[9]=wr33;
+  res1[0]=w34;
+  res1[1]=w35;
+  res1[2]=w36;
+  res1[3]=w37;
+  res1[4]=w38;
+  res1[5]=w39;
+  res1[6]=w40;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w42, 6, 1.);
-  casadi_mtimes_dense(w37, 252, 6, w42, 1, w26, 0);
-  casadi_mtimes(w26, casadi_s6, w14, casadi_s5, w25, casadi_s4, w, 0);
-  casadi_densify(w25, casadi_s4, w30, 0);
-  for (i=0, rr=w24, cs=w30; i<120; ++i) (*rr++) += (*cs++);
-  casadi_densify(w11, casadi_s7, w43, 0);
-  for (i=0, rr=w43, cs=w38; i<288; ++i) (*rr++) += (*cs++);
-  rr=w44;
-  for (i=0, cs=w24; i<120; ++i) *rr++ = *cs++;
-  for (i=0, cs=w43; i<288; ++i) *rr++ = *cs++;
+  casadi_fill(w41, 6, 1.);
+  casadi_mtimes_dense(w36, 252, 6, w41, 1, w25, 0);
+  casadi_mtimes(w25, casadi_s6, w14, casadi_s5, w24, casadi_s4, w, 0);
+  casadi_densify(w24, casadi_s4, w29, 0);
+  for (i=0, rr=w23, cs=w29; i<120; ++i) (*rr++) += (*cs++);
+  casadi_densify(w11, casadi_s7, w42, 0);
+  for (i=0, rr=w42, cs=w37; i<288; ++i) (*rr++) += (*cs++);
+  rr=w43;
+  for (i=0, cs=w23; i<120; ++i) *rr++ = *cs++;
+  for (i=0, cs=w42; i<288; ++i) *rr++ = *cs++;
   casadi_clear(w07, 36);
-  casadi_fill(w42, 6, 1.);
-  casadi_mtimes_dense(w41, 36, 6, w42, 1, w07, 0);
-  for (rr=w42, cs=w07+0; cs!=w07+6; cs+=1) *rr++ = *cs;
-  rr=w45;
+  casadi_fill(w41, 6, 1.);
+  casadi_mtimes_dense(w40, 36, 6, w41, 1, w07, 0);
+  for (rr=w41, cs=w07+0; cs!=w07+6; cs+=1) *rr++ = *cs;
+  rr=w44;
   for (i=0, cs=w18; i<120; ++i) *rr++ = *cs++;
   for (i=0, cs=w19; i<288; ++i) *rr++ = *cs++;
-  for (rr=w46, cs=w45+0; cs!=w45+408; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w42, 6, 1, w46, 68, w44, 0);
-  for (rr=w42, cs=w07+6; cs!=w07+12; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+1; cs!=w45+409; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w42, 6, 1, w46, 68, w44, 0);
-  for (rr=w42, cs=w07+12; cs!=w07+18; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+2; cs!=w45+410; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w42, 6, 1, w46, 68, w44, 0);
-  for (rr=w42, cs=w07+18; cs!=w07+24; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+3; cs!=w45+411; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w42, 6, 1, w46, 68, w44, 0);
-  for (rr=w42, cs=w07+24; cs!=w07+30; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+4; cs!=w45+412; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w42, 6, 1, w46, 68, w44, 0);
-  for (rr=w42, cs=w07+30; cs!=w07+36; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+5; cs!=w45+413; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w42, 6, 1, w46, 68, w44, 0);
-  for (rr=w46, cs=w44+0; cs!=w44+408; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 6, 1, w46, 68, w23, 0);
+  for (rr=w45, cs=w44+0; cs!=w44+408; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w41, 6, 1, w45, 68, w43, 0);
+  for (rr=w41, cs=w07+6; cs!=w07+12; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+1; cs!=w44+409; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w41, 6, 1, w45, 68, w43, 0);
+  for (rr=w41, cs=w07+12; cs!=w07+18; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+2; cs!=w44+410; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w41, 6, 1, w45, 68, w43, 0);
+  for (rr=w41, cs=w07+18; cs!=w07+24; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+3; cs!=w44+411; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w41, 6, 1, w45, 68, w43, 0);
+  for (rr=w41, cs=w07+24; cs!=w07+30; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+4; cs!=w44+412; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w41, 6, 1, w45, 68, w43, 0);
+  for (rr=w41, cs=w07+30; cs!=w07+36; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+5; cs!=w44+413; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w41, 6, 1, w45, 68, w43, 0);
+  for (rr=w45, cs=w43+0; cs!=w43+408; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 6, 1, w45, 68, w22, 0);
   for (rr=w05, cs=w12+6; cs!=w12+12; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w44+1; cs!=w44+409; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 6, 1, w46, 68, w23, 0);
+  for (rr=w45, cs=w43+1; cs!=w43+409; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 6, 1, w45, 68, w22, 0);
   for (rr=w05, cs=w12+12; cs!=w12+18; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w44+2; cs!=w44+410; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 6, 1, w46, 68, w23, 0);
+  for (rr=w45, cs=w43+2; cs!=w43+410; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 6, 1, w45, 68, w22, 0);
   for (rr=w05, cs=w12+18; cs!=w12+24; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w44+3; cs!=w44+411; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 6, 1, w46, 68, w23, 0);
+  for (rr=w45, cs=w43+3; cs!=w43+411; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 6, 1, w45, 68, w22, 0);
   for (rr=w05, cs=w12+24; cs!=w12+30; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w44+4; cs!=w44+412; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 6, 1, w46, 68, w23, 0);
+  for (rr=w45, cs=w43+4; cs!=w43+412; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 6, 1, w45, 68, w22, 0);
   for (rr=w05, cs=w12+30; cs!=w12+36; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w44+5; cs!=w44+413; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 6, 1, w46, 68, w23, 0);
-  for (rr=w47, cs=w23+0; cs!=w23+408; cs+=6) for (ct=cs+3; ct!=cs+6; ct+=1) *rr++ = *ct;
-  for (i=0, rr=w48, cs=w47; i<68; ++i) for (j=0; j<3; ++j) rr[i+j*68] = *cs++;
-  for (i=0, rr=w49, cs=w35; i<24; ++i) for (j=0; j<20; ++j) rr[i+j*24] = *cs++;
-  casadi_copy(w36, 32, w50);
-  casadi_copy(w36+32, 32, w51);
-  casadi_copy(w36+64, 32, w52);
-  casadi_copy(w36+96, 32, w53);
-  casadi_copy(w36+128, 32, w54);
-  casadi_copy(w36+160, 32, w55);
-  rr=w36;
+  for (rr=w45, cs=w43+5; cs!=w43+413; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 6, 1, w45, 68, w22, 0);
+  for (rr=w46, cs=w22+0; cs!=w22+408; cs+=6) for (ct=cs+3; ct!=cs+6; ct+=1) *rr++ = *ct;
+  for (i=0, rr=w47, cs=w46; i<68; ++i) for (j=0; j<3; ++j) rr[i+j*68] = *cs++;
+  for (i=0, rr=w48, cs=w34; i<24; ++i) for (j=0; j<20; ++j) rr[i+j*24] = *cs++;
+  casadi_copy(w35, 32, w49);
+  casadi_copy(w35+32, 32, w50);
+  casadi_copy(w35+64, 32, w51);
+  casadi_copy(w35+96, 32, w52);
+  casadi_copy(w35+128, 32, w53);
+  casadi_copy(w35+160, 32, w54);
+  rr=w35;
+  for (i=0, cs=w49; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w50; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w51; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w52; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w53; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w54; i<32; ++i) *rr++ = *cs++;
-  for (i=0, cs=w55; i<32; ++i) *rr++ = *cs++;
-  casadi_densify(w36, casadi_s8, w56, 0);
-  rr=w57;
-  for (i=0, cs=w49; i<480; ++i) *rr++ = *cs++;
-  for (i=0, cs=w56; i<1152; ++i) *rr++ = *cs++;
-  for (i=0, rr=w58, cs=w40; i<24; ++i) for (j=0; j<6; ++j) rr[i+j*24] = *cs++;
-  for (rr=w59, cs=w58+0; cs!=w58+24; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+0; cs!=w45+408; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+24; cs!=w58+48; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+1; cs!=w45+409; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+48; cs!=w58+72; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+2; cs!=w45+410; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+72; cs!=w58+96; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+3; cs!=w45+411; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+96; cs!=w58+120; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+4; cs!=w45+412; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+120; cs!=w58+144; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w45+5; cs!=w45+413; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (i=0, rr=w58, cs=w39; i<24; ++i) for (j=0; j<6; ++j) rr[i+j*24] = *cs++;
-  for (i=0, rr=w58, cs=w58; i<144; ++i) *rr++ = (- *cs++ );
-  for (rr=w59, cs=w58+0; cs!=w58+24; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w23+0; cs!=w23+408; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+24; cs!=w58+48; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w23+1; cs!=w23+409; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+48; cs!=w58+72; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w23+2; cs!=w23+410; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+72; cs!=w58+96; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w23+3; cs!=w23+411; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+96; cs!=w58+120; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w23+4; cs!=w23+412; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (rr=w59, cs=w58+120; cs!=w58+144; cs+=1) *rr++ = *cs;
-  for (rr=w46, cs=w23+5; cs!=w23+413; cs+=6) *rr++ = *cs;
-  casadi_mtimes_dense(w59, 24, 1, w46, 68, w57, 0);
-  for (i=0, rr=w60, cs=w57; i<68; ++i) for (j=0; j<24; ++j) rr[i+j*68] = *cs++;
-  rr=w21;
-  for (i=0, cs=w48; i<204; ++i) *rr++ = *cs++;
-  for (i=0, cs=w60; i<1632; ++i) *rr++ = *cs++;
-  for (i=0, rr=w61, cs=w21; i<27; ++i) for (j=0; j<68; ++j) rr[i+j*27] = *cs++;
-  for (rr=w62, cs=w61+0; cs!=w61+81; cs+=1) *rr++ = *cs;
-  for (rr=w16, cs=w61+540; cs!=w61+648; cs+=1) *rr++ = *cs;
-  for (rr=w33, cs=w61+756; cs!=w61+864; cs+=1) *rr++ = *cs;
-  for (rr=w63, cs=w61+972; cs!=w61+1080; cs+=1) *rr++ = *cs;
-  for (rr=w64, cs=w61+1188; cs!=w61+1296; cs+=1) *rr++ = *cs;
-  for (rr=w65, cs=w61+1404; cs!=w61+1512; cs+=1) *rr++ = *cs;
-  for (rr=w66, cs=w61+1620; cs!=w61+1728; cs+=1) *rr++ = *cs;
-  for (rr=w67, cs=w61+81; cs!=w61+162; cs+=1) *rr++ = *cs;
-  for (rr=w68, cs=w61+648; cs!=w61+756; cs+=1) *rr++ = *cs;
-  for (rr=w69, cs=w61+864; cs!=w61+972; cs+=1) *rr++ = *cs;
-  for (rr=w70, cs=w61+1080; cs!=w61+1188; cs+=1) *rr++ = *cs;
-  for (rr=w71, cs=w61+1296; cs!=w61+1404; cs+=1) *rr++ = *cs;
-  for (rr=w72, cs=w61+1512; cs!=w61+1620; cs+=1) *rr++ = *cs;
-  for (rr=w73, cs=w61+1728; cs!=w61+1836; cs+=1) *rr++ = *cs;
-  for (rr=w74, cs=w61+162; cs!=w61+540; cs+=1) *rr++ = *cs;
-  rr=w61;
-  for (i=0, cs=w62; i<81; ++i) *rr++ = *cs++;
-  for (i=0, cs=w16; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w33; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w63; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w64; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w65; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w66; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w67; i<81; ++i) *rr++ = *cs++;
-  for (i=0, cs=w68; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w69; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w70; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w71; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w72; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w73; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w74; i<378; ++i) *rr++ = *cs++;
-  for (i=0, rr=w21, cs=w61; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
-  rr=w75;
-  for (i=0, cs=w22; i<1836; ++i) *rr++ = *cs++;
+  casadi_densify(w35, casadi_s8, w55, 0);
+  rr=w56;
+  for (i=0, cs=w48; i<480; ++i) *rr++ = *cs++;
+  for (i=0, cs=w55; i<1152; ++i) *rr++ = *cs++;
+  for (i=0, rr=w57, cs=w39; i<24; ++i) for (j=0; j<6; ++j) rr[i+j*24] = *cs++;
+  for (rr=w58, cs=w57+0; cs!=w57+24; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+0; cs!=w44+408; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+24; cs!=w57+48; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+1; cs!=w44+409; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+48; cs!=w57+72; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+2; cs!=w44+410; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+72; cs!=w57+96; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+3; cs!=w44+411; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+96; cs!=w57+120; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+4; cs!=w44+412; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+120; cs!=w57+144; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w44+5; cs!=w44+413; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (i=0, rr=w57, cs=w38; i<24; ++i) for (j=0; j<6; ++j) rr[i+j*24] = *cs++;
+  for (i=0, rr=w57, cs=w57; i<144; ++i) *rr++ = (- *cs++ );
+  for (rr=w58, cs=w57+0; cs!=w57+24; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w22+0; cs!=w22+408; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+24; cs!=w57+48; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w22+1; cs!=w22+409; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+48; cs!=w57+72; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w22+2; cs!=w22+410; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+72; cs!=w57+96; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w22+3; cs!=w22+411; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+96; cs!=w57+120; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w22+4; cs!=w22+412; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (rr=w58, cs=w57+120; cs!=w57+144; cs+=1) *rr++ = *cs;
+  for (rr=w45, cs=w22+5; cs!=w22+413; cs+=6) *rr++ = *cs;
+  casadi_mtimes_dense(w58, 24, 1, w45, 68, w56, 0);
+  for (i=0, rr=w59, cs=w56; i<68; ++i) for (j=0; j<24; ++j) rr[i+j*68] = *cs++;
+  rr=w60;
   for (i=0, cs=w21; i<1836; ++i) *rr++ = *cs++;
-  for (i=0, rr=w76, cs=w75; i<54; ++i) for (j=0; j<68; ++j) rr[i+j*54] = *cs++;
-  for (rr=w77, cs=w76+0; cs!=w76+2916; cs+=1) *rr++ = *cs;
-  casadi_copy(w77, 2916, res[0]);
-  for (rr=w78, cs=w76+2916; cs!=w76+3672; cs+=1) *rr++ = *cs;
-  casadi_copy(w78, 756, res[2]);
-  wr79 = wr04+42;
-  casadi_copy(wr79, 30, res[3]);
-  wr79 = wr04+72;
-  casadi_copy(wr79, 30, res[4]);
+  for (i=0, cs=w47; i<204; ++i) *rr++ = *cs++;
+  for (i=0, cs=w59; i<1632; ++i) *rr++ = *cs++;
+  for (i=0, rr=w61, cs=w60; i<54; ++i) for (j=0; j<68; ++j) rr[i+j*54] = *cs++;
+  for (rr=w62, cs=w61+0; cs!=w61+162; cs+=1) *rr++ = *cs;
+  for (rr=w40, cs=w61+1080; cs!=w61+1296; cs+=1) *rr++ = *cs;
+  for (rr=w63, cs=w61+1512; cs!=w61+1728; cs+=1) *rr++ = *cs;
+  for (rr=w64, cs=w61+1944; cs!=w61+2160; cs+=1) *rr++ = *cs;
+  for (rr=w65, cs=w61+2376; cs!=w61+2592; cs+=1) *rr++ = *cs;
+  for (rr=w66, cs=w61+2808; cs!=w61+3024; cs+=1) *rr++ = *cs;
+  for (rr=w67, cs=w61+3240; cs!=w61+3456; cs+=1) *rr++ = *cs;
+  for (rr=w68, cs=w61+162; cs!=w61+324; cs+=1) *rr++ = *cs;
+  for (rr=w69, cs=w61+1296; cs!=w61+1512; cs+=1) *rr++ = *cs;
+  for (rr=w70, cs=w61+1728; cs!=w61+1944; cs+=1) *rr++ = *cs;
+  for (rr=w71, cs=w61+2160; cs!=w61+2376; cs+=1) *rr++ = *cs;
+  for (rr=w72, cs=w61+2592; cs!=w61+2808; cs+=1) *rr++ = *cs;
+  for (rr=w73, cs=w61+3024; cs!=w61+3240; cs+=1) *rr++ = *cs;
+  for (rr=w74, cs=w61+3456; cs!=w61+3672; cs+=1) *rr++ = *cs;
+  for (rr=w75, cs=w61+324; cs!=w61+1080; cs+=1) *rr++ = *cs;
+  rr=w60;
+  for (i=0, cs=w62; i<162; ++i) *rr++ = *cs++;
+  for (i=0, cs=w40; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w63; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w64; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w65; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w66; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w67; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w68; i<162; ++i) *rr++ = *cs++;
+  for (i=0, cs=w69; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w70; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w71; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w72; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w73; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w74; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w75; i<756; ++i) *rr++ = *cs++;
+  for (rr=w76, cs=w60+0; cs!=w60+2916; cs+=1) *rr++ = *cs;
+  casadi_copy(w76, 2916, res[0]);
+  for (rr=w75, cs=w61+324; cs!=w61+1080; cs+=1) *rr++ = *cs;
+  casadi_copy(w75, 756, res[2]);
+  wr77 = wr04+42;
+  casadi_copy(wr77, 30, res[3]);
+  wr77 = wr04+72;
+  casadi_copy(wr77, 30, res[4]);
   return 0;
 }
 
@@ -14837,7 +14827,7 @@ int modi_deploying_casadi_jac_work(casadi_int *sz_arg, casadi_int* sz_res, casad
   if (sz_arg) *sz_arg = 26;
   if (sz_res) *sz_res = 19;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 31220;
+  if (sz_w) *sz_w = 28628;
   return 0;
 }
 
@@ -14845,7 +14835,7 @@ int modi_deploying_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_int* sz_res,
   if (sz_arg) *sz_arg = 26*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 19*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 31220*sizeof(casadi_real);
+  if (sz_w) *sz_w = 28628*sizeof(casadi_real);
   return 0;
 }
 

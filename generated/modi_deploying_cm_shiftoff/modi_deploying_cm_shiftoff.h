@@ -198,7 +198,7 @@ enum flexgen_status {
 
 /* Generator and model version */
 #define MODI_DEPLOYING_CM_SHIFTOFF_GENERATOR_VERSION "0.1.0"
-#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "89a96589cf3e8fc2889eb8a34f0dc7bb92c8b1d7dd0c5f4e7fbee2e05f1bbbe7"  /* sha256 of modi_deploying_cm_shiftoff.json */
+#define MODI_DEPLOYING_CM_SHIFTOFF_MODEL_HASH "26eeff7aa92cf8e41a26ca3badc36f56649d074f55e56148c03aa2cc83503841"  /* sha256 of modi_deploying_cm_shiftoff.json */
 
 /* Sizes */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NX 54  /* states: coordinates then speeds */
@@ -211,7 +211,7 @@ enum flexgen_status {
 #define MODI_DEPLOYING_CM_SHIFTOFF_NZ 0  /* algebraic variables of the DAE form: the multipliers lambda (= NC; 0: no DAE functions) */
 #define MODI_DEPLOYING_CM_SHIFTOFF_NE 4  /* energy entries: T, V, T+V, Jacobi */
 /* doubles of work for every *_w function */
-#define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 32646
+#define MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE 30054
 /* the most doubles of temporaries a call keeps on the stack beyond the work */
 #define MODI_DEPLOYING_CM_SHIFTOFF_STACK_DOUBLES 597
 #define MODI_DEPLOYING_CM_SHIFTOFF_HAS_MOMENTUM 1
@@ -279,7 +279,7 @@ int modi_deploying_cm_shiftoff_rhs_w(double t, const double *x, const double *u,
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_jac: it needs 32646 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_jac: it needs 30054 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_jac_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_jac_w(double t, const double *x, const double *u, const double *p, double *dfdx, double *dfdu, double *dfdp, double *work);
 
@@ -449,7 +449,7 @@ int modi_deploying_cm_shiftoff_outputs_w(double t, const double *x, const double
  *   FLEXGEN_MASS_NOT_PD (an LDL^T pivot failed the test documented at
  *   FLEXGEN_PIVOT_TOL).
  */
-/* No plain modi_deploying_cm_shiftoff_linearize: it needs 32646 doubles of work, more than the
+/* No plain modi_deploying_cm_shiftoff_linearize: it needs 30054 doubles of work, more than the
    4096-double stack bound; call modi_deploying_cm_shiftoff_linearize_w with a buffer of MODI_DEPLOYING_CM_SHIFTOFF_WORK_SIZE. */
 int modi_deploying_cm_shiftoff_linearize_w(double t, const double *x, const double *u, const double *p, double *A, double *B, double *work);
 

@@ -216,7 +216,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_ARG 24
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_RES 15
 #define modi_deploying_cm_shiftoff_casadi_jac_SZ_IW 0
-#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 26904
+#define modi_deploying_cm_shiftoff_casadi_jac_SZ_W 24312
 void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* minor, int* patch);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void);
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void);

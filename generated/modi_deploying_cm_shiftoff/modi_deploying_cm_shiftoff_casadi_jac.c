@@ -210,20 +210,15 @@ void modi_deploying_cm_shiftoff_casadi_jac__casadi_version(int* major, int* mino
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_int_size(void) { return (int) sizeof(casadi_int); }
 int modi_deploying_cm_shiftoff_casadi_jac__casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
-static const casadi_int casadi_s0[98] = 
-  {27, 68, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 0, 0,
-  0, 0, 0, 0, 0, 0, 1, 2,
-  3, 4, 5, 6, 7, 8, 9, 10,
-  11, 12, 13, 14, 15, 16, 17, 18,
-  19, 20, 21, 22, 23, 24, 25, 26,
-  27, 27, 27, 27, 27, 27, 27, 27,
-  27, 27, 27, 27, 27, 27, 27, 0,
-  1, 2, 3, 4, 5, 6, 7, 8,
-  9, 10, 11, 12, 13, 14, 15, 16,
-  17, 18, 19, 20, 21, 22, 23, 24,
-  25, 26};
+static const casadi_int casadi_s0[57] = 
+  {68, 27, 0, 1, 2, 3, 4, 5,
+  6, 7, 8, 9, 10, 11, 12, 13,
+  14, 15, 16, 17, 18, 19, 20, 21,
+  22, 23, 24, 25, 26, 27, 3, 4,
+  5, 24, 25, 26, 27, 32, 33, 34,
+  35, 40, 41, 42, 43, 48, 49, 50,
+  51, 56, 57, 58, 59, 64, 65, 66,
+  67};
 static const casadi_int casadi_s1[58] = 
   {3, 20, 0, 3, 6, 9, 12, 15,
   17, 20, 23, 26, 26, 29, 32, 35,
@@ -364,7 +359,7 @@ static const casadi_real casadi_c0[234] =
 static const casadi_real casadi_zeros[1536] = 
   {0.};
 
-/* modi_deploying_cm_shiftoff_casadi_jac_hub_jac:(t,x[54],u[0],p[14],a_h[3],r_w_0[3x6],S_hub[3x3],g_field_0[3x6])->(R_shared[3x20,35nz],R_own[3x48,0nz],S_inv[3x3],dqdot[27x68,27nz],G_shared_0[32x20,83nz],G_own_0[32x48,48nz],B_0[3x18],B_field_0[3x18,48nz]) */
+/* modi_deploying_cm_shiftoff_casadi_jac_hub_jac:(t,x[54],u[0],p[14],a_h[3],r_w_0[3x6],S_hub[3x3],g_field_0[3x6])->(R_shared[3x20,35nz],R_own[3x48,0nz],S_inv[3x3],dqdot_T[68x27,27nz],G_shared_0[32x20,83nz],G_own_0[32x48,48nz],B_0[3x18],B_field_0[3x18,48nz]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
@@ -7339,12 +7334,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_int i, j;
   casadi_real **res1=res+5, *rr, w00, *w01=w+291, *w05=w+345, *w10=w+348, *w11=w+383, *w12=w+392, *w13=w+419, *w14=w+502, *w15=w+550, *w16=w+604;
-  casadi_real *w17=w+652, *w18=w+2488, *w19=w+4324, *w20=w+4528, *w21=w+4588, *w22=w+4636, *w25=w+4732, *w29=w+5230, *w30=w+5710, *w31=w+5902, *w32=w+6478, *w33=w+6622;
-  casadi_real *w34=w+6694, *w35=w+6700, *w36=w+6760, *w37=w+6964, *w38=w+7032, *w39=w+7512, *w40=w+7544, *w41=w+7576, *w42=w+7608, *w43=w+7640, *w44=w+7672, *w45=w+7704;
-  casadi_real *w46=w+8856, *w47=w+10488, *w48=w+10560, *w49=w+10584, *w50=w+12216, *w51=w+14052, *w52=w+14133, *w53=w+14241, *w54=w+14349, *w55=w+14457, *w56=w+14565, *w57=w+14673;
-  casadi_real *w58=w+14781, *w59=w+14862, *w60=w+14970, *w61=w+15078, *w62=w+15186, *w63=w+15294, *w64=w+15402, *w65=w+15510, *w66=w+15888, *w67=w+19560, *w68=w+23232, *w69=w+26148;
-  const casadi_real **arg1=arg+6, *cs, *wr01, *wr03, *wr04, *wr05, *wr06, *wr07, *wr08, *wr09, *wr12, *wr23;
-  const casadi_real *wr24, *wr26, *wr27, *wr28;
+  casadi_real *w17=w+652, *w18=w+2488, *w19=w+2692, *w20=w+2752, *w21=w+2800, *w24=w+2896, *w28=w+3394, *w29=w+3874, *w30=w+4066, *w31=w+4642, *w32=w+4786, *w33=w+4858;
+  casadi_real *w34=w+4864, *w35=w+4924, *w36=w+5128, *w37=w+5196, *w38=w+5676, *w39=w+5708, *w40=w+5740, *w41=w+5772, *w42=w+5804, *w43=w+5836, *w44=w+5868, *w45=w+7020;
+  casadi_real *w46=w+8652, *w47=w+8724, *w48=w+8748, *w49=w+10380, *w50=w+14052, *w51=w+17724, *w52=w+17886, *w53=w+18102, *w54=w+18318, *w55=w+18534, *w56=w+18750, *w57=w+18966;
+  casadi_real *w58=w+19182, *w59=w+19344, *w60=w+19560, *w61=w+19776, *w62=w+19992, *w63=w+20208, *w64=w+20424, *w65=w+20640, *w66=w+21396;
+  const casadi_real **arg1=arg+6, *cs, *wr01, *wr03, *wr04, *wr05, *wr06, *wr07, *wr08, *wr09, *wr12, *wr22;
+  const casadi_real *wr23, *wr25, *wr26, *wr27;
   w00 = arg[0] ? arg[0][0] : 0;
   wr01 = arg[1] ? arg[1] : casadi_zeros;
   wr03 = arg[3] ? arg[3] : casadi_zeros;
@@ -7372,127 +7367,122 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   res1[7]=w16;
   if (casadi_f1(arg1, res1, iw, w, 0)) return 1;
   casadi_densify(w12, casadi_s0, w17, 0);
-  for (i=0, rr=w18, cs=w17; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
-  casadi_clear(w19, 204);
+  casadi_clear(w18, 204);
   for (rr=w05, cs=w11+0; cs!=w11+3; cs+=1) *rr++ = *cs;
-  casadi_densify(w10, casadi_s1, w20, 0);
-  casadi_clear(w21, 48);
-  casadi_clear(w22, 96);
-  wr23 = wr06+0;
-  wr24 = wr06+600;
+  casadi_densify(w10, casadi_s1, w19, 0);
+  casadi_clear(w20, 48);
+  casadi_clear(w21, 96);
+  wr22 = wr06+0;
+  wr23 = wr06+600;
   for (i=0;i<6;++i) {
-    casadi_copy(w13, 83, w25+ i*83);
+    casadi_copy(w13, 83, w24+ i*83);
   }
-  wr26 = wr04+240;
-  wr27 = wr06+1194;
+  wr25 = wr04+240;
+  wr26 = wr06+1194;
   casadi_densify(w16, casadi_s2, w01, 0);
-  wr28 = casadi_c0;
-  arg1[0]=wr23;
-  arg1[1]=wr24;
-  arg1[2]=w25;
+  wr27 = casadi_c0;
+  arg1[0]=wr22;
+  arg1[1]=wr23;
+  arg1[2]=w24;
   arg1[3]=w14;
   arg1[4]=w15;
-  arg1[5]=wr26;
-  arg1[6]=wr27;
+  arg1[5]=wr25;
+  arg1[6]=wr26;
   arg1[7]=w01;
-  arg1[8]=wr28;
-  res1[0]=w29;
-  res1[1]=w30;
-  res1[2]=w31;
-  res1[3]=w32;
-  res1[4]=w33;
+  arg1[8]=wr27;
+  res1[0]=w28;
+  res1[1]=w29;
+  res1[2]=w30;
+  res1[3]=w31;
+  res1[4]=w32;
   if (casadi_f2(arg1, res1, iw, w, 0)) return 1;
-  casadi_fill(w34, 6, 1.);
-  casadi_mtimes_dense(w31, 96, 6, w34, 1, w22, 0);
-  casadi_mtimes(w22, casadi_s5, w13, casadi_s4, w21, casadi_s3, w, 0);
-  casadi_densify(w21, casadi_s3, w35, 0);
-  for (i=0, rr=w20, cs=w35; i<60; ++i) (*rr++) += (*cs++);
-  rr=w36;
-  for (i=0, cs=w20; i<60; ++i) *rr++ = *cs++;
-  for (i=0, cs=w32; i<144; ++i) *rr++ = *cs++;
-  for (rr=w37, cs=w36+0; cs!=w36+204; cs+=3) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 3, 1, w37, 68, w19, 0);
+  casadi_fill(w33, 6, 1.);
+  casadi_mtimes_dense(w30, 96, 6, w33, 1, w21, 0);
+  casadi_mtimes(w21, casadi_s5, w13, casadi_s4, w20, casadi_s3, w, 0);
+  casadi_densify(w20, casadi_s3, w34, 0);
+  for (i=0, rr=w19, cs=w34; i<60; ++i) (*rr++) += (*cs++);
+  rr=w35;
+  for (i=0, cs=w19; i<60; ++i) *rr++ = *cs++;
+  for (i=0, cs=w31; i<144; ++i) *rr++ = *cs++;
+  for (rr=w36, cs=w35+0; cs!=w35+204; cs+=3) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 3, 1, w36, 68, w18, 0);
   for (rr=w05, cs=w11+3; cs!=w11+6; cs+=1) *rr++ = *cs;
-  for (rr=w37, cs=w36+1; cs!=w36+205; cs+=3) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 3, 1, w37, 68, w19, 0);
+  for (rr=w36, cs=w35+1; cs!=w35+205; cs+=3) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 3, 1, w36, 68, w18, 0);
   for (rr=w05, cs=w11+6; cs!=w11+9; cs+=1) *rr++ = *cs;
-  for (rr=w37, cs=w36+2; cs!=w36+206; cs+=3) *rr++ = *cs;
-  casadi_mtimes_dense(w05, 3, 1, w37, 68, w19, 0);
-  for (i=0, rr=w36, cs=w19; i<68; ++i) for (j=0; j<3; ++j) rr[i+j*68] = *cs++;
-  for (i=0, rr=w38, cs=w29; i<24; ++i) for (j=0; j<20; ++j) rr[i+j*24] = *cs++;
-  casadi_copy(w30, 32, w39);
-  casadi_copy(w30+32, 32, w40);
-  casadi_copy(w30+64, 32, w41);
-  casadi_copy(w30+96, 32, w42);
-  casadi_copy(w30+128, 32, w43);
-  casadi_copy(w30+160, 32, w44);
-  rr=w30;
+  for (rr=w36, cs=w35+2; cs!=w35+206; cs+=3) *rr++ = *cs;
+  casadi_mtimes_dense(w05, 3, 1, w36, 68, w18, 0);
+  for (i=0, rr=w35, cs=w18; i<68; ++i) for (j=0; j<3; ++j) rr[i+j*68] = *cs++;
+  for (i=0, rr=w37, cs=w28; i<24; ++i) for (j=0; j<20; ++j) rr[i+j*24] = *cs++;
+  casadi_copy(w29, 32, w38);
+  casadi_copy(w29+32, 32, w39);
+  casadi_copy(w29+64, 32, w40);
+  casadi_copy(w29+96, 32, w41);
+  casadi_copy(w29+128, 32, w42);
+  casadi_copy(w29+160, 32, w43);
+  rr=w29;
+  for (i=0, cs=w38; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w39; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w40; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w41; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w42; i<32; ++i) *rr++ = *cs++;
   for (i=0, cs=w43; i<32; ++i) *rr++ = *cs++;
-  for (i=0, cs=w44; i<32; ++i) *rr++ = *cs++;
-  casadi_densify(w30, casadi_s6, w45, 0);
-  rr=w46;
-  for (i=0, cs=w38; i<480; ++i) *rr++ = *cs++;
-  for (i=0, cs=w45; i<1152; ++i) *rr++ = *cs++;
-  for (i=0, rr=w47, cs=w33; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
-  for (i=0, rr=w47, cs=w47; i<72; ++i) *rr++ = (- *cs++ );
-  for (rr=w48, cs=w47+0; cs!=w47+24; cs+=1) *rr++ = *cs;
-  for (rr=w37, cs=w19+0; cs!=w19+204; cs+=3) *rr++ = *cs;
-  casadi_mtimes_dense(w48, 24, 1, w37, 68, w46, 0);
-  for (rr=w48, cs=w47+24; cs!=w47+48; cs+=1) *rr++ = *cs;
-  for (rr=w37, cs=w19+1; cs!=w19+205; cs+=3) *rr++ = *cs;
-  casadi_mtimes_dense(w48, 24, 1, w37, 68, w46, 0);
-  for (rr=w48, cs=w47+48; cs!=w47+72; cs+=1) *rr++ = *cs;
-  for (rr=w37, cs=w19+2; cs!=w19+206; cs+=3) *rr++ = *cs;
-  casadi_mtimes_dense(w48, 24, 1, w37, 68, w46, 0);
-  for (i=0, rr=w49, cs=w46; i<68; ++i) for (j=0; j<24; ++j) rr[i+j*68] = *cs++;
-  rr=w17;
-  for (i=0, cs=w36; i<204; ++i) *rr++ = *cs++;
-  for (i=0, cs=w49; i<1632; ++i) *rr++ = *cs++;
-  for (i=0, rr=w50, cs=w17; i<27; ++i) for (j=0; j<68; ++j) rr[i+j*27] = *cs++;
-  for (rr=w51, cs=w50+0; cs!=w50+81; cs+=1) *rr++ = *cs;
-  for (rr=w52, cs=w50+540; cs!=w50+648; cs+=1) *rr++ = *cs;
-  for (rr=w53, cs=w50+756; cs!=w50+864; cs+=1) *rr++ = *cs;
-  for (rr=w54, cs=w50+972; cs!=w50+1080; cs+=1) *rr++ = *cs;
-  for (rr=w55, cs=w50+1188; cs!=w50+1296; cs+=1) *rr++ = *cs;
-  for (rr=w56, cs=w50+1404; cs!=w50+1512; cs+=1) *rr++ = *cs;
-  for (rr=w57, cs=w50+1620; cs!=w50+1728; cs+=1) *rr++ = *cs;
-  for (rr=w58, cs=w50+81; cs!=w50+162; cs+=1) *rr++ = *cs;
-  for (rr=w59, cs=w50+648; cs!=w50+756; cs+=1) *rr++ = *cs;
-  for (rr=w60, cs=w50+864; cs!=w50+972; cs+=1) *rr++ = *cs;
-  for (rr=w61, cs=w50+1080; cs!=w50+1188; cs+=1) *rr++ = *cs;
-  for (rr=w62, cs=w50+1296; cs!=w50+1404; cs+=1) *rr++ = *cs;
-  for (rr=w63, cs=w50+1512; cs!=w50+1620; cs+=1) *rr++ = *cs;
-  for (rr=w64, cs=w50+1728; cs!=w50+1836; cs+=1) *rr++ = *cs;
-  for (rr=w65, cs=w50+162; cs!=w50+540; cs+=1) *rr++ = *cs;
-  rr=w50;
-  for (i=0, cs=w51; i<81; ++i) *rr++ = *cs++;
-  for (i=0, cs=w52; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w53; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w54; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w55; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w56; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w57; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w58; i<81; ++i) *rr++ = *cs++;
-  for (i=0, cs=w59; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w60; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w61; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w62; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w63; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w64; i<108; ++i) *rr++ = *cs++;
-  for (i=0, cs=w65; i<378; ++i) *rr++ = *cs++;
-  for (i=0, rr=w17, cs=w50; i<68; ++i) for (j=0; j<27; ++j) rr[i+j*68] = *cs++;
-  rr=w66;
-  for (i=0, cs=w18; i<1836; ++i) *rr++ = *cs++;
+  casadi_densify(w29, casadi_s6, w44, 0);
+  rr=w45;
+  for (i=0, cs=w37; i<480; ++i) *rr++ = *cs++;
+  for (i=0, cs=w44; i<1152; ++i) *rr++ = *cs++;
+  for (i=0, rr=w46, cs=w32; i<24; ++i) for (j=0; j<3; ++j) rr[i+j*24] = *cs++;
+  for (i=0, rr=w46, cs=w46; i<72; ++i) *rr++ = (- *cs++ );
+  for (rr=w47, cs=w46+0; cs!=w46+24; cs+=1) *rr++ = *cs;
+  for (rr=w36, cs=w18+0; cs!=w18+204; cs+=3) *rr++ = *cs;
+  casadi_mtimes_dense(w47, 24, 1, w36, 68, w45, 0);
+  for (rr=w47, cs=w46+24; cs!=w46+48; cs+=1) *rr++ = *cs;
+  for (rr=w36, cs=w18+1; cs!=w18+205; cs+=3) *rr++ = *cs;
+  casadi_mtimes_dense(w47, 24, 1, w36, 68, w45, 0);
+  for (rr=w47, cs=w46+48; cs!=w46+72; cs+=1) *rr++ = *cs;
+  for (rr=w36, cs=w18+2; cs!=w18+206; cs+=3) *rr++ = *cs;
+  casadi_mtimes_dense(w47, 24, 1, w36, 68, w45, 0);
+  for (i=0, rr=w48, cs=w45; i<68; ++i) for (j=0; j<24; ++j) rr[i+j*68] = *cs++;
+  rr=w49;
   for (i=0, cs=w17; i<1836; ++i) *rr++ = *cs++;
-  for (i=0, rr=w67, cs=w66; i<54; ++i) for (j=0; j<68; ++j) rr[i+j*54] = *cs++;
-  for (rr=w68, cs=w67+0; cs!=w67+2916; cs+=1) *rr++ = *cs;
-  casadi_copy(w68, 2916, res[0]);
-  for (rr=w69, cs=w67+2916; cs!=w67+3672; cs+=1) *rr++ = *cs;
-  casadi_copy(w69, 756, res[2]);
+  for (i=0, cs=w35; i<204; ++i) *rr++ = *cs++;
+  for (i=0, cs=w48; i<1632; ++i) *rr++ = *cs++;
+  for (i=0, rr=w50, cs=w49; i<54; ++i) for (j=0; j<68; ++j) rr[i+j*54] = *cs++;
+  for (rr=w51, cs=w50+0; cs!=w50+162; cs+=1) *rr++ = *cs;
+  for (rr=w52, cs=w50+1080; cs!=w50+1296; cs+=1) *rr++ = *cs;
+  for (rr=w53, cs=w50+1512; cs!=w50+1728; cs+=1) *rr++ = *cs;
+  for (rr=w54, cs=w50+1944; cs!=w50+2160; cs+=1) *rr++ = *cs;
+  for (rr=w55, cs=w50+2376; cs!=w50+2592; cs+=1) *rr++ = *cs;
+  for (rr=w56, cs=w50+2808; cs!=w50+3024; cs+=1) *rr++ = *cs;
+  for (rr=w57, cs=w50+3240; cs!=w50+3456; cs+=1) *rr++ = *cs;
+  for (rr=w58, cs=w50+162; cs!=w50+324; cs+=1) *rr++ = *cs;
+  for (rr=w59, cs=w50+1296; cs!=w50+1512; cs+=1) *rr++ = *cs;
+  for (rr=w60, cs=w50+1728; cs!=w50+1944; cs+=1) *rr++ = *cs;
+  for (rr=w61, cs=w50+2160; cs!=w50+2376; cs+=1) *rr++ = *cs;
+  for (rr=w62, cs=w50+2592; cs!=w50+2808; cs+=1) *rr++ = *cs;
+  for (rr=w63, cs=w50+3024; cs!=w50+3240; cs+=1) *rr++ = *cs;
+  for (rr=w64, cs=w50+3456; cs!=w50+3672; cs+=1) *rr++ = *cs;
+  for (rr=w65, cs=w50+324; cs!=w50+1080; cs+=1) *rr++ = *cs;
+  rr=w49;
+  for (i=0, cs=w51; i<162; ++i) *rr++ = *cs++;
+  for (i=0, cs=w52; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w53; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w54; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w55; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w56; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w57; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w58; i<162; ++i) *rr++ = *cs++;
+  for (i=0, cs=w59; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w60; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w61; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w62; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w63; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w64; i<216; ++i) *rr++ = *cs++;
+  for (i=0, cs=w65; i<756; ++i) *rr++ = *cs++;
+  for (rr=w66, cs=w49+0; cs!=w49+2916; cs+=1) *rr++ = *cs;
+  casadi_copy(w66, 2916, res[0]);
+  for (rr=w65, cs=w50+324; cs!=w50+1080; cs+=1) *rr++ = *cs;
+  casadi_copy(w65, 756, res[2]);
   wr12 = wr04+12;
   casadi_copy(wr12, 27, res[3]);
   wr12 = wr04+39;
@@ -7577,7 +7567,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work(casadi_int *sz_arg, casadi_int* s
   if (sz_arg) *sz_arg = 24;
   if (sz_res) *sz_res = 15;
   if (sz_iw) *sz_iw = 0;
-  if (sz_w) *sz_w = 26904;
+  if (sz_w) *sz_w = 24312;
   return 0;
 }
 
@@ -7585,7 +7575,7 @@ int modi_deploying_cm_shiftoff_casadi_jac_work_bytes(casadi_int *sz_arg, casadi_
   if (sz_arg) *sz_arg = 24*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 15*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
-  if (sz_w) *sz_w = 26904*sizeof(casadi_real);
+  if (sz_w) *sz_w = 24312*sizeof(casadi_real);
   return 0;
 }
 

@@ -958,7 +958,9 @@ class Assembly:
             bs.append(self._bblock(j))
             chains.append(self._chain(j, jfs[j], ps, po, nH, grows[j], dsps[j]))
         Sinv = linalg.ldl_solve(linalg.ldl(Sh), ca.SX.eye(nH)) if nH else ca.SX(0, 0)
-        dq = ca.jacobian(eq.qdot, z) if nq else ca.SX(0, nz)
+        # dqdot/dz transposed, its rows in the order [shared, own] of the
+        # other blocks: the assembly below works on J^T (columns: cheap copies)
+        dq = ca.jacobian(eq.qdot, z)[:, shared + own].T if nq else ca.SX(nz, 0)
         bps = [ca.horzcat(*self.Bp[j]) for j in self.fj]
         extra, extra_names = [], []
         if self.cp is not None:        # dg/dz_shared, dg/dz_own and each coupled instance's C^T
@@ -968,7 +970,7 @@ class Assembly:
         hub = self._sx("hub_jac", [ah] + rw_in + [Sh] + gf_in, [-D_sh, -D_own, Sinv, dq] + gs + go + bs
                        + bps + extra, ["a_h"] + [f"r_w_{j}" for j in range(len(T))] + ["S_hub"]
                        + [f"g_field_{j}" for j in self.fj],
-                       ["R_shared", "R_own", "S_inv", "dqdot"] + [f"G_shared_{j}" for j in range(len(T))]
+                       ["R_shared", "R_own", "S_inv", "dqdot_T"] + [f"G_shared_{j}" for j in range(len(T))]
                        + [f"G_own_{j}" for j in range(len(T))] + [f"B_{j}" for j in range(len(T))]
                        + [f"B_field_{j}" for j in self.fj] + extra_names)
         Ho = hub(*self.std, r["a_h"], *[o[2] for o in outs], r["S_hub"], *r["g_field"])
@@ -976,7 +978,7 @@ class Assembly:
         k_ex = 4 + 3 * nT + len(self.fj)
         bp_out = dict(zip(self.fj, Ho[4 + 3 * nT:k_ex]))
         ct_out = dict(zip([j for j, gr in enumerate(grows) if gr], Ho[k_ex + 2:]))
-        Rsh, Row, Si, dqm = (ca.densify(a) for a in Ho[:4])
+        Rsh, Row, Si, dqT = (ca.densify(a) for a in Ho[:4])
         YsT, Yo, UT, Ro, UgT, Vg = [], [], [], [], [], 0
         for j in range(nT):
             n, ne = len(T[j].members), self.locals[j].ne
@@ -1011,11 +1013,11 @@ class Assembly:
             R, Y = _mac_rank(Vg, Dg, R), _mac_rank(Ug, Dg, Y)
         dah = _mac_rank(Si, R, ca.MX.zeros(R.shape))
         na = self.na
-        Jv = ca.vertcat(dah[na:, :], _mac_rank(-Um, dah, Y))
-        # rows [hub, instances] -> v, columns [shared, own] -> z: contiguous
-        # runs of rows and columns (copy loops in C, no index tables)
-        Jv = _runs(Jv, self._order(), 0)
-        return ca.densify(ca.vertcat(dqm, _runs(Jv, _inverse(shared + own), 1)))
+        # J^T = [dqdot^T, dv/dz^T] side by side (a vertcat of MX is three
+        # transposed copies), v = [hub, instances] -> v and then, in J,
+        # [shared, own] -> z: contiguous runs of columns (no index tables)
+        JvT = _runs(ca.horzcat(dah[na:, :].T, _mac_rank(-Um, dah, Y).T), self._order(), 1)
+        return ca.densify(_runs(ca.horzcat(dqT, JvT).T, _inverse(shared + own), 1))
 
     def _chain(self, j, jf, ps, po, nH, grows=(), dsp=None):
         """The mapped chain rule of type j: (P, Q, G_shared, G_own, B, X
