@@ -734,9 +734,10 @@ class Assembly:
         # on the patterns of the elimination's S, g and M_ww: no densifying copies
         F = self._type_fn(j)
         As, bs, Cs = (ca.SX.sym(k, F.sparsity_out(o)) for k, o in (("A", "S"), ("b", "g"), ("C", "M_ww")))
-        Ak, Ck = (ca.reshape(ca.mtimes(K, ca.vec(a)), nw, nw) for a in (As, Cs))
+        Ak, Ck = (_symmetric(ca.reshape(ca.mtimes(K, ca.vec(a)), nw, nw)) for a in (As, Cs))
         bk = ca.mtimes(k, ca.vec(bs))
-        return self._sx("", [As, bs, Cs], [ca.densify(ca.mtimes([E.T, Ak, E])), ca.densify(ca.mtimes(E.T, bk)),
+        return self._sx("", [As, bs, Cs], [ca.densify(_symmetric(ca.mtimes([E.T, Ak, E]))),
+                                            ca.densify(ca.mtimes(E.T, bk)),
                                             ca.densify(ca.diag(ca.mtimes([E.T, Ck, E])))],
                         ["A", "b", "C"], ["EtAE", "Etb", "diag_EtCE"], full)
 
@@ -745,8 +746,9 @@ class Assembly:
         nw = self.locals[j].nw
         As, bs, Cs, Bs = ca.SX.sym("A", nw, nw), ca.SX.sym("b", nw), ca.SX.sym("C", nw, nw), ca.SX.sym("B", self.Bsp[j])
         return ca.Function("lift", [As, bs, Cs, Bs],
-                           [ca.densify(e) for e in ca.cse([ca.mtimes([Bs.T, As, Bs]), ca.mtimes(Bs.T, bs),
-                                                           ca.diag(ca.mtimes([Bs.T, Cs, Bs]))])],
+                           [ca.densify(e) for e in ca.cse([_symmetric(ca.mtimes([Bs.T, _symmetric(As), Bs])),
+                                                           ca.mtimes(Bs.T, bs),
+                                                           ca.diag(ca.mtimes([Bs.T, _symmetric(Cs), Bs]))])],
                            ["A", "b", "C", "B"], ["BtAB", "Btb", "diag_BtCB"])
 
     def _back(self, j, suffix, X, Y, b):
@@ -1265,6 +1267,12 @@ def _signed_copies(lj, z, ah, grows=()):
             vals.append(hit[1])
         maps.append(ca.DM.triplet(rows, cols, ca.DM(vals), n, n))     # values in the triplets' order
     return maps
+
+
+def _symmetric(X):
+    """SX ``X`` with its upper triangle the lower one's expressions: the sums
+    and congruences of symmetric blocks (S, M_ww) compute each pair once."""
+    return ca.tril(X) + ca.tril(X, False).T
 
 
 def _mac_rank(U, D, Z):
