@@ -303,6 +303,23 @@ def _shared_columns_blocks(m):
     return hub.sparsity_out(hub.index_out("G_shared_0")).size2() // R.size2()
 
 
+def test_rank_updates_and_symmetric_blocks_equal_their_dense_forms():
+    """The jac's rank updates as outer products (``schur._mac_rank``) equal
+    ``Z + U D`` and ``schur._symmetric`` mirrors the lower triangle, which
+    the lifts of S and M_ww rely on.  Random 24 x 12 x 68 matrices (the
+    headline's shape): the outer products add the same terms in another
+    order, so 1e-14 relative to the entries' scale (a few units of
+    roundoff in sums of 12 products of order one) is the bound."""
+    rng = np.random.default_rng(7)
+    U, D, Z = rng.standard_normal((24, 12)), rng.standard_normal((12, 68)), rng.standard_normal((24, 68))
+    Us, Ds, Zs = ca.MX.sym("U", 24, 12), ca.MX.sym("D", 12, 68), ca.MX.sym("Z", 24, 68)
+    got = np.array(ca.Function("f", [Us, Ds, Zs], [schur._mac_rank(Us, Ds, Zs)])(U, D, Z))
+    assert np.max(np.abs(got - (Z + U @ D))) <= 1e-14 * np.max(np.abs(U @ D))
+    X = ca.SX.sym("X", 6, 6)
+    S = schur._symmetric(X)
+    assert all(ca.is_equal(S[i, j], X[max(i, j), min(i, j)]) for i in range(6) for j in range(6))
+
+
 def test_signed_copies_share_the_shared_columns():
     """Modi's six beams lie along +-x, +-y, +-z of one frame with the same
     arguments: each one's local arguments are, row by row, plus or minus the
