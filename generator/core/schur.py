@@ -733,7 +733,7 @@ class Assembly:
         nw, n = self.locals[j].nw, len(self.pl.types[j].members)
         # on the patterns of the elimination's S, g and M_ww: no densifying copies
         F = self._type_fn(j)
-        As, bs, Cs = (ca.SX.sym(k, F.sparsity_out(o)) for k, o in (("A", "S"), ("b", "g"), ("C", "M_ww")))
+        As, bs, Cs = (ca.SX.sym(name, F.sparsity_out(out)) for name, out in (("A", "S"), ("b", "g"), ("C", "M_ww")))
         Ak, Ck = (_symmetric(ca.reshape(ca.mtimes(K, ca.vec(a)), nw, nw)) for a in (As, Cs))
         bk = ca.mtimes(k, ca.vec(bs))
         return self._sx("", [As, bs, Cs], [ca.densify(_symmetric(ca.mtimes([E.T, Ak, E]))),
