@@ -45,6 +45,8 @@ vjp (M is symmetric: ``lambda = M^-1 vbar`` by the same elimination, then
 product ``l_bar = r_e,l^T lambda_e + r_w,l^T B lambda_h`` and, on the hub,
 the reverse of the gathering and of ``M0 a_h - f0 + sum B^T r_w``.
 """
+import functools
+
 import casadi as ca
 import numpy as np
 
@@ -163,12 +165,14 @@ class Local:
             outs, names = outs + [self.fe, self.fw, self.Mwe], names + ["f_e", "f_w", "M_we"]
         return self.function("type", [], outs, [], names)
 
+    @functools.cached_property
     def eliminate_tangent(self):
         """The rhs per-type Function with, in the direction ``dl`` of the
         varying arguments but alpha (known before the hub solve), the
         tangents of the mass blocks and of the alpha-free forcing, and
         ``M_ee^-1``: what :meth:`jvp_finish` needs once the accelerations are
-        known (one pass over the local graph for the rhs and the jvp)."""
+        known (one pass over the local graph for the rhs and the jvp).
+        Built once (the jvp's rhs pass and its finishing step both use it)."""
         F = self.eliminate(forcing=False)
         y = ca.vertcat(*[self.sym[k] for k in VARYING[:-1]])
         dy = ca.SX.sym("dl", y.numel())
@@ -178,18 +182,17 @@ class Local:
         return self.function("type_t", [dy], outs, ["dl"], list(F.name_out()) + [
             "M_ee_inv", "M_we", "f_w0", "dM_ee", "dM_we", "dM_ww", "df_e0", "df_w0"] + (["dg_field"] if self.nf else []))
 
-    def jvp_finish(self, Ft, Fe):
+    def jvp_finish(self):
         """(a_e, alpha, d alpha, and the outputs of eliminate_tangent) ->
         Y = -M_ee^-1 dr_e, Q = -dr_w - M_we Y, r_w (module docstring).  Its
-        inputs have the patterns of the outputs of ``Ft`` (eliminate_tangent)
-        and ``Fe`` (eliminate, M_ww) they take: no densifying copies, and
-        no products with structural zeros."""
+        inputs have the patterns of the :attr:`eliminate_tangent` outputs
+        they take: no densifying copies, and no products with structural zeros."""
         ne, nw = self.ne, self.nw
         a_e, al, dal = ca.SX.sym("a_e", ne), ca.SX.sym("alpha", nw), ca.SX.sym("d_alpha", nw)
 
-        def sym(name, F=Ft):
-            return ca.SX.sym(name, F.sparsity_out(name))
-        Minv, Mwe, Mww, fw0 = sym("M_ee_inv"), sym("M_we"), sym("M_ww", Fe), sym("f_w0")
+        def sym(name):
+            return ca.SX.sym(name, self.eliminate_tangent.sparsity_out(name))
+        Minv, Mwe, Mww, fw0 = sym("M_ee_inv"), sym("M_we"), sym("M_ww"), sym("f_w0")
         dMee, dMwe, dMww = sym("dM_ee"), sym("dM_we"), sym("dM_ww")
         dfe0, dfw0 = sym("df_e0"), sym("df_w0")
         dre = ca.mtimes(dMee, a_e) + ca.mtimes(dMwe.T, al) + ca.mtimes(Mwe.T, dal) - dfe0
@@ -601,7 +604,7 @@ class Assembly:
         """MX: xdot, pivots, pivot scales, and the intermediate values the
         derivatives reuse (cached).  With ``dz`` (an MX direction of
         (x, u, p)) the per-type pass also gives the tangents of
-        :meth:`Local.eliminate_tangent` (key ``tangents``)."""
+        :attr:`Local.eliminate_tangent` (key ``tangents``)."""
         if self._rhs is not None:
             return self._rhs
         eq, m, T = self.eq, self.m, self.pl.types
@@ -612,7 +615,7 @@ class Assembly:
         if dz is None:
             outs = [self._eliminated(j, cols[j]) for j in range(len(T))]
         else:
-            outs = [self._call_type(j, L.eliminate_tangent(), "type", cols[j], dl[j])
+            outs = [self._call_type(j, L.eliminate_tangent, "type", cols[j], dl[j])
                     for j, L in enumerate(self.locals)]
         sums = self._lifted([(o[0], o[1], o[5]) for o in outs])     # sum B^T S B, sum B^T g, diag sum B^T M_ww B
         gf = [outs[j][6] for j in self.fj]
@@ -787,7 +790,7 @@ class Assembly:
             Mi, Mwe, fw0, dMee, dMwe, dMww, dfe0, dfw0 = r["tangents"][j][:8]
             if L.nf:
                 dgf.append(r["tangents"][j][8])
-            F = self._per_type(j, L.jvp_finish(L.eliminate_tangent(), L.eliminate(forcing=False)), "finish")
+            F = self._per_type(j, L.jvp_finish(), "finish")
             outs.append(F.call([r["a_e"][j], A[j], A[len(T) + j], Mi, Mwe, r["M_ww"][j], fw0,
                                 dMee, dMwe, dMww, dfe0, dfw0]))
         S_in = [ca.SX.sym("S_hub", self.nHe, self.nHe)]

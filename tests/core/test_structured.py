@@ -303,6 +303,19 @@ def _shared_columns_blocks(m):
     return hub.sparsity_out(hub.index_out("G_shared_0")).size2() // R.size2()
 
 
+def test_signed_copies_share_the_shared_columns():
+    """Modi's six beams lie along +-x, +-y, +-z of one frame with the same
+    arguments: each one's local arguments are, row by row, plus or minus the
+    first one's, so the jac differentiates the first one's only and maps it
+    (schur._signed_copies; the equality with the engine is
+    test_modi_with_the_mass_centre_held_takes_the_structured_path). The
+    hub + beams vehicle, roots and axes all different, keeps one block per
+    instance."""
+    assert _shared_columns_blocks(generator.load("modi_deploying", cm_shift="off")) == 1
+    assert _shared_columns_blocks(sm.hub_beams()) == len(structured.plan(sm.hub_beams().equations(),
+                                                                          min_states=0).types[0].members)
+
+
 def test_rank_updates_and_symmetric_blocks_equal_their_dense_forms():
     """The jac's rank updates as outer products (``schur._mac_rank``) equal
     ``Z + U D`` and ``schur._symmetric`` mirrors the lower triangle, which
@@ -318,19 +331,6 @@ def test_rank_updates_and_symmetric_blocks_equal_their_dense_forms():
     X = ca.SX.sym("X", 6, 6)
     S = schur._symmetric(X)
     assert all(ca.is_equal(S[i, j], X[max(i, j), min(i, j)]) for i in range(6) for j in range(6))
-
-
-def test_signed_copies_share_the_shared_columns():
-    """Modi's six beams lie along +-x, +-y, +-z of one frame with the same
-    arguments: each one's local arguments are, row by row, plus or minus the
-    first one's, so the jac differentiates the first one's only and maps it
-    (schur._signed_copies; the equality with the engine is
-    test_modi_with_the_mass_centre_held_takes_the_structured_path). The
-    hub + beams vehicle, roots and axes all different, keeps one block per
-    instance."""
-    assert _shared_columns_blocks(generator.load("modi_deploying", cm_shift="off")) == 1
-    assert _shared_columns_blocks(sm.hub_beams()) == len(structured.plan(sm.hub_beams().equations(),
-                                                                          min_states=0).types[0].members)
 
 
 def _modi_against_the_engine(m, seed):
